@@ -1,0 +1,29 @@
+# Something that happened on the rig, stamped with the simulated time it happened.
+
+uint8 RUN_STARTED = 0
+uint8 RUN_FINISHED = 1
+uint8 SPEED_REACHED = 2
+uint8 IMPULSE_APPLIED = 3
+uint8 TOUCHDOWN = 4
+uint8 PARAMETER_CHANGED = 5
+uint8 RESET = 6
+uint8 STEP_STARTED = 7
+uint8 ERROR = 8
+
+std_msgs/Header header
+
+# One of the constants above.
+uint8 type
+
+# Who reports it (node name) and a human-readable description.
+string source
+string description
+
+# The event's main figure in SI, with its unit (e.g. impulse [N s], speed [Hz], touchdown gap [m]); NaN never
+# appears: value_unit is empty when there is no figure.
+float64 value
+string value_unit
+
+# Further details as parallel key/value strings (e.g. plane=upper, parameter=speed_hz).
+string[] keys
+string[] values
