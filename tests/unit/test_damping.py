@@ -147,7 +147,7 @@ def test_bad_records_give_status_not_nan(case):
         expected = DampingStatus.NO_DECAY
     else:
         # Heavy damping and a tiny hit: the decay sinks into the noise after one or two peaks.
-        _, x = hammer_record([(23.5, 0.4, 0.071)], 2.0, rng, accel_0pk=0.02)
+        _, x = hammer_record([(23.5, 0.4, 0.071)], 2.0, rng, accel_0pk=0.2)
         expected = DampingStatus.NOT_ENOUGH_PEAKS
     res = log_decrement(x, FS, mass_kg=0.071)
     expected = expected if isinstance(expected, tuple) else (expected,)

@@ -184,8 +184,10 @@ def _spectrum_peaks(y: np.ndarray, fs: float, f_min: float, f_max: float, promin
     freqs = np.fft.rfftfreq(n_fft, 1.0 / fs)
     inside = (freqs >= f_min) & (freqs <= f_max)
     masked = np.where(inside, mag, 0.0)
-    # Prominence keeps the ripple of noise and of the hammer's broadband pulse from counting as modes.
-    idx, _ = sps.find_peaks(masked, prominence=prominence * float(np.max(masked)))
+    # Prominence and a margin over the median (the noise's level) keep the ripple of noise and of the hammer's
+    # broadband pulse from counting as modes.
+    floor = 4.0 * float(np.median(mag[inside])) if np.any(inside) else 0.0
+    idx, _ = sps.find_peaks(masked, prominence=prominence * float(np.max(masked)), height=floor)
     return freqs, mag, idx
 
 
@@ -293,11 +295,15 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
     offset = float(np.median(pre)) if has_pre else float(np.mean(x[x.size - max(post_len // 4, 8):]))
     y = x - offset
 
-    # The spectrum starts at the first sign change after the trigger, leaving the hammer's pulse out.
+    # The spectrum starts at the first sign change after the trigger, leaving the hammer's pulse out, and ends
+    # a quarter of the decay's length after the response last stands out of the raw noise.
     flips = np.nonzero(np.signbit(y[trigger + 1:]) != np.signbit(y[trigger]))[0]
     free = trigger + 1 + int(flips[0]) if flips.size else trigger
+    raw_noise = float(np.std(pre)) if has_pre else float(np.sqrt(np.mean(y[x.size - max(post_len // 5, 16):] ** 2)))
+    loud = np.nonzero(np.abs(y[free:]) > noise_factor * raw_noise)[0]
+    end = min(x.size, free + int(1.25 * (loud[-1] + 1))) if loud.size else x.size
     post_duration = post_len / fs
-    freqs, mag, idx = _spectrum_peaks(y[free:], fs, 2.0 / post_duration, 0.45 * fs, second_mode_ratio)
+    freqs, mag, idx = _spectrum_peaks(y[free:end], fs, 2.0 / post_duration, 0.45 * fs, second_mode_ratio)
     if idx.size == 0:
         return _failed(DampingStatus.TOO_SHORT, f"no spectral peak above {2.0 / post_duration:.3g} Hz: the "
                        f"{post_duration:.3g} s after the impulse hold fewer than two cycles", x, fs, mass)
