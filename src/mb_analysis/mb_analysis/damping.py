@@ -305,8 +305,8 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
     post_duration = post_len / fs
     freqs, mag, idx = _spectrum_peaks(y[free:end], fs, 2.0 / post_duration, 0.45 * fs, second_mode_ratio)
     if idx.size == 0:
-        return _failed(DampingStatus.TOO_SHORT, f"no spectral peak above {2.0 / post_duration:.3g} Hz: the "
-                       f"{post_duration:.3g} s after the impulse hold fewer than two cycles", x, fs, mass)
+        return _failed(DampingStatus.NO_DECAY, "no mode stands out of the noise in the spectrum of the "
+                       f"{post_duration:.3g} s after the impulse (above {2.0 / post_duration:.3g} Hz)", x, fs, mass)
     i_dom = int(idx[np.argmax(mag[idx])])
     f_dom = float(freqs[i_dom])
     others = [float(freqs[i]) for i in idx if max(freqs[i] / f_dom, f_dom / freqs[i]) > 1.3]
