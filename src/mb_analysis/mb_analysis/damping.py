@@ -53,7 +53,8 @@ def zeta_from_delta(delta: float) -> float:
     return float(delta / math.sqrt(4.0 * math.pi**2 + delta**2))
 
 
-def _finite_or_none(value):
+def finite_or_none(value):
+    """The value as a float, or None when it is None, NaN or infinite (JSON has no NaN)."""
     if value is None:
         return None
     value = float(value)
@@ -113,12 +114,12 @@ class DampingResult:
         for name in ("zeta", "zeta_uncertainty", "fn_hz", "fn_hz_uncertainty", "fd_hz", "delta",
                      "delta_uncertainty", "fit_start_s", "dominant_hz", "noise_floor", "mass_kg", "k_n_per_m",
                      "k_uncertainty", "c_ns_per_m", "c_uncertainty"):
-            out[name] = _finite_or_none(getattr(self, name))
+            out[name] = finite_or_none(getattr(self, name))
         return out
 
     def plot_decay(self, ax=None):
         """Plot the record, the analysed (filtered) decay, the peaks used and the fitted envelope."""
-        ax = _axes(ax)
+        ax = axes_or_new(ax)
         t = np.arange(self.signal.size) / self.sample_rate_hz if self.sample_rate_hz else np.zeros(0)
         ax.plot(t, self.signal, color="0.7", lw=0.8, label="record")
         if self.analysed_signal.size:
@@ -139,7 +140,7 @@ class DampingResult:
 
     def plot_fit(self, ax=None):
         """Plot ln|peak| against time with the fitted line (the log-decrement regression)."""
-        ax = _axes(ax)
+        ax = axes_or_new(ax)
         if self.peak_times_s.size:
             ax.plot(self.peak_times_s, np.log(np.abs(self.peak_values)), "o", ms=3, label="ln|peak|")
         if self.fit_log_amplitude is not None and self.peak_times_s.size:
@@ -151,7 +152,8 @@ class DampingResult:
         return ax
 
 
-def _axes(ax):
+def axes_or_new(ax):
+    """The axes given, or new ones on a fresh figure (matplotlib imported here, Agg backend, headless)."""
     if ax is None:
         import matplotlib
 
