@@ -1,0 +1,42 @@
+# wang2005_damper: Chapter 3 damping device (eqs. 44-45): k = 1288 N/m, c = 0.2 N s/m per plane
+# ROS parameters file of the rotor_sim node; every PARAMS entry, in table order.
+# Values marked 'assumed' are not given by the dissertation (see mb_sim/params.py for each source).
+rotor_sim:
+  ros__parameters:
+    m: 0.071  # [kg] Table 2-1
+    Ip: 2.092e-05  # [kg m^2] Table 2-1
+    It: 1.254e-05  # [kg m^2] Table 2-1
+    speed_hz: 60.5  # [Hz] Table 2-1 (rated 3840 rpm elsewhere)
+    mu: 0.01  # [-] Table 2-1
+    Fa: 1.887  # [N] Table 2-1
+    clearance: 0.0005  # [m] Table 2-1
+    k_c: 0.0  # [N/m] MODEL.md: dissertation's future work
+    k: 1288.0  # [N/m] Chapter 3: k1 = k2 = 1288 N/m (FEA)
+    c: 0.2  # [N s/m] Chapter 3: c1 = c2 = 0.2 N s/m (rubber pad)
+    U: 1e-06  # [kg m] Table 2-1
+    l_up: 0.00365  # [m] Chapter 3: l2 = 3.65e-3 m
+    l_low: 0.00785  # [m] Chapter 3: l1 = 7.85e-3 m
+    l3: 0.012  # [m] assumed: not given
+    r_f: 0.001  # [m] assumed: not given
+    l_e: 0.0  # [m] assumed: not given
+    h_laser: 0.005  # [m] assumed: not given
+    a_c: 0.0005  # [m] Chapter 2: "one third in diameter of the shaft" (3 mm shaft)
+    b_v: 1.8755419601150432e-08  # [N m s] assumed: derived from Chapter 3 geometry
+    g: 9.8  # [m/s^2] MODEL.md
+    ring_inner_id: 0.003  # [m] Chapter 2
+    ring_inner_od: 0.006  # [m] Chapter 2
+    ring_outer_id: 0.007  # [m] Chapter 2
+    ring_outer_od: 0.01  # [m] Chapter 2
+    ring_height: 0.004  # [m] Chapter 2
+    Br: 1.32  # [T] Chapter 2
+    Dz: 0.0  # [m] Table 2-2
+    dt: 0.0001  # [s] assumed: numerical
+    pivot_stiffness: 1000000.0  # [N/m] assumed: numerical
+    pivot_damping: 20.0  # [N s/m] assumed: numerical
+    friction_v_reg: 0.0001  # [m/s] assumed: numerical
+    speed_kp: 0.001  # [N m s/rad] assumed: not given
+    speed_ki: 0.01  # [N m/rad] assumed: not given
+    torque_max: 0.005  # [N m] assumed: not given
+    hammer_peak_force: 0.5  # [N] assumed: not given
+    hammer_duration: 0.001  # [s] assumed: not given
+    unbalance_phase: 0.0  # [rad] assumed: not given

@@ -1,0 +1,262 @@
+"""Stepping interface of the rotor model: ``RotorSimulation`` (streaming), ``simulate`` and ``simulate_batch``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import ParameterError, check_params, validate_value
+from . import kernel
+from .clearance import PLANES, Touchdown
+from .hammer import make_pulse
+from .motor import balancing_integral
+from .pivot import static_penetration
+from .rotor import NY, quaternion_matrix, tilt_angles, twist_angle
+
+TRUTH_CHANNELS = kernel.TRUTH_CHANNELS
+"""Truth output channels (name, unit).  ``laser_*`` and ``accel_*``: the laser target, a body point on the axis
+``h_laser`` above the CM, inertial X/Y.  ``spin_angle`` is unwrapped (the twist of the attitude about the body z
+axis).  ``bearing_force_*``: total force of both bearings on the rotor (the base feels minus it).
+``*_gap_radial``: radial displacement of the upper/lower bearing point from the bearing axis (touchdown when
+it reaches ``clearance``)."""
+
+STARTS = ("rest", "spinning")
+
+
+def initial_state(params, start):
+    """Initial state and commanded spin rate for ``start`` = "rest" or "spinning".
+
+    "rest": centred, not spinning, on the pivot in static equilibrium, drive commanded to 0.
+    "spinning": centred, spinning at ``speed_hz`` with the speed loop already balancing the losses.
+    """
+    if start not in STARTS:
+        raise ParameterError(f"start {start!r}: allowed values are {', '.join(STARTS)}")
+    state = np.zeros(NY)
+    state[2] = params["l3"] - static_penetration(params)
+    state[6] = 1.0
+    commanded_rate = 0.0
+    if start == "spinning":
+        commanded_rate = 2.0 * math.pi * params["speed_hz"]
+        state[12] = commanded_rate
+        normal = params["m"] * params["g"] + params["Fa"]
+        state[14] = balancing_integral(params, commanded_rate, normal)
+    return state, commanded_rate
+
+
+def steps_per_sample(params, sample_rate_hz):
+    """Number of integration steps per output sample; refuses a rate whose period is not a multiple of dt."""
+    if not (isinstance(sample_rate_hz, (int, float)) and math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ParameterError(f"sample_rate_hz = {sample_rate_hz!r}: must be a positive number")
+    ratio = 1.0 / (sample_rate_hz * params["dt"])
+    steps = round(ratio)
+    if steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
+        raise ParameterError(
+            f"sample_rate_hz = {sample_rate_hz:g}: its period must be an integer number of steps dt = "
+            f"{params['dt']:g} s; allowed rates are 1/(n dt), e.g. {1.0 / params['dt']:g}, "
+            f"{0.5 / params['dt']:g}, {0.25 / params['dt']:g} Hz")
+    return steps
+
+
+@dataclass
+class TruthBlock:
+    """A block of truth samples.
+
+    Attributes
+    ----------
+    t0 : float
+        Time of the first sample [s].
+    sample_rate_hz : float
+    data : dict of str to ndarray
+        One array per channel of ``TRUTH_CHANNELS``, all of length ``n``.
+    touchdown : Touchdown or None
+        Set when the block was cut at a touchdown; no sample lies at or after it.
+    """
+
+    t0: float
+    sample_rate_hz: float
+    data: dict
+    touchdown: Touchdown | None = None
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return len(next(iter(self.data.values()))) if self.data else 0
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times [s]."""
+        return self.t0 + np.arange(self.n) / self.sample_rate_hz
+
+    def __getitem__(self, name):
+        return self.data[name]
+
+    def as_array(self) -> np.ndarray:
+        """Channels as rows of one (n_channels, n) array, in ``TRUTH_CHANNELS`` order."""
+        return np.vstack([self.data[name] for name, _ in TRUTH_CHANNELS])
+
+
+class RotorSimulation:
+    """The rotor model advanced in blocks, for the ROS node and procedures.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Parameter values by name (completed with defaults, validated).
+    start : {"rest", "spinning"}
+        Initial condition (see ``initial_state``).  At "rest" the commanded speed is 0 until
+        ``command_speed`` or ``set_params(speed_hz=...)`` is called.
+    """
+
+    def __init__(self, params=None, start="rest"):
+        self._params = check_params(dict(params or {}))
+        self.reset(start)
+
+    # --- state and parameters -------------------------------------------------------------------------------
+    @property
+    def params(self) -> dict:
+        """Copy of the current parameter values."""
+        return dict(self._params)
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self._t
+
+    @property
+    def commanded_speed_hz(self) -> float:
+        """Commanded spin speed [Hz]."""
+        return self._column[kernel.P_CMD] / (2.0 * math.pi)
+
+    def reset(self, start="rest"):
+        """Restart from ``start`` at t = 0, clearing any touchdown and hammer pulse."""
+        state, rate = initial_state(self._params, start)
+        self._y = state.reshape(NY, 1).copy()
+        self._t = 0.0
+        self._pulse = None
+        self._column = kernel.pack_params(self._params, rate)
+        self.touchdown = None
+
+    def set_params(self, **changes):
+        """Change parameters while running (validated; ``speed_hz`` also becomes the commanded speed)."""
+        candidate = dict(self._params)
+        for name, value in changes.items():
+            candidate[name] = validate_value(name, value)
+        candidate = check_params(candidate)
+        rate = self._column[kernel.P_CMD]
+        if "speed_hz" in changes:
+            rate = 2.0 * math.pi * candidate["speed_hz"]
+        self._params = candidate
+        self._column = kernel.pack_params(candidate, rate, self._pulse)
+
+    def command_speed(self, speed_hz):
+        """Set the commanded spin speed [Hz] (the ``speed_hz`` parameter)."""
+        self.set_params(speed_hz=speed_hz)
+
+    def fire_hammer(self, peak_force_n=None, impulse_ns=None, duration_s=None, z_body_m=0.0, direction=(1.0, 0.0),
+                    delay_s=0.0):
+        """Schedule a half-sine hammer pulse.
+
+        Parameters
+        ----------
+        peak_force_n, impulse_ns : float, optional
+            Peak force [N] or impulse [N s]; if neither is given, the ``hammer_peak_force`` parameter.
+        duration_s : float, optional
+            Pulse duration [s]; default the ``hammer_duration`` parameter.
+        z_body_m : float
+            Axial body position of the impact above the CM [m].
+        direction : tuple of float
+            Horizontal direction (X, Y) of the force in the stator frame.
+        delay_s : float
+            Delay from now to the pulse start [s].
+
+        Returns
+        -------
+        start_s, impulse_ns : float
+        """
+        if peak_force_n is None and impulse_ns is None:
+            peak_force_n = self._params["hammer_peak_force"]
+        duration = self._params["hammer_duration"] if duration_s is None else duration_s
+        for name, value in (("peak_force_n", peak_force_n), ("impulse_ns", impulse_ns), ("duration_s", duration),
+                            ("delay_s", delay_s), ("z_body_m", z_body_m)):
+            if value is not None and not (math.isfinite(value) and (value >= 0 or name == "z_body_m")):
+                raise ParameterError(f"fire_hammer {name} = {value!r}: must be a finite number >= 0")
+        if self._pulse is not None and self._t < self._pulse.start_s + self._pulse.duration_s:
+            raise ParameterError(f"fire_hammer: the previous pulse runs until "
+                                 f"{self._pulse.start_s + self._pulse.duration_s:.6f} s (now {self._t:.6f} s)")
+        try:
+            pulse = make_pulse(peak_force_n, impulse_ns, duration, self._t + delay_s, z_body_m, direction)
+        except ValueError as error:
+            raise ParameterError(f"fire_hammer: {error}") from None
+        self._pulse = pulse
+        kernel.set_pulse(self._column, pulse)
+        return pulse.start_s, pulse.impulse_ns
+
+    # --- stepping ---------------------------------------------------------------------------------------------
+    def advance(self, n_samples, sample_rate_hz) -> TruthBlock:
+        """Integrate ``n_samples`` output periods and return the truth samples.
+
+        The first sample is the state at the current time; afterwards ``t`` has moved by ``n_samples /
+        sample_rate_hz``.  If a bearing point reaches the clearance, the block ends before it, ``touchdown``
+        is set and the simulation refuses to advance further (``reset`` starts again).
+        """
+        if self.touchdown is not None:
+            raise RuntimeError(f"the rotor touched down ({self.touchdown.message()}); call reset() to start again")
+        n_samples = int(n_samples)
+        if n_samples < 0:
+            raise ParameterError(f"n_samples = {n_samples}: must be >= 0")
+        sps = steps_per_sample(self._params, sample_rate_hz)
+        t_start = self._t
+        out = np.zeros((kernel.NCH, 1, n_samples))
+        active = np.ones(1, dtype=np.bool_)
+        n_valid = np.zeros(1, dtype=np.int64)
+        touch = np.zeros((3, 1))
+        channels = np.arange(kernel.NCH, dtype=np.int64)
+        kernel.integrate(self._y, self._column.reshape(-1, 1), t_start, self._params["dt"], sps, n_samples, 0,
+                         channels, out, active, n_valid, touch)
+        block_touchdown = None
+        if active[0]:
+            self._t = t_start + n_samples * sps * self._params["dt"]
+        else:
+            block_touchdown = Touchdown(float(touch[0, 0]), PLANES[int(touch[1, 0])], float(touch[2, 0]),
+                                        self._params["clearance"])
+            self.touchdown = block_touchdown
+            self._t = block_touchdown.time_s
+        n = int(n_valid[0])
+        data = {name: out[i, 0, :n].copy() for i, (name, _) in enumerate(TRUTH_CHANNELS)}
+        return TruthBlock(t0=t_start, sample_rate_hz=float(sample_rate_hz), data=data, touchdown=block_touchdown)
+
+    def state_summary(self) -> dict:
+        """Current state for the RotorState message (SI units)."""
+        y = self._y[:, 0]
+        dy, diag = kernel.rhs_columns(self._t, self._y, self._column.reshape(-1, 1))
+        values = np.empty(kernel.NCH)
+        kernel._truth(self._y, dy, diag, self._column.reshape(-1, 1), 0, values)
+        rot = quaternion_matrix(y[6:10])
+        tilt_x, tilt_y = tilt_angles(y[6:10])
+        return {
+            "t": self._t,
+            "position": tuple(float(v) for v in y[0:3]),
+            "velocity": tuple(float(v) for v in y[3:6]),
+            "tilt_x": tilt_x,
+            "tilt_y": tilt_y,
+            "spin_angle": twist_angle(y[6:10], y[13]),
+            "quaternion": tuple(float(v) for v in y[6:10]),
+            "angular_velocity": tuple(float(v) for v in y[10:13]),
+            "axis": tuple(float(v) for v in rot[:, 2]),
+            "speed_hz": float(y[12] / (2.0 * math.pi)),
+            "commanded_speed_hz": self.commanded_speed_hz,
+            "drive_torque_nm": float(diag[kernel.D_DRIVE, 0]),
+            "friction_torque_nm": float(diag[kernel.D_LOSS, 0]),
+            "pivot_normal_force_n": float(diag[kernel.D_NORMAL, 0]),
+            "upper_bearing_radial_m": float(values[kernel.CHANNEL_INDEX["upper_gap_radial"]]),
+            "lower_bearing_radial_m": float(values[kernel.CHANNEL_INDEX["lower_gap_radial"]]),
+            "clearance_m": self._params["clearance"],
+            "touchdown": self.touchdown is not None,
+        }
+
+    @property
+    def state_vector(self) -> np.ndarray:
+        """Copy of the raw state vector (layout in ``mb_sim.model.rotor``)."""
+        return self._y[:, 0].copy()

@@ -1,0 +1,216 @@
+"""Steady-state runs: ``simulate`` (one scenario, what ``./rig simulate`` reports) and ``simulate_batch``."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..params import ParameterError, check_params
+from . import kernel
+from .clearance import PLANES, Touchdown
+from .rotor import NY
+from .simulation import initial_state, steps_per_sample
+
+STEADY_CHANNELS = ("laser_x", "laser_y", "spin_angle", "drive_torque")
+HARMONIC_ORDERS = (1, 2, 3)
+
+
+def whole_revolutions(spin_angle):
+    """Boolean mask of the samples spanning the largest whole number of revolutions from the first sample."""
+    turned = spin_angle - spin_angle[0]
+    n_rev = math.floor(abs(turned[-1]) / (2.0 * math.pi) + 1e-9)
+    if n_rev < 1:
+        return np.zeros(len(spin_angle), dtype=bool), 0
+    return np.abs(turned) <= n_rev * 2.0 * math.pi + 1e-12, n_rev
+
+
+def harmonic_amplitudes(spin_angle, signal, orders=HARMONIC_ORDERS):
+    """0-pk amplitude of the orders ``orders`` of ``signal`` by least squares on cos/sin of ``k * spin_angle``.
+
+    Returns
+    -------
+    dict of int to float
+    """
+    columns = [np.ones_like(spin_angle)]
+    for order in orders:
+        columns += [np.cos(order * spin_angle), np.sin(order * spin_angle)]
+    coefficients, *_ = np.linalg.lstsq(np.column_stack(columns), signal, rcond=None)
+    return {order: float(math.hypot(coefficients[1 + 2 * i], coefficients[2 + 2 * i]))
+            for i, order in enumerate(orders)}
+
+
+@dataclass
+class SimulationResult:
+    """Steady-state summary of one run.
+
+    Attributes
+    ----------
+    rro_x_m, rro_y_m, rro_m : float or None
+        Pk-pk runout of the laser target per axis over whole revolutions of the last third, and their
+        root-sum-square (None after a touchdown).
+    harmonics_x_m, harmonics_y_m : dict of int to float
+        0-pk amplitude of the orders 1, 2, 3 of the laser-target displacement along X and along Y.
+    touchdown : Touchdown or None
+    drive_torque_nm : float or None
+        Mean drive torque over the same window.
+    revolutions : int
+        Whole revolutions in the window.
+    params : dict
+    duration_s, wall_s : float
+        Rotor time simulated and wall time taken.
+    """
+
+    rro_x_m: float | None
+    rro_y_m: float | None
+    rro_m: float | None
+    harmonics_x_m: dict
+    harmonics_y_m: dict
+    touchdown: Touchdown | None
+    drive_torque_nm: float | None
+    revolutions: int
+    params: dict
+    duration_s: float
+    wall_s: float
+    status: str = "ok"
+    laser_x: np.ndarray = field(default=None, repr=False)
+    laser_y: np.ndarray = field(default=None, repr=False)
+    spin_angle: np.ndarray = field(default=None, repr=False)
+
+    @property
+    def rtf(self) -> float:
+        """Rotor seconds per wall second."""
+        return self.duration_s / self.wall_s if self.wall_s > 0 else float("inf")
+
+    def to_dict(self) -> dict:
+        """JSON-ready form with the keys of the ``./rig simulate`` contract (amplitudes in um)."""
+        def um(value):
+            return None if value is None else value * 1e6
+
+        return {
+            "rro_um": um(self.rro_m),
+            "rro_x_um": um(self.rro_x_m),
+            "rro_y_um": um(self.rro_y_m),
+            "rro_kind": "pk-pk at the laser target over whole revolutions of the last third; rro = rss of x, y",
+            "harmonics_um": {f"{k}X": um(v) for k, v in self.harmonics_x_m.items()},
+            "harmonics_kind": "0-pk of the laser-target displacement along X (harmonics_y_um: along Y)",
+            "harmonics_y_um": {f"{k}X": um(v) for k, v in self.harmonics_y_m.items()},
+            "touchdown": False if self.touchdown is None else self.touchdown.time_s,
+            "touchdown_detail": None if self.touchdown is None else self.touchdown.to_dict(),
+            "drive_torque_nm": self.drive_torque_nm,
+            "revolutions": self.revolutions,
+            "duration_s": self.duration_s,
+            "status": self.status,
+            "params": dict(self.params),
+            "rtf": self.rtf,
+        }
+
+    def plot_runout(self, ax):
+        """Plot the laser-target orbit of the steady-state window on a matplotlib axis (um)."""
+        ax.plot(self.laser_x * 1e6, self.laser_y * 1e6)
+        ax.set_xlabel("laser target X [um]")
+        ax.set_ylabel("laser target Y [um]")
+        ax.set_aspect("equal")
+        return ax
+
+
+def _default_rate(dt):
+    """Output rate for the steady-state window: the largest 1/(n dt) not above 10 kHz."""
+    return 1.0 / (dt * max(1, math.ceil(1.0 / (10_000.0 * dt) - 1e-9)))
+
+
+def _prepare(params_list, duration_s, sample_rate_hz, start):
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise ParameterError(f"duration_s = {duration_s!r}: must be a positive number of seconds")
+    checked = [check_params(dict(p or {})) for p in params_list]
+    dts = {p["dt"] for p in checked}
+    if len(dts) != 1:
+        raise ParameterError(f"dt: a batch needs one integration step for all scenarios, got {sorted(dts)}")
+    dt = dts.pop()
+    rate = _default_rate(dt) if sample_rate_hz is None else sample_rate_hz
+    sps = steps_per_sample(checked[0], rate)
+    n_samples = int(round(duration_s * rate))
+    record_from = int(math.ceil(n_samples * 2.0 / 3.0))
+    ns = len(checked)
+    y = np.zeros((NY, ns))
+    P = np.zeros((kernel.NPK, ns))
+    for s, p in enumerate(checked):
+        state, rate_cmd = initial_state(p, start)
+        y[:, s] = state
+        P[:, s] = kernel.pack_params(p, rate_cmd)
+    channels = np.array([kernel.CHANNEL_INDEX[c] for c in STEADY_CHANNELS], dtype=np.int64)
+    out = np.zeros((len(channels), ns, n_samples - record_from))
+    return checked, dt, rate, sps, n_samples, record_from, y, P, channels, out
+
+
+def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
+    laser_x, laser_y, spin, drive = (out_s[i, :n_valid] for i in range(4))
+    touchdown = None
+    if not active:
+        touchdown = Touchdown(float(touch_s[0]), PLANES[int(touch_s[1])], float(touch_s[2]), params["clearance"])
+    empty = {k: None for k in HARMONIC_ORDERS}
+    mask, n_rev = (whole_revolutions(spin) if n_valid > 1 else (None, 0))
+    if touchdown is not None or n_rev < 1:
+        return SimulationResult(None, None, None, empty, dict(empty), touchdown, None, n_rev, params, duration_s,
+                                wall_s, status="touchdown" if touchdown is not None else "too short",
+                                laser_x=laser_x, laser_y=laser_y, spin_angle=spin)
+    x, yy, psi = laser_x[mask], laser_y[mask], spin[mask]
+    rro_x = float(np.ptp(x))
+    rro_y = float(np.ptp(yy))
+    return SimulationResult(rro_x, rro_y, math.hypot(rro_x, rro_y), harmonic_amplitudes(psi, x),
+                            harmonic_amplitudes(psi, yy), None, float(np.mean(drive[mask])), n_rev, params,
+                            duration_s, wall_s, laser_x=x, laser_y=yy, spin_angle=psi)
+
+
+def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning") -> SimulationResult:
+    """Run one scenario and summarise its steady state (last third, whole revolutions).
+
+    Parameters
+    ----------
+    params : dict, optional
+        Parameter values (completed with defaults, validated).
+    duration_s : float
+        Rotor time [s].
+    sample_rate_hz : float, optional
+        Output rate of the window; default the largest 1/(n dt) not above 10 kHz.
+    start : {"spinning", "rest"}
+        Initial condition; ``./rig simulate`` starts centred and spinning at ``speed_hz``.
+    """
+    checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
+        [params], duration_s, sample_rate_hz, start)
+    active = np.ones(1, dtype=np.bool_)
+    n_valid = np.zeros(1, dtype=np.int64)
+    touch = np.zeros((3, 1))
+    wall = time.perf_counter()
+    kernel.integrate(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch)
+    wall = time.perf_counter() - wall
+    return _summarise(checked[0], out[:, 0], int(n_valid[0]), touch[:, 0], bool(active[0]), duration_s, wall)
+
+
+def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="spinning", chunk=8):
+    """Run many scenarios together (numba threads over chunks of ``chunk`` scenarios).
+
+    Results equal those of ``simulate`` for each scenario to round-off; all scenarios need the same ``dt``.
+    ``wall_s`` of each result is the wall time of the whole batch.
+
+    Returns
+    -------
+    list of SimulationResult
+    """
+    params_list = list(params_list)
+    if not params_list:
+        return []
+    checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
+        params_list, duration_s, sample_rate_hz, start)
+    ns = len(checked)
+    active = np.ones(ns, dtype=np.bool_)
+    n_valid = np.zeros(ns, dtype=np.int64)
+    touch = np.zeros((3, ns))
+    wall = time.perf_counter()
+    kernel.integrate_batch(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch,
+                           int(chunk))
+    wall = time.perf_counter() - wall
+    return [_summarise(checked[s], out[:, s], int(n_valid[s]), touch[:, s], bool(active[s]), duration_s, wall)
+            for s in range(ns)]

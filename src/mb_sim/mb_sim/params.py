@@ -1,0 +1,351 @@
+"""The one parameter table of the rotor simulation.
+
+Every physical and numerical parameter is declared here once, with its unit, its allowed range, its default
+(the ``wang2005`` motor of Table 2-1 as fixed by ``MODEL.md``) and where the default comes from.  ROS parameter
+descriptors, ``--set NAME=VALUE`` validation, presets, reports and error messages are all built from it.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = [
+    "ParamSpec",
+    "PARAMS",
+    "ParameterError",
+    "validate_value",
+    "resolve_params",
+    "load_preset",
+    "list_presets",
+    "preset_path",
+    "parse_set_args",
+    "default_params",
+    "check_params",
+]
+
+
+class ParameterError(ValueError):
+    """A parameter name or value that the rig refuses; the message names the parameter, value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """Declaration of one parameter.
+
+    Attributes
+    ----------
+    name : str
+        Parameter name as used in MODEL.md, presets, ROS parameters and ``--set``.
+    unit : str
+        SI unit ("-" for dimensionless).
+    default : float
+        Default value (the ``wang2005`` motor).
+    minimum, maximum : float
+        Allowed range (finite, so that ROS FloatingPointRange descriptors can be built from them).
+    min_inclusive, max_inclusive : bool
+        Whether the bounds themselves are allowed.
+    description : str
+        What the parameter is.
+    source : str
+        Where the default comes from ("Table 2-1", "Chapter 3", "assumed: not given", ...).
+    assumed : bool
+        True when the default is an assumption rather than a dissertation value.
+    """
+
+    name: str
+    unit: str
+    default: float
+    minimum: float
+    maximum: float
+    min_inclusive: bool
+    max_inclusive: bool
+    description: str
+    source: str
+    assumed: bool
+
+    def allowed(self) -> str:
+        """Return the allowed range as text, e.g. ``0 < m <= 100 kg``."""
+        lo = "<=" if self.min_inclusive else "<"
+        hi = "<=" if self.max_inclusive else "<"
+        return f"{self.minimum:g} {lo} {self.name} {hi} {self.maximum:g} {self.unit}"
+
+
+# Couette drag of the rotor yoke (OD 4.1e-2 m) over the magnet length 1.34e-2 m in the 0.7 mm motor air gap,
+# air viscosity 1.81e-5 Pa s (Chapter 3 geometry): b_v = 2 pi mu_air R^3 L / gap.
+_AIR_VISCOSITY = 1.81e-5
+_YOKE_RADIUS = 4.1e-2 / 2.0
+_MAGNET_LENGTH = 1.34e-2
+_MOTOR_AIR_GAP = 7e-4
+COUETTE_B_V = 2.0 * math.pi * _AIR_VISCOSITY * _YOKE_RADIUS**3 * _MAGNET_LENGTH / _MOTOR_AIR_GAP
+
+_TABLE = [
+    # name, unit, default, min, max, min_incl, max_incl, description, source, assumed
+    ("m", "kg", 0.071, 0.0, 100.0, False, True, "rotor mass", "Table 2-1", False),
+    ("Ip", "kg m^2", 2.092e-5, 0.0, 1.0, False, True, "polar moment of inertia about the spin axis",
+     "Table 2-1", False),
+    ("It", "kg m^2", 1.254e-5, 0.0, 1.0, False, True, "transverse moment of inertia about x and y through the CM",
+     "Table 2-1", False),
+    ("speed_hz", "Hz", 60.5, 0.0, 2000.0, True, True, "commanded spin speed of the rotor",
+     "Table 2-1 (rated 3840 rpm elsewhere)", False),
+    ("mu", "-", 0.01, 0.0, 2.0, True, True, "Coulomb friction coefficient of the pivot on the thrust plate",
+     "Table 2-1", False),
+    ("Fa", "N", 1.887, 0.0, 1000.0, True, True,
+     "axial preload (magnetic offset of the bearing rings and the motor magnet), acting downward at the CM",
+     "Table 2-1", False),
+    ("clearance", "m", 5e-4, 0.0, 0.1, False, True, "radial air gap of each magnetic bearing; touchdown when reached",
+     "Table 2-1", False),
+    ("k_c", "N/m", 0.0, -1e7, 1e7, True, True, "cross-coupled stiffness of each bearing plane",
+     "MODEL.md: dissertation's future work", False),
+    ("k", "N/m", 774.0, 0.0, 1e7, True, True,
+     "radial stiffness of each bearing plane (Table 2-1 gives 1548 N/m for the rotor, shared by two planes)",
+     "Table 2-1", False),
+    ("c", "N s/m", 0.687, 0.0, 1e5, True, True,
+     "radial damping of each bearing plane (c_total = 2 zeta sqrt(k_total m), zeta = 0.0655)", "Table 2-1", False),
+    ("U", "kg m", 1.0e-6, 0.0, 1e-2, True, True, "mass unbalance m-bar e-bar", "Table 2-1", False),
+    ("l_up", "m", 3.65e-3, 0.0, 1.0, True, True, "axial distance from the CM up to the upper bearing plane",
+     "Chapter 3", False),
+    ("l_low", "m", 7.85e-3, 0.0, 1.0, True, True, "axial distance from the CM down to the lower bearing plane",
+     "Chapter 3", False),
+    ("l3", "m", 12e-3, 0.0, 1.0, False, True, "axial distance from the CM down to the shaft bottom",
+     "assumed: not given", True),
+    ("r_f", "m", 1e-3, 0.0, 0.1, True, True, "radius of the spherical shaft end (fillet)", "assumed: not given", True),
+    ("l_e", "m", 0.0, -1.0, 1.0, True, True, "axial position of the mass unbalance above the CM",
+     "assumed: not given", True),
+    ("h_laser", "m", 5e-3, -1.0, 1.0, True, True,
+     "axial position above the CM of the laser target (a body point on the axis, on the yoke bush)",
+     "assumed: not given", True),
+    ("a_c", "m", 0.5e-3, 0.0, 0.1, True, True,
+     "pivot contact radius for the spin friction torque (2/3) mu N a_c",
+     'Chapter 2: "one third in diameter of the shaft" (3 mm shaft)', False),
+    ("b_v", "N m s", COUETTE_B_V, 0.0, 1.0, True, True,
+     "spin torque loss per rad/s: Couette air drag of the 41 mm rotor yoke over the 13.4 mm magnet length in the "
+     "0.7 mm motor air gap, b_v = 2 pi mu_air R^3 L / gap with mu_air = 1.81e-5 Pa s",
+     "assumed: derived from Chapter 3 geometry", True),
+    ("g", "m/s^2", 9.8, 0.0, 100.0, True, True, "gravitational acceleration", "MODEL.md", False),
+    ("ring_inner_id", "m", 3e-3, 0.0, 1.0, True, True, "inner diameter of the rotating bearing ring",
+     "Chapter 2", False),
+    ("ring_inner_od", "m", 6e-3, 0.0, 1.0, False, True, "outer diameter of the rotating bearing ring",
+     "Chapter 2", False),
+    ("ring_outer_id", "m", 7e-3, 0.0, 1.0, False, True, "inner diameter of the stationary bearing ring",
+     "Chapter 2", False),
+    ("ring_outer_od", "m", 10e-3, 0.0, 1.0, False, True, "outer diameter of the stationary bearing ring",
+     "Chapter 2", False),
+    ("ring_height", "m", 4e-3, 0.0, 1.0, False, True, "axial height of both bearing rings", "Chapter 2", False),
+    ("Br", "T", 1.32, 0.0, 3.0, False, True, "remanence of the NdFeB rings (N45: 1.32-1.38 T)", "Chapter 2", False),
+    ("Dz", "m", 0.0, -0.01, 0.01, True, True,
+     "axial offset of the inner versus the outer ring (stable zone 0 to 3e-4 m)", "Table 2-2", False),
+    # numerical and model parameters
+    ("dt", "s", 1e-4, 0.0, 1e-3, False, True,
+     "fixed RK4 integration step (chosen from the dt study in bench/model_bench.py)", "numerical", True),
+    ("pivot_stiffness", "N/m", 1e6, 1e5, 1e10, True, True,
+     "penalty stiffness of the unilateral pivot contact with the thrust plate", "assumed: numerical", True),
+    ("pivot_damping", "N s/m", 20.0, 0.0, 1e6, True, True,
+     "penalty damping of the pivot contact (light: axial contact mode damping ratio about 0.04)",
+     "assumed: numerical", True),
+    ("friction_v_reg", "m/s", 1e-4, 0.0, 1.0, False, True,
+     "velocity scale of the friction regularisation v/sqrt(v^2 + v_reg^2) (sliding and spin friction)",
+     "assumed: numerical", True),
+    ("speed_kp", "N m s/rad", 1e-3, 0.0, 10.0, True, True, "speed loop proportional gain", "assumed: not given", True),
+    ("speed_ki", "N m/rad", 1e-2, 0.0, 100.0, True, True, "speed loop integral gain", "assumed: not given", True),
+    ("torque_max", "N m", 5e-3, 0.0, 10.0, False, True, "motor torque limit (magnitude)", "assumed: not given", True),
+    ("hammer_peak_force", "N", 0.5, 0.0, 1e4, True, True, "default peak force of the half-sine hammer pulse",
+     "assumed: not given", True),
+    ("hammer_duration", "s", 1e-3, 0.0, 1.0, False, True, "default duration of the half-sine hammer pulse",
+     "assumed: not given", True),
+    ("unbalance_phase", "rad", 0.0, -2.0 * math.pi, 2.0 * math.pi, True, True,
+     "body-frame angle of the mass unbalance from the body x axis", "assumed: not given", True),
+]
+
+PARAMS: dict[str, ParamSpec] = {row[0]: ParamSpec(*row) for row in _TABLE}
+
+
+def default_params() -> dict[str, float]:
+    """Return a fresh dict of every parameter at its default value."""
+    return {name: spec.default for name, spec in PARAMS.items()}
+
+
+def _unknown(name: str) -> ParameterError:
+    close = difflib.get_close_matches(name, list(PARAMS), n=4, cutoff=0.5)
+    hint = f"; close names: {', '.join(close)}" if close else f"; known names: {', '.join(PARAMS)}"
+    return ParameterError(f"unknown parameter {name!r}{hint}")
+
+
+def validate_value(name: str, value) -> float:
+    """Check one parameter value and return it as float.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name (must be in ``PARAMS``).
+    value : float or str
+        Value; strings are parsed as floats.
+
+    Returns
+    -------
+    float
+        The validated value.
+
+    Raises
+    ------
+    ParameterError
+        Unknown name, non-numeric, NaN/inf or out-of-range value.
+    """
+    if name not in PARAMS:
+        raise _unknown(name)
+    spec = PARAMS[name]
+    if isinstance(value, bool):
+        raise ParameterError(f"parameter {name!r}: value {value!r} is not a number; allowed: {spec.allowed()}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"parameter {name!r}: value {value!r} is not a number; allowed: {spec.allowed()}"
+        ) from None
+    if not math.isfinite(number):
+        raise ParameterError(f"parameter {name!r}: value {value!r} is not finite; allowed: {spec.allowed()}")
+    below = number < spec.minimum or (number == spec.minimum and not spec.min_inclusive)
+    above = number > spec.maximum or (number == spec.maximum and not spec.max_inclusive)
+    if below or above:
+        raise ParameterError(f"parameter {name!r}: value {number:g} is out of range; allowed: {spec.allowed()}")
+    return number
+
+
+def _cross_check(p: dict[str, float]) -> None:
+    """Refuse combinations that are geometrically impossible."""
+    checks = [
+        ("r_f", p["r_f"] <= p["l3"], f"r_f = {p['r_f']:g} m must not exceed l3 = {p['l3']:g} m"),
+        ("ring_inner_od", p["ring_inner_id"] < p["ring_inner_od"],
+         f"ring_inner_id = {p['ring_inner_id']:g} m must be below ring_inner_od = {p['ring_inner_od']:g} m"),
+        ("ring_outer_id", p["ring_inner_od"] < p["ring_outer_id"],
+         f"ring_inner_od = {p['ring_inner_od']:g} m must be below ring_outer_id = {p['ring_outer_id']:g} m"),
+        ("ring_outer_od", p["ring_outer_id"] < p["ring_outer_od"],
+         f"ring_outer_id = {p['ring_outer_id']:g} m must be below ring_outer_od = {p['ring_outer_od']:g} m"),
+    ]
+    for name, ok, message in checks:
+        if not ok:
+            raise ParameterError(f"parameter {name!r}: {message}")
+
+
+def _package_config_dir() -> Path:
+    return Path(__file__).resolve().parent.parent / "config"
+
+
+def _config_dirs() -> list[Path]:
+    dirs = [_package_config_dir()]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        dirs.append(Path(get_package_share_directory("mb_sim")) / "config")
+    except Exception:  # ament index absent or mb_sim not installed there: the source tree is enough
+        pass
+    return dirs
+
+
+def list_presets() -> list[str]:
+    """Return the names of the shipped presets (YAML files in ``mb_sim/config``)."""
+    names: set[str] = set()
+    for directory in _config_dirs():
+        if directory.is_dir():
+            names.update(f.stem for f in directory.glob("*.yaml"))
+    return sorted(names)
+
+
+def preset_path(name_or_path: str) -> Path:
+    """Return the file of a preset given by name (``wang2005``) or path.
+
+    Raises
+    ------
+    ParameterError
+        No such preset.
+    """
+    candidate = Path(os.path.expanduser(str(name_or_path)))
+    if candidate.suffix in (".yaml", ".yml") and candidate.is_file():
+        return candidate
+    for directory in _config_dirs():
+        path = directory / f"{name_or_path}.yaml"
+        if path.is_file():
+            return path
+    raise ParameterError(f"preset {name_or_path!r} not found; available presets: {', '.join(list_presets())}")
+
+
+def load_preset(name_or_path: str) -> dict[str, float]:
+    """Read a preset (ROS parameters file ``rotor_sim: ros__parameters: {...}``), validating each value.
+
+    Parameters
+    ----------
+    name_or_path : str
+        Preset name in ``mb_sim/config`` or a path to a YAML file.
+
+    Returns
+    -------
+    dict of str to float
+        The parameters the preset sets (not completed with defaults).
+    """
+    import yaml
+
+    path = preset_path(name_or_path)
+    with open(path, encoding="utf-8") as handle:
+        document = yaml.safe_load(handle) or {}
+    try:
+        values = document["rotor_sim"]["ros__parameters"]
+    except (KeyError, TypeError):
+        raise ParameterError(f"preset {str(path)!r}: expected 'rotor_sim: ros__parameters:' mapping") from None
+    if not isinstance(values, dict):
+        raise ParameterError(f"preset {str(path)!r}: 'ros__parameters' must be a mapping")
+    return {name: validate_value(name, value) for name, value in values.items()}
+
+
+def resolve_params(preset: str | None = None, overrides: dict | None = None) -> dict[str, float]:
+    """Return the full parameter set: defaults, then the preset, then overrides, all validated.
+
+    Parameters
+    ----------
+    preset : str, optional
+        Preset name or path.
+    overrides : dict, optional
+        Name to value (float or string).
+
+    Returns
+    -------
+    dict of str to float
+        Every parameter of ``PARAMS``, in table order.
+
+    Raises
+    ------
+    ParameterError
+        Unknown name, bad value, or an inconsistent combination.
+    """
+    values = default_params()
+    if preset is not None:
+        values.update(load_preset(preset))
+    for name, value in (overrides or {}).items():
+        values[name] = validate_value(name, value)
+    _cross_check(values)
+    return values
+
+
+def check_params(params: dict) -> dict[str, float]:
+    """Validate a complete or partial parameter dict, completing it with defaults."""
+    return resolve_params(None, params)
+
+
+def parse_set_args(items) -> dict[str, float]:
+    """Parse ``["k=800", "mu=0"]`` into a validated dict.
+
+    Raises
+    ------
+    ParameterError
+        Malformed item, unknown name or bad value.
+    """
+    result: dict[str, float] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ParameterError(f"--set {item!r}: expected NAME=VALUE")
+        name, _, value = item.partition("=")
+        name = name.strip()
+        result[name] = validate_value(name, value.strip())
+    return result
