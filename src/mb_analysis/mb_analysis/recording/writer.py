@@ -280,7 +280,10 @@ class McapRecordingWriter:
             except OSError as error:
                 raise _write_error(metadata_file, error) from error
         elif self._stream is not None:
-            self._stream.close()
+            try:
+                self._stream.close()
+            except OSError:
+                pass  # the error was raised already, at the write that met it
         return self.paths
 
     def __enter__(self) -> "McapRecordingWriter":
