@@ -1,0 +1,296 @@
+"""The ``recorder`` node: every topic (or a chosen set) to an MCAP bag as ``ros2 bag record -s mcap`` writes it.
+
+It subscribes raw, so the CDR bytes are written untouched; ``log_time`` is the node's clock at receipt (sim
+time with ``use_sim_time``), ``publish_time`` the message's header stamp where it has one. For lock-step pacing
+it publishes ``mb_interfaces/msg/Progress`` on ``/rig/progress``: the simulated time up to which every
+SampleBlock topic it records has been written, and the gaps it found in ``first_index``.
+
+Run: ``python -m mb_analysis.recording.recorder --ros-args -p use_sim_time:=true -p output:=DIR``.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import re
+import signal
+import struct
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import rclpy
+import rclpy.executors
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+
+from .ros_support import PROGRESS_TOPIC, SAMPLE_BLOCK_TYPE, block_end_ns, message_class, to_bag_qos
+from .schema import InterfaceNotFoundError, message_definition
+from .writer import COMPRESSIONS, McapRecordingWriter
+
+#: History depth of reliable subscriptions: room for bursts between executor turns.
+RELIABLE_DEPTH = 1000
+_STAMP = struct.Struct("<iI")
+
+
+def default_output(now: datetime.datetime | None = None) -> Path:
+    """``rosbag2_YYYY_MM_DD-HH_MM_SS`` in the working directory, as ``ros2 bag record`` names a new bag."""
+    return Path.cwd() / (now or datetime.datetime.now()).strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+
+
+def header_first(definition: str) -> bool:
+    """True when a message's first field is a ``std_msgs/Header``, whose stamp then leads the CDR payload."""
+    for line in definition.splitlines():
+        stripped = line.split("#", 1)[0].strip()
+        if stripped:
+            return stripped.split()[0] in ("std_msgs/Header", "Header")
+    return False
+
+
+@dataclass
+class _BlockTopic:
+    end_ns: int = 0
+    next_index: int | None = None
+    dropped: int = 0
+
+
+class Recorder(Node):
+    """Record topics raw to a rosbag2-style MCAP bag; see the module docstring.
+
+    Parameters (ROS)
+    ----------------
+    topics : string[]
+        Topics to record; empty (default) records every topic, new ones as they appear.
+    exclude : string
+        Regular expression; topics it matches (``re.search``) are not recorded.
+    output : string
+        Bag folder; default a new ``rosbag2_YYYY_MM_DD-HH_MM_SS`` in the working directory. It must not exist
+        or be empty.
+    config_json : string
+        The rig configuration (a JSON object) stored as the ``mb_rig`` metadata record.
+    compression : string
+        ``none`` (default, as rosbag2) or ``zstd`` chunk compression.
+    max_bag_size : int
+        Split into a new file past this many bytes (0: never) [bytes].
+    max_bag_duration : double
+        Split into a new file past this much log time (0: never) [s].
+    discovery_period : double
+        Wall time between looks for new topics [s].
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__("recorder", **kwargs)
+        self.declare_parameter("topics", [""])
+        self.declare_parameter("exclude", "")
+        self.declare_parameter("output", "")
+        self.declare_parameter("config_json", "")
+        self.declare_parameter("compression", "none")
+        self.declare_parameter("max_bag_size", 0)
+        self.declare_parameter("max_bag_duration", 0.0)
+        self.declare_parameter("discovery_period", 0.2)
+        get = self.get_parameter
+        self.chosen_topics = [t for t in get("topics").value if t]
+        exclude = get("exclude").value
+        try:
+            self.exclude = re.compile(exclude) if exclude else None
+        except re.error as error:
+            raise ValueError(f"exclude={exclude!r} is not a valid regular expression: {error}") from error
+        compression = get("compression").value
+        if compression not in COMPRESSIONS:
+            raise ValueError(f"compression={compression!r} is not allowed: use one of {sorted(COMPRESSIONS)}")
+        config_text = get("config_json").value
+        try:
+            config = json.loads(config_text) if config_text else {}
+        except json.JSONDecodeError as error:
+            raise ValueError(f"config_json is not valid JSON: {error}") from error
+        if not isinstance(config, dict):
+            raise ValueError(f"config_json must be a JSON object, not {type(config).__name__}")
+        output = Path(get("output").value) if get("output").value else default_output()
+        if output.exists() and (not output.is_dir() or any(output.iterdir())):
+            raise FileExistsError(f"output={str(output)!r} already exists and is not an empty folder")
+        self.writer = McapRecordingWriter(
+            output, compression=compression, rig_config=config, max_bag_size=int(get("max_bag_size").value),
+            max_bag_duration_ns=int(float(get("max_bag_duration").value) * 1e9))
+        self.output = output
+        self.subscriptions_by_topic: dict[str, object] = {}
+        self.header_topics: set[str] = set()
+        self.block_topics: dict[str, _BlockTopic] = {}
+        self.block_class = None
+        self.blocks_processed = 0
+        self.failed: OSError | None = None
+        self.finished = False
+        self._warned: set[str] = set()
+        progress_class = message_class("mb_interfaces/msg/Progress")
+        self.progress = progress_class
+        self.progress_publisher = self.create_publisher(
+            progress_class, PROGRESS_TOPIC,
+            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.discovery_timer = self.create_timer(float(get("discovery_period").value), self.discover, clock=wall)
+        self.progress_timer = self.create_timer(0.5, self.publish_progress, clock=wall)
+        from std_srvs.srv import Trigger  # std_srvs ships with common_interfaces
+        self.stop_service = self.create_service(Trigger, "~/stop", self._stop_callback)
+        self.discover()
+        self.get_logger().info(f"recording to {output}")
+
+    # -- discovery -------------------------------------------------------------------------------------------------
+
+    def wanted(self, topic: str) -> bool:
+        """Whether a topic is to be recorded under the ``topics`` and ``exclude`` parameters."""
+        if self.chosen_topics and topic not in self.chosen_topics:
+            return False
+        if any(part.startswith("_") for part in topic.split("/")):
+            return False  # hidden topics, as ros2 bag record leaves them out by default
+        return not (self.exclude and self.exclude.search(topic))
+
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has a publisher and is not yet recorded."""
+        if self.finished:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or not self.wanted(topic):
+                continue
+            if len(types) != 1:
+                self._warn_once(topic, f"not recording {topic}: it carries several types {types}")
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            self.subscribe(topic, types[0], publishers)
+
+    def subscribe(self, topic: str, type_name: str, publishers) -> None:
+        """Subscribe raw to a topic with a QoS every current publisher matches, as rosbag2 adapts it."""
+        try:
+            msg_class = message_class(type_name)
+            definition = message_definition(type_name)
+        except (ImportError, InterfaceNotFoundError, ValueError) as error:
+            self._warn_once(topic, f"not recording {topic} ({type_name}): {error}")
+            return
+        offered = [p.qos_profile for p in publishers]
+        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=RELIABLE_DEPTH if reliable else 10,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+        self.writer.add_topic(topic, type_name, [to_bag_qos(q) for q in offered], definition=definition)
+        if header_first(definition):
+            self.header_topics.add(topic)
+        if type_name == SAMPLE_BLOCK_TYPE:
+            self.block_class = msg_class
+            self.block_topics[topic] = _BlockTopic()
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            msg_class, topic, lambda data, topic=topic: self.on_message(topic, data), qos, raw=True)
+        self.get_logger().info(f"recording {topic} ({type_name}, {qos.reliability.name.lower()})")
+
+    # -- recording -------------------------------------------------------------------------------------------------
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        """Write one raw message; account SampleBlocks for the progress report."""
+        if self.finished:
+            return
+        log_ns = self.get_clock().now().nanoseconds
+        publish_ns = log_ns
+        if topic in self.header_topics and len(data) >= 12 and data[1] == 1:  # CDR little-endian
+            sec, nanosec = _STAMP.unpack_from(data, 4)
+            publish_ns = sec * 1_000_000_000 + nanosec
+        try:
+            self.writer.write(topic, data, log_ns, publish_ns)
+        except OSError as error:
+            self.failed = error
+            self.get_logger().error(str(error))
+            self.finish()
+            return
+        block_topic = self.block_topics.get(topic)
+        if block_topic is not None:
+            block = deserialize_message(data, self.block_class)
+            if block_topic.next_index is not None and block.first_index > block_topic.next_index:
+                block_topic.dropped += block.first_index - block_topic.next_index
+            block_topic.next_index = block.first_index + block.samples_per_channel
+            block_topic.end_ns = max(block_topic.end_ns, block_end_ns(block))
+            self.blocks_processed += 1
+            self.publish_progress()
+
+    def progress_stamp_ns(self) -> int:
+        """Sim time up to which every SampleBlock topic seen so far is written (0 before the first block)."""
+        ends = [b.end_ns for b in self.block_topics.values() if b.next_index is not None]
+        return min(ends) if ends else 0
+
+    def dropped_samples(self) -> int:
+        """Samples missing in the recorded SampleBlock streams (gaps in ``first_index``)."""
+        return sum(b.dropped for b in self.block_topics.values())
+
+    def publish_progress(self) -> None:
+        """Publish how far the recording has got (``mb_interfaces/msg/Progress``)."""
+        message = self.progress()
+        stamp = self.progress_stamp_ns()
+        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        message.node = self.get_fully_qualified_name()
+        message.blocks_processed = self.blocks_processed
+        message.dropped_samples = self.dropped_samples()
+        self.progress_publisher.publish(message)
+
+    def finish(self) -> list[Path]:
+        """Stop recording and close the bag cleanly (summary, metadata records, ``metadata.yaml``)."""
+        if self.finished:
+            return self.writer.paths
+        self.finished = True
+        for subscription in self.subscriptions_by_topic.values():
+            self.destroy_subscription(subscription)
+        self.subscriptions_by_topic.clear()
+        try:
+            paths = self.writer.close()
+        except OSError as error:
+            self.failed = error
+            self.get_logger().error(str(error))
+            return self.writer.paths
+        self.get_logger().info(f"recording closed: {', '.join(map(str, paths))}")
+        return paths
+
+    def _stop_callback(self, request, response):
+        paths = self.finish()
+        response.success = self.failed is None
+        response.message = str(self.failed) if self.failed else ", ".join(map(str, paths))
+        return response
+
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.get_logger().warning(text)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT, SIGTERM or the ``~/stop`` service; the bag is closed cleanly on each."""
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+
+    def on_signal(signum, frame):
+        stop.append(signum)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        node = Recorder()
+    except (OSError, ValueError) as error:
+        print(f"recorder: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1 if isinstance(error, OSError) else 2
+    executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop and not node.finished:
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        node.finish()
+        failed = node.failed
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

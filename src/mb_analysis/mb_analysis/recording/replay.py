@@ -1,0 +1,250 @@
+"""The ``replay`` node: a recording's messages back on their topics, with their types and QoS, and ``/clock``.
+
+The recorded bytes are published untouched (raw), ``/clock`` follows the recorded log times. Three paces:
+``rate`` 1 is the recorded rate (wall-paced), another positive ``rate`` scales it, and ``rate`` 0 goes as fast
+as the consumers take it: with ``pace_with`` (node names) it never runs more than ``window`` seconds of
+simulated time ahead of the slowest of them, by their ``/rig/progress``, so nothing is lost. A truncated or
+damaged recording replays what it holds, and a warning says how much was lost.
+
+Run: ``python -m mb_analysis.recording.replay --ros-args -p recording:=BAG -p rate:=0.0 -p pace_with:=[/a]``.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+import rclpy
+import rclpy.executors
+import yaml
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+
+from .reader import RecordingDamage, RecordingReader, read_recording
+from .ros_support import PROGRESS_TOPIC, SAMPLE_BLOCK_TYPE, block_end_ns, from_bag_qos, message_class
+from .schema import QosProfile
+
+__all__ = ["Replay", "ReplayResult", "RecordingDamage", "read_recording", "main"]
+
+#: Publisher history depth: deep enough that a reliable subscriber keeps up within a pacing window.
+PUBLISH_DEPTH = 1000
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+@dataclass
+class ReplayResult:
+    """What a replay did: messages published per topic, the log-time span, and the recording's damage."""
+
+    published: dict[str, int] = field(default_factory=dict)
+    first_log_ns: int = 0
+    last_log_ns: int = 0
+    wall_s: float = 0.0
+    damage: RecordingDamage = field(default_factory=RecordingDamage)
+
+    @property
+    def rtf(self) -> float:
+        """Recorded seconds replayed per wall second."""
+        return (self.last_log_ns - self.first_log_ns) * 1e-9 / self.wall_s if self.wall_s > 0 else 0.0
+
+
+def _recorded_qos(channel_metadata: dict[str, str]) -> QosProfile:
+    text = channel_metadata.get("offered_qos_profiles", "")
+    try:
+        profiles = yaml.safe_load(text) if text else None
+        return QosProfile.from_dict(profiles[0]) if profiles else QosProfile()
+    except (yaml.YAMLError, KeyError, TypeError, ValueError):
+        return QosProfile()
+
+
+class Replay(Node):
+    """Publish a recording; call :meth:`run` (the node must be spun meanwhile, e.g. in another thread).
+
+    Parameters (ROS)
+    ----------------
+    recording : string
+        A ``.mcap`` file or a bag folder.
+    rate : double
+        1 recorded rate; >0 that multiple of it; 0 as fast as allowed (see ``pace_with``).
+    pace_with : string[]
+        Fully qualified node names whose ``/rig/progress`` paces the replay (lock-step).
+    window : double
+        Simulated time the replay may run ahead of the slowest ``pace_with`` consumer [s].
+    wait_for_matched : int
+        Before starting, wait until every topic's publisher has this many matched subscriptions
+        (default 1 when ``pace_with`` is set, else 0).
+    match_timeout : double
+        Longest wait for matches, for the first progress of each paced consumer and for it to catch up [s].
+    publish_clock : bool
+        Publish ``/clock`` (rosgraph_msgs/Clock) from the log times (default true).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__("replay", **kwargs)
+        self.declare_parameter("recording", "")
+        self.declare_parameter("rate", 1.0)
+        self.declare_parameter("pace_with", [""])
+        self.declare_parameter("window", 0.05)
+        self.declare_parameter("wait_for_matched", -1)
+        self.declare_parameter("match_timeout", 10.0)
+        self.declare_parameter("publish_clock", True)
+        get = self.get_parameter
+        self.recording = get("recording").value
+        if not self.recording:
+            raise ValueError("recording is empty: name a .mcap file or a bag folder")
+        self.rate = float(get("rate").value)
+        if self.rate < 0:
+            raise ValueError(f"rate={self.rate} is not allowed: use 1 (recorded), >0 (scaled) or 0 (as fast as allowed)")
+        self.pace_with = [n for n in get("pace_with").value if n]
+        self.window_ns = int(float(get("window").value) * 1e9)
+        matched = int(get("wait_for_matched").value)
+        self.wait_for_matched = matched if matched >= 0 else (1 if self.pace_with else 0)
+        self.match_timeout = float(get("match_timeout").value)
+        self.progress: dict[str, int] = {}
+        self.publishers_by_topic: dict[str, object] = {}
+        self.block_class = None
+        self.stopping = False
+        self.reader: RecordingReader = read_recording(self.recording)
+        self.clock_class = message_class("rosgraph_msgs/msg/Clock")
+        self.clock_publisher = self.create_publisher(self.clock_class, "/clock", CLOCK_QOS) \
+            if get("publish_clock").value else None
+        if self.pace_with:
+            self.create_subscription(message_class("mb_interfaces/msg/Progress"), PROGRESS_TOPIC, self._on_progress,
+                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self._prepare_publishers()
+
+    def _on_progress(self, message) -> None:
+        if message.node in self.pace_with:
+            stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+            self.progress[message.node] = max(stamp, self.progress.get(message.node, 0))
+
+    def _prepare_publishers(self) -> None:
+        """Publishers for every channel the summary names (a damaged file's are made as its channels appear)."""
+        from mcap.reader import make_reader
+        for path in self.reader.files:
+            try:
+                with open(path, "rb") as handle:
+                    summary = make_reader(handle).get_summary()
+            except Exception:  # no readable summary: the stream read will find the channels
+                continue
+            if summary is None:
+                continue
+            for channel in summary.channels.values():
+                schema = summary.schemas.get(channel.schema_id)
+                if schema is not None:
+                    self._publisher(channel.topic, schema.name, dict(channel.metadata))
+
+    def _publisher(self, topic: str, schema_name: str, channel_metadata: dict[str, str]):
+        if topic not in self.publishers_by_topic:
+            msg_class = message_class(schema_name)
+            if schema_name == SAMPLE_BLOCK_TYPE:
+                self.block_class = msg_class
+            qos = from_bag_qos(_recorded_qos(channel_metadata), PUBLISH_DEPTH)
+            self.publishers_by_topic[topic] = self.create_publisher(msg_class, topic, qos)
+        return self.publishers_by_topic[topic]
+
+    def _wait(self, predicate, what: str) -> None:
+        deadline = time.monotonic() + self.match_timeout
+        while not predicate():
+            if self.stopping:
+                raise InterruptedError("replay stopped")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"replay timed out after {self.match_timeout} s waiting for {what}")
+            time.sleep(0.002)
+
+    def _matched(self) -> bool:
+        return all(p.get_subscription_count() >= self.wait_for_matched for p in self.publishers_by_topic.values())
+
+    def _paced_until(self) -> int:
+        return min(self.progress.get(n, 0) for n in self.pace_with)
+
+    def run(self) -> ReplayResult:
+        """Publish the whole recording at the chosen pace; returns what was published and the damage."""
+        result = ReplayResult(damage=self.reader.damage)
+        if self.wait_for_matched:
+            self._wait(self._matched, f"{self.wait_for_matched} subscription(s) on every replayed topic")
+        if self.pace_with:
+            self._wait(lambda: all(n in self.progress for n in self.pace_with),
+                       f"the first /rig/progress of {', '.join(self.pace_with)}")
+        wall_start = time.monotonic()
+        first_log = None
+        last_block_end: dict[str, int] = {}
+        for message in self.reader:
+            if self.stopping:
+                break
+            publisher = self.publishers_by_topic.get(message.topic)
+            if publisher is None:
+                topic_info = self.reader.channels.get(message.topic, (message.schema_name, {}))
+                publisher = self._publisher(message.topic, message.schema_name, topic_info[1])
+                if self.wait_for_matched:
+                    self._wait(lambda: publisher.get_subscription_count() >= self.wait_for_matched,
+                               f"a subscription on {message.topic}")
+            if first_log is None:
+                first_log = result.first_log_ns = message.log_time
+            pace_ns = message.log_time
+            if message.schema_name == SAMPLE_BLOCK_TYPE:
+                pace_ns = block_end_ns(deserialize_message(message.data, self.block_class))
+                last_block_end[message.topic] = pace_ns
+            if self.rate > 0:
+                delay = wall_start + (message.log_time - first_log) * 1e-9 / self.rate - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            elif self.pace_with:
+                floor = first_log
+                self._wait(lambda: pace_ns <= max(self._paced_until(), floor) + self.window_ns,
+                           f"{', '.join(self.pace_with)} to reach {pace_ns * 1e-9:.6f} s")
+            if self.clock_publisher is not None and message.log_time > result.last_log_ns:
+                clock = self.clock_class()
+                clock.clock.sec, clock.clock.nanosec = divmod(message.log_time, 1_000_000_000)
+                self.clock_publisher.publish(clock)
+            publisher.publish(message.data)
+            result.published[message.topic] = result.published.get(message.topic, 0) + 1
+            result.last_log_ns = max(result.last_log_ns, message.log_time)
+        if self.pace_with and last_block_end and not self.stopping:
+            final = min(last_block_end.values())
+            self._wait(lambda: self._paced_until() >= final, f"{', '.join(self.pace_with)} to process the last block")
+        result.wall_s = time.monotonic() - wall_start
+        if not result.damage.intact:
+            self.get_logger().warning(f"recording {self.recording} is damaged: {result.damage.summary()}")
+        self.get_logger().info(f"replayed {sum(result.published.values())} messages in {result.wall_s:.3f} s")
+        return result
+
+
+def main(args: list[str] | None = None) -> int:
+    """Replay a recording once, then exit (0, or 1 when it could not be replayed)."""
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = Replay()
+    except (OSError, ValueError, ImportError) as error:
+        print(f"replay: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2 if isinstance(error, ValueError) else 1
+
+    def on_signal(signum, frame):
+        node.stopping = True
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    status = 0
+    try:
+        node.run()
+    except (TimeoutError, InterruptedError, ImportError) as error:
+        node.get_logger().error(str(error))
+        status = 1
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""What the recorder and replay nodes share on the ROS side: type classes, QoS conversion, sample-block times."""
+
+from __future__ import annotations
+
+import importlib
+
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+
+from .schema import DURATION_INFINITE_NS, QosProfile, split_type_name
+
+SAMPLE_BLOCK_TYPE = "mb_interfaces/msg/SampleBlock"
+PROGRESS_TOPIC = "/rig/progress"
+
+
+def message_class(type_name: str):
+    """The Python class of a message type named ``pkg/msg/Type`` (no rosidl_runtime_py here: importlib).
+
+    Raises
+    ------
+    ImportError
+        When the type's package is not installed or has no such message.
+    """
+    package, folder, name = split_type_name(type_name)
+    module = importlib.import_module(f"{package}.{folder}")
+    try:
+        return getattr(module, name)
+    except AttributeError as error:
+        raise ImportError(f"{package}.{folder} has no message {name}") from error
+
+
+def to_bag_qos(profile: QoSProfile) -> QosProfile:
+    """An rclpy QoS profile in rosbag2's recorded terms."""
+    def ns(duration) -> int:
+        value = duration.nanoseconds if isinstance(duration, Duration) else int(duration)
+        return DURATION_INFINITE_NS if value >= DURATION_INFINITE_NS else value
+    return QosProfile(
+        history=profile.history.name.lower(), depth=int(profile.depth),
+        reliability=profile.reliability.name.lower(), durability=profile.durability.name.lower(),
+        deadline_ns=ns(profile.deadline), lifespan_ns=ns(profile.lifespan),
+        liveliness=profile.liveliness.name.lower(),
+        liveliness_lease_duration_ns=ns(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions))
+
+
+def from_bag_qos(profile: QosProfile, depth: int) -> QoSProfile:
+    """An rclpy profile offering what a recorded publisher offered (reliability and durability), keep-last
+    ``depth``; deadline and liveliness stay at their defaults, which match any subscriber."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT if profile.reliability == "best_effort"
+        else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if profile.durability == "transient_local"
+        else DurabilityPolicy.VOLATILE,
+        liveliness=LivelinessPolicy.AUTOMATIC)
+
+
+def block_end_ns(block) -> int:
+    """Simulated time just past the last sample of a SampleBlock [ns]."""
+    start = block.header.stamp.sec * 1_000_000_000 + block.header.stamp.nanosec
+    if block.sample_rate_hz <= 0:
+        return start
+    return start + int(round(block.samples_per_channel / block.sample_rate_hz * 1e9))
