@@ -4,8 +4,10 @@ uint8 OK = 0
 uint8 TOO_FEW_POINTS = 1
 uint8 GAP = 2
 
+# stamp: simulated time of the last point of the curve.
 std_msgs/Header header
 
+# One of the constants above, and a sentence saying why when not OK; the topic analysed.
 uint8 status
 string status_text
 string source_topic

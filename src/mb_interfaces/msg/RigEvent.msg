@@ -10,6 +10,7 @@ uint8 RESET = 6
 uint8 STEP_STARTED = 7
 uint8 ERROR = 8
 
+# stamp: simulated time of the event.
 std_msgs/Header header
 
 # One of the constants above.

@@ -9,6 +9,7 @@ uint8 NO_SPEED = 3
 # stamp: simulated time of the end of the analysed record.
 std_msgs/Header header
 
+# One of the constants above, and a sentence saying why when not OK; the topic analysed.
 uint8 status
 string status_text
 string source_topic

@@ -1,0 +1,133 @@
+"""Integration-test harness for the ROS graph.
+
+Each test gets its own ROS context on its own domain id (so parallel runs never hear each other), nodes started
+in-process or as subprocesses through the same ``lib/<pkg>/<exe>`` launchers a user runs, and helpers that wait
+for messages with a timeout. Everything is torn down when the test ends, pass or fail.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# Fast DDS maps domain d to UDP ports 7400 + 250 d (+ offsets): ids up to 232 are valid. Start from the process id
+# so that two test runs on one machine rarely share a domain.
+_domains = itertools.count((os.getpid() * 7) % 150)
+
+
+def next_domain_id() -> int:
+    return 10 + next(_domains) % 220
+
+
+def executable(package: str, name: str) -> Path:
+    """The installed launcher of ``ros2 run package name``, found through the ament index."""
+    from ament_index_python.packages import get_package_prefix
+    return Path(get_package_prefix(package)) / 'lib' / package / name
+
+
+RELIABLE_DEEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+class RosHarness:
+    """One test's ROS world: a context on a private domain, a node in it, and the processes it started."""
+
+    def __init__(self, domain_id: int):
+        self.domain_id = domain_id
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                        PYTHONUNBUFFERED='1')
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(f'test_harness_{domain_id}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.processes: list[tuple[subprocess.Popen, Path]] = []
+        self._logdir = Path(tempfile.mkdtemp(prefix='mb_rig_test_'))
+
+    # --- processes -------------------------------------------------------------------------------------------
+    def start(self, package: str, name: str, *args: str, params: dict | None = None,
+              node_name: str | None = None) -> subprocess.Popen:
+        """Start ``ros2 run package name`` as a subprocess with sim time on, parameters given as -p NAME:=VALUE."""
+        cmd = [str(executable(package, name))] + list(args) + ['--ros-args']
+        if node_name:
+            cmd += ['-r', f'__node:={node_name}']
+        for key, value in (params or {}).items():
+            if isinstance(value, bool):
+                value = 'true' if value else 'false'
+            cmd += ['-p', f'{key}:={value}']
+        log = self._logdir / f'{package}_{name}_{len(self.processes)}.log'
+        proc = subprocess.Popen(cmd, env=self.env, stdout=open(log, 'w'), stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        self.processes.append((proc, log))
+        return proc
+
+    def log_of(self, proc: subprocess.Popen) -> str:
+        for p, log in self.processes:
+            if p is proc:
+                return log.read_text(errors='replace')
+        raise KeyError(proc)
+
+    def stop(self, proc: subprocess.Popen, timeout: float = 10.0) -> int:
+        """SIGINT, as Ctrl-C would; SIGKILL if it does not end in time. Returns the exit status."""
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        return proc.returncode
+
+    # --- waiting ---------------------------------------------------------------------------------------------
+    def spin_until(self, predicate, timeout: float, what: str = 'condition') -> None:
+        """Spin the harness node until predicate() is true; fail with a message naming what was awaited."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            for proc, log in self.processes:
+                if proc.poll() is not None and proc.returncode not in (0, -signal.SIGINT):
+                    raise AssertionError(f'a process ended with {proc.returncode} while waiting for {what}:\n'
+                                         f'{log.read_text(errors="replace")[-3000:]}')
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'timed out after {timeout} s waiting for {what}')
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def subscribe(self, msg_type, topic: str, qos: QoSProfile = RELIABLE_DEEP) -> list:
+        """Subscribe and return the list the messages arrive in."""
+        received: list = []
+        self.node.create_subscription(msg_type, topic, received.append, qos)
+        return received
+
+    def collect(self, msg_type, topic: str, count: int, timeout: float, qos: QoSProfile = RELIABLE_DEEP) -> list:
+        """Wait for ``count`` messages on ``topic`` (fails on timeout) and return them."""
+        received = self.subscribe(msg_type, topic, qos)
+        self.spin_until(lambda: len(received) >= count, timeout, f'{count} messages on {topic}')
+        return received
+
+    def wait_for_service(self, client, timeout: float) -> None:
+        self.spin_until(client.service_is_ready, timeout, f'service {client.srv_name}')
+
+    def call(self, client, request, timeout: float = 10.0):
+        self.wait_for_service(client, timeout)
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout, f'a reply from {client.srv_name}')
+        return future.result()
+
+    def close(self) -> None:
+        for proc, _ in self.processes:
+            try:
+                self.stop(proc, timeout=5.0)
+            except ProcessLookupError:
+                pass
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()

@@ -1,0 +1,47 @@
+"""Every installed node executable under lib/<pkg>/ starts (its node appears on the graph) and stops cleanly on
+SIGINT, through the same launcher `ros2 run` uses."""
+from pathlib import Path
+
+import pytest
+
+from harness import executable
+
+# executable -> node names it brings up
+EXECUTABLES = {
+    ('mb_sim', 'rotor_sim'): ['rotor_sim'],
+    ('mb_sensors', 'accelerometer'): ['accelerometer'],
+    ('mb_sensors', 'laser_displacement'): ['laser_displacement'],
+    ('mb_sensors', 'torque_meter'): ['torque_meter'],
+    ('mb_sensors', 'load_cell'): ['load_cell'],
+    ('mb_sensors', 'tachometer'): ['tachometer'],
+    ('mb_sensors', 'hammer_force'): ['hammer_force'],
+    ('mb_sensors', 'instruments'): ['accelerometer', 'laser_displacement', 'torque_meter', 'load_cell',
+                                    'tachometer', 'hammer_force'],
+    ('mb_analysis', 'damping_estimator'): ['damping_estimator'],
+    ('mb_analysis', 'runout_analyzer'): ['runout_analyzer'],
+    ('mb_analysis', 'friction_analyzer'): ['friction_analyzer'],
+    ('mb_analysis', 'recorder'): ['recorder'],
+    ('mb_analysis', 'replay'): ['replay'],
+}
+
+
+def test_the_list_covers_every_installed_executable():
+    installed = set()
+    for package in ('mb_sim', 'mb_sensors', 'mb_analysis'):
+        installed |= {(package, p.name) for p in executable(package, 'x').parent.iterdir()}
+    assert installed == set(EXECUTABLES)
+
+
+@pytest.mark.parametrize('package,name', sorted(EXECUTABLES))
+def test_starts_and_stops_on_sigint(ros, package, name, tmp_path):
+    params = {'use_sim_time': True}
+    args = []
+    if name == 'recorder':
+        params['output'] = str(tmp_path / 'bag')
+    if name == 'replay':
+        args = []
+        params['wait_for_file'] = True
+    proc = ros.start(package, name, *args, params=params)
+    wanted = set(EXECUTABLES[(package, name)])
+    ros.spin_until(lambda: wanted <= set(ros.node.get_node_names()), 60, f'nodes {sorted(wanted)} on the graph')
+    assert ros.stop(proc) == 0, ros.log_of(proc)

@@ -1,0 +1,97 @@
+"""The rig's command line (run through ``./rig``, which prepares the environment first).
+
+Each command lives in the package it belongs to; this file only dispatches. Exit status: 0 success, 2 bad
+input (with a message naming what was wrong), 1 failure.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# command -> (module, function, one-line help). Each function takes the remaining argv and returns an exit code.
+COMMANDS = {
+    'demo': ('mb_analysis.campaigns.cli', 'demo_command',
+             'the main job: the default campaigns on the wang2005 preset through the ROS graph, with a report'),
+    'simulate': ('mb_sim.cli', 'simulate_command', 'the physics alone, no ROS: steady-state summary of one run'),
+    'modal': ('mb_sim.cli', 'modal_command', 'the linearised model: modes and critical speeds'),
+    'magnets': ('mb_sim.magnets_cli', 'magnets_command', 'bearing stiffness and axial force from magnet geometry'),
+    'campaign': ('mb_analysis.campaigns.cli', 'campaign_command',
+                 'one test procedure through the ROS graph, recorded, analysed, reported'),
+    'analyze': ('mb_analysis.campaigns.cli', 'analyze_command',
+                'replay a recording into the analysis nodes and print their results'),
+    'sweep': ('mb_sim.sweep', 'sweep_command', 'parameter grids and Monte Carlo tolerances on the batch integrator'),
+    'bench': ('bench.run', 'bench_command', 'performance figures, each beside its baseline measured in the same run'),
+}
+
+
+def test_command(argv: list[str]) -> int:
+    """Run the whole test suite (what .ci/run calls); extra arguments go to pytest."""
+    paths = [a for a in argv if not a.startswith('-') and Path(a.split('::')[0]).exists()]
+    cmd = [sys.executable, '-m', 'pytest', '-q'] + ([] if paths else [str(ROOT / 'tests')]) + argv
+    return subprocess.call(cmd, cwd=ROOT)
+
+
+def run_command(argv: list[str]) -> int:
+    """What ``ros2 run PKG EXE [ARGS...]`` does: find lib/PKG/EXE under the package's prefix and run it."""
+    parser = argparse.ArgumentParser(prog='rig run', description=run_command.__doc__)
+    parser.add_argument('package')
+    parser.add_argument('executable')
+    parser.add_argument('args', nargs=argparse.REMAINDER, help='passed through, --ros-args included')
+    args = parser.parse_args(argv)
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        prefix = Path(get_package_prefix(args.package))
+    except PackageNotFoundError:
+        print(f"rig run: package '{args.package}' not found in AMENT_PREFIX_PATH "
+              f"({os.environ.get('AMENT_PREFIX_PATH', '')})", file=sys.stderr)
+        return 2
+    exe = prefix / 'lib' / args.package / args.executable
+    if not (exe.is_file() and os.access(exe, os.X_OK)):
+        found = sorted(p.name for p in (prefix / 'lib' / args.package).glob('*')) if (
+            prefix / 'lib' / args.package).is_dir() else []
+        print(f"rig run: no executable '{args.executable}' in package '{args.package}'; "
+              f"it has: {', '.join(found) or 'none'}", file=sys.stderr)
+        return 2
+    os.execv(str(exe), [str(exe)] + args.args)
+
+
+def main(argv: list[str]) -> int:
+    sys.path.insert(0, str(ROOT))  # for bench/
+    parser = argparse.ArgumentParser(
+        prog='rig', description='mb-rig: a ROS 2 virtual test bench for spindle motors on passive magnetic '
+        'bearings. Set-up is automatic on every call.',
+        epilog='Every command takes --help. Start with ./rig demo and ./rig test.')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
+    sub.add_parser('test', help='the whole test suite (what .ci/run calls)', add_help=False)
+    sub.add_parser('run', help='what ros2 run PKG EXE does: run an installed node executable', add_help=False)
+    for name, (_, _, text) in COMMANDS.items():
+        sub.add_parser(name, help=text, add_help=False)
+    if not argv or argv[0] in ('-h', '--help'):
+        parser.print_help()
+        return 0 if argv else 2
+    args, rest = parser.parse_known_args(argv[:1])
+    rest = argv[1:]
+    if args.command == 'test':
+        return test_command(rest)
+    if args.command == 'run':
+        return run_command(rest)
+    module_name, function, _ = COMMANDS[args.command]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and module_name.startswith(exc.name):
+            print(f'rig {args.command}: not available in this version of the rig ({module_name} is missing)',
+                  file=sys.stderr)
+            return 1
+        raise
+    return int(getattr(module, function)(rest) or 0)
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv[1:]))
