@@ -29,26 +29,20 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+GEOMETRY_NAMES = ("ring_inner_id", "ring_inner_od", "ring_outer_id", "ring_outer_od", "ring_height", "Br", "Dz")
 try:
-    from mb_sim.params import ParameterError
-except ImportError:  # the parameter table is not in this tree yet
+    from mb_sim.params import ParameterError, default_params
+
+    DEFAULT_RING_GEOMETRY = {name: default_params()[name] for name in GEOMETRY_NAMES}
+except ImportError:  # without the parameter table: the Chapter 2 rings of MODEL.md
 
     class ParameterError(ValueError):
         """Bad parameter value: the message names the parameter, the value and what is allowed."""
 
+    DEFAULT_RING_GEOMETRY = {"ring_inner_id": 3e-3, "ring_inner_od": 6e-3, "ring_outer_id": 7e-3,
+                             "ring_outer_od": 10e-3, "ring_height": 4e-3, "Br": 1.32, "Dz": 0.0}
 
 MU0 = 4e-7 * np.pi
-GEOMETRY_NAMES = ("ring_inner_id", "ring_inner_od", "ring_outer_id", "ring_outer_od", "ring_height", "Br", "Dz")
-# Chapter 2 rings (MODEL.md); used when a caller passes no value for a name.
-DEFAULT_RING_GEOMETRY = {
-    "ring_inner_id": 3e-3,
-    "ring_inner_od": 6e-3,
-    "ring_outer_id": 7e-3,
-    "ring_outer_od": 10e-3,
-    "ring_height": 4e-3,
-    "Br": 1.32,
-    "Dz": 0.0,
-}
 METHODS = ("charge", "magpylib")
 UNITS_PER_ROTOR = 2  # upper and lower bearing unit, identical (eqs. 23-26)
 # Central-difference step for the stiffnesses, as a fraction of the radial gap: the force varies on the scale of
