@@ -121,6 +121,17 @@ def _default_rate(dt):
     return 1.0 / (dt * max(1, math.ceil(1.0 / (10_000.0 * dt) - 1e-9)))
 
 
+def _warm_up(y, P, dt, channels, batch):
+    """Load (or compile) the kernel before the timed call, so ``rtf`` measures integration only."""
+    ns = 1
+    args = (y[:, :ns].copy(), P[:, :ns].copy(), 0.0, dt, 1, 0, 0, channels, np.zeros((len(channels), ns, 0)),
+            np.ones(ns, dtype=np.bool_), np.zeros(ns, dtype=np.int64), np.zeros((3, ns)))
+    if batch:
+        kernel.integrate_batch(*args, 1)
+    else:
+        kernel.integrate(*args)
+
+
 def _prepare(params_list, duration_s, sample_rate_hz, start):
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError(f"duration_s = {duration_s!r}: must be a positive number of seconds")
@@ -183,6 +194,7 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning")
     active = np.ones(1, dtype=np.bool_)
     n_valid = np.zeros(1, dtype=np.int64)
     touch = np.zeros((3, 1))
+    _warm_up(y, P, dt, channels, batch=False)
     wall = time.perf_counter()
     kernel.integrate(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch)
     wall = time.perf_counter() - wall
@@ -208,6 +220,7 @@ def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="spin
     active = np.ones(ns, dtype=np.bool_)
     n_valid = np.zeros(ns, dtype=np.int64)
     touch = np.zeros((3, ns))
+    _warm_up(y, P, dt, channels, batch=True)
     wall = time.perf_counter()
     kernel.integrate_batch(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch,
                            int(chunk))

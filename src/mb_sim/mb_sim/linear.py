@@ -1,0 +1,297 @@
+"""Linearised rotor model: modes, Campbell diagram and critical speeds.
+
+Derived by hand from the physics of MODEL.md, independently of the nonlinear kernel (a unit test compares it
+with a numerical Jacobian of the kernel's right-hand side).  Coordinates ``q = [X, Y, tilt_x, tilt_y]``: CM
+position and the small tilts about inertial X and Y; the rotor axis then points along
+``(tilt_y, -tilt_x, 1)``.  Equations::
+
+    M q'' + (C + Omega G) q' + K q = 0
+
+- ``M = diag(m, m, It, It)``;
+- bearings at body ``z = l_up, -l_low``: the plane point is ``p = B q`` with
+  ``B = [[1, 0, 0, z], [0, 1, -z, 0]]``, so ``K += B^T K_b B``, ``C += c B^T B``;
+- pivot normal force ``N = m g + Fa`` at the contact below the sphere centre ``l3 - r_f`` under the CM: a
+  negative tilt stiffness ``-N (l3 - r_f)`` on both tilts;
+- gyroscopics from the polar angular momentum ``Ip Omega`` along the tilted axis:
+  ``It tilt_x'' + Ip Omega tilt_y' = T_X``, ``It tilt_y'' - Ip Omega tilt_x' = T_Y``.
+
+Pivot conditions: "sliding" (no lateral force at the pivot, i.e. mu = 0: the conditions of the dissertation's
+identification) and "stuck" (the material point of contact, body point ``-l3``, pinned: ``X = l3 tilt_y``,
+``Y = -l3 tilt_x``, rolling on the sphere).  Friction while sliding with mu > 0 is not linearisable and is left
+out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .params import ParameterError, check_params
+
+PIVOTS = ("sliding", "stuck")
+COORDINATES = ("X", "Y", "tilt_x", "tilt_y")
+
+
+def linear_matrices(params, speed_hz, pivot="sliding"):
+    """Mass, damping, gyroscopic and stiffness matrices of the linearised rotor.
+
+    Parameters
+    ----------
+    params : dict
+    speed_hz : float
+        Spin speed [Hz].
+    pivot : {"sliding", "stuck"}
+
+    Returns
+    -------
+    M, D, K : ndarray
+        ``D = C + Omega G`` includes the gyroscopic matrix at the spin rate.  Coordinates ``[X, Y, tilt_x,
+        tilt_y]`` (sliding) or ``[tilt_x, tilt_y]`` (stuck).
+    """
+    if pivot not in PIVOTS:
+        raise ParameterError(f"pivot {pivot!r}: allowed values are {', '.join(PIVOTS)}")
+    m, it, ip = params["m"], params["It"], params["Ip"]
+    k, k_c, c = params["k"], params["k_c"], params["c"]
+    mass = np.diag([m, m, it, it])
+    damping = np.zeros((4, 4))
+    stiffness = np.zeros((4, 4))
+    bearing_stiffness = np.array([[k, k_c], [-k_c, k]])
+    for z in (params["l_up"], -params["l_low"]):
+        b = np.array([[1.0, 0.0, 0.0, z], [0.0, 1.0, -z, 0.0]])
+        stiffness += b.T @ bearing_stiffness @ b
+        damping += c * b.T @ b
+    normal = params["m"] * params["g"] + params["Fa"]
+    stiffness[2, 2] -= normal * (params["l3"] - params["r_f"])
+    stiffness[3, 3] -= normal * (params["l3"] - params["r_f"])
+    omega = 2.0 * math.pi * speed_hz
+    gyroscopic = np.zeros((4, 4))
+    gyroscopic[2, 3] = ip
+    gyroscopic[3, 2] = -ip
+    damping = damping + omega * gyroscopic
+    if pivot == "stuck":
+        l3 = params["l3"]
+        t = np.array([[0.0, l3], [-l3, 0.0], [1.0, 0.0], [0.0, 1.0]])
+        return t.T @ mass @ t, t.T @ damping @ t, t.T @ stiffness @ t
+    return mass, damping, stiffness
+
+
+def state_matrix(params, speed_hz, pivot="sliding"):
+    """First-order state matrix ``A`` of ``z' = A z`` with ``z = [q, q']``."""
+    mass, damping, stiffness = linear_matrices(params, speed_hz, pivot)
+    n = mass.shape[0]
+    inverse = np.linalg.inv(mass)
+    return np.block([[np.zeros((n, n)), np.eye(n)], [-inverse @ stiffness, -inverse @ damping]])
+
+
+@dataclass
+class Mode:
+    """One mode of the linearised rotor.
+
+    Attributes
+    ----------
+    frequency_hz : float
+        Damped natural frequency |Im lambda| / 2 pi.
+    zeta : float
+        Damping ratio -Re lambda / |lambda|.
+    whirl : str
+        "forward", "backward" or "none" (no spin and no cross-coupling: planar, degenerate pairs).
+    eigenvalue : complex
+    shape : ndarray (complex)
+        Displacement part of the eigenvector, in ``[X, Y, tilt_x, tilt_y]`` (stuck: X, Y from the pin).
+    """
+
+    frequency_hz: float
+    zeta: float
+    whirl: str
+    eigenvalue: complex
+    shape: np.ndarray = field(repr=False)
+
+    @property
+    def undamped_hz(self) -> float:
+        """|lambda| / 2 pi."""
+        return abs(self.eigenvalue) / (2.0 * math.pi)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {"frequency_hz": self.frequency_hz, "zeta": self.zeta, "whirl": self.whirl,
+                "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
+                "shape": {name: [v.real, v.imag] for name, v in zip(COORDINATES, self.shape)}}
+
+
+@dataclass
+class ModalResult:
+    """Modes of the linearised rotor at one speed and pivot condition."""
+
+    speed_hz: float
+    pivot: str
+    modes: list
+    critical_speeds_hz: list = field(default_factory=list)
+    backward_critical_speeds_hz: list = field(default_factory=list)
+    status: str = "ok"
+
+    @property
+    def stable(self) -> bool:
+        """True when every eigenvalue has a negative real part."""
+        return all(mode.eigenvalue.real < 0 for mode in self.modes)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form with the keys of the ``./rig modal`` contract."""
+        return {
+            "speed_rpm": self.speed_hz * 60.0,
+            "speed_hz": self.speed_hz,
+            "pivot": self.pivot,
+            "modes": [mode.to_dict() for mode in self.modes],
+            "critical_speeds_rpm": [s * 60.0 for s in self.critical_speeds_hz],
+            "backward_critical_speeds_rpm": [s * 60.0 for s in self.backward_critical_speeds_hz],
+            "stable": self.stable,
+            "status": self.status,
+        }
+
+
+def _whirl(shape, speed_hz, params, radius):
+    if speed_hz == 0.0 and params["k_c"] == 0.0:
+        return "none"
+    x, y, tilt_x, tilt_y = shape
+    # translation and axis direction (tilt_y, -tilt_x) as complex whirl amplitudes, weighted by inertia
+    forward = abs(x + 1j * y) ** 2 + radius**2 * abs(tilt_y - 1j * tilt_x) ** 2
+    backward = abs(x - 1j * y) ** 2 + radius**2 * abs(tilt_y + 1j * tilt_x) ** 2
+    if abs(forward - backward) <= 1e-9 * (forward + backward):
+        return "none"
+    return "forward" if forward > backward else "backward"
+
+
+def modal(params, speed_hz=None, pivot="sliding") -> ModalResult:
+    """Modes of the linearised rotor.
+
+    Parameters
+    ----------
+    params : dict
+        Parameter values (completed with defaults, validated).
+    speed_hz : float, optional
+        Spin speed [Hz]; default the ``speed_hz`` parameter.
+    pivot : {"sliding", "stuck"}
+        Pivot condition (see module docstring).
+
+    Returns
+    -------
+    ModalResult
+        Modes with Im lambda > 0, by increasing frequency, and the forward critical speeds (sliding pivot).
+    """
+    params = check_params(dict(params))
+    speed_hz = params["speed_hz"] if speed_hz is None else float(speed_hz)
+    if not (math.isfinite(speed_hz) and speed_hz >= 0.0):
+        raise ParameterError(f"speed_hz = {speed_hz!r}: must be a finite number >= 0")
+    eigenvalues, vectors = np.linalg.eig(state_matrix(params, speed_hz, pivot))
+    n = len(eigenvalues) // 2
+    radius = math.sqrt(params["It"] / params["m"])
+    modes = []
+    for value, vector in zip(eigenvalues, vectors.T):
+        if value.imag <= 0.0:
+            continue
+        shape = vector[:n]
+        if pivot == "stuck":
+            l3 = params["l3"]
+            shape = np.array([l3 * shape[1], -l3 * shape[0], shape[0], shape[1]])
+        shape = shape / shape[np.argmax(np.abs(shape) * np.array([1.0, 1.0, radius, radius]))]
+        modes.append(Mode(float(value.imag / (2.0 * math.pi)), float(-value.real / abs(value)),
+                          _whirl(shape, speed_hz, params, radius), complex(value), shape))
+    modes.sort(key=lambda mode: mode.frequency_hz)
+    forward, backward = critical_speeds(params, pivot=pivot, split=True)
+    return ModalResult(speed_hz, pivot, modes, forward, backward)
+
+
+@dataclass
+class CampbellResult:
+    """Whirl frequencies over spin speed."""
+
+    speeds_hz: np.ndarray
+    frequencies_hz: np.ndarray  # (n_speeds, n_modes), sorted per speed
+    whirl: list  # per speed, list of whirl labels
+    critical_speeds_hz: list
+    pivot: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {"speeds_rpm": (self.speeds_hz * 60.0).tolist(), "frequencies_hz": self.frequencies_hz.tolist(),
+                "whirl": self.whirl, "critical_speeds_rpm": [s * 60.0 for s in self.critical_speeds_hz],
+                "pivot": self.pivot}
+
+    def plot_campbell(self, ax=None):
+        """Campbell diagram: whirl frequencies (forward solid, backward dashed) and the 1X line."""
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            _, ax = plt.subplots()
+        rpm = self.speeds_hz * 60.0
+        for j in range(self.frequencies_hz.shape[1]):
+            labels = [w[j] for w in self.whirl]
+            style = "--" if labels.count("backward") > labels.count("forward") else "-"
+            ax.plot(rpm, self.frequencies_hz[:, j], style, label=f"mode {j + 1} ({'backward' if style == '--' else 'forward'})")
+        ax.plot(rpm, self.speeds_hz, "k:", label="1X")
+        for speed in self.critical_speeds_hz:
+            ax.plot(speed * 60.0, speed, "ro")
+        ax.set_xlabel("spin speed [rpm]")
+        ax.set_ylabel("whirl frequency [Hz]")
+        ax.legend(fontsize="small")
+        return ax
+
+
+def modal_frequencies(params, speed_hz, pivot="sliding"):
+    """Sorted damped frequencies [Hz] and whirl labels at one speed (no validation; for sweeps)."""
+    eigenvalues, vectors = np.linalg.eig(state_matrix(params, speed_hz, pivot))
+    n = len(eigenvalues) // 2
+    radius = math.sqrt(params["It"] / params["m"])
+    items = []
+    for value, vector in zip(eigenvalues, vectors.T):
+        if value.imag > 0.0:
+            shape = vector[:n]
+            if pivot == "stuck":
+                l3 = params["l3"]
+                shape = np.array([l3 * shape[1], -l3 * shape[0], shape[0], shape[1]])
+            items.append((value.imag / (2.0 * math.pi), _whirl(shape, speed_hz, params, radius)))
+    items.sort()
+    return np.array([f for f, _ in items]), [w for _, w in items]
+
+
+def campbell(params, speeds_hz, pivot="sliding") -> CampbellResult:
+    """Whirl frequencies over the spin speeds ``speeds_hz`` [Hz]."""
+    params = check_params(dict(params))
+    speeds = np.asarray(speeds_hz, dtype=float)
+    rows, labels = [], []
+    for speed in speeds:
+        frequencies, whirl = modal_frequencies(params, speed, pivot)
+        rows.append(frequencies)
+        labels.append(whirl)
+    width = min(len(r) for r in rows)
+    table = np.array([r[:width] for r in rows])
+    return CampbellResult(speeds, table, [w[:width] for w in labels], critical_speeds(params, pivot=pivot), pivot)
+
+
+def critical_speeds(params, max_speed_hz=500.0, n_grid=400, pivot="sliding", split=False):
+    """Spin speeds [Hz] where a whirl frequency equals the running speed (the 1X line).
+
+    A sorted whirl frequency ``f_j(s)`` is followed over a grid of speeds; each sign change of ``f_j(s) - s``
+    is refined with Brent's method.
+
+    Returns
+    -------
+    list of float, or (forward, backward) lists when ``split``
+    """
+    params = check_params(dict(params))
+    grid = np.linspace(1e-6, max_speed_hz, n_grid)
+    tables = [modal_frequencies(params, s, pivot) for s in grid]
+    width = min(len(t[0]) for t in tables)
+    forward, backward = [], []
+    for j in range(width):
+        diff = np.array([t[0][j] for t in tables]) - grid
+        for i in np.nonzero(np.sign(diff[:-1]) != np.sign(diff[1:]))[0]:
+            root = brentq(lambda s: modal_frequencies(params, s, pivot)[0][j] - s, grid[i], grid[i + 1],
+                          xtol=1e-10)
+            whirl = modal_frequencies(params, root, pivot)[1][j]
+            (backward if whirl == "backward" else forward).append(float(root))
+    forward.sort()
+    backward.sort()
+    return (forward, backward) if split else forward
