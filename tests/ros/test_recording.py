@@ -1,0 +1,226 @@
+"""The recorder and replay on a live graph: independent readers decode every message, a killed recorder leaves a
+readable file, a damaged recording replays with a warning, a bad output path fails clearly, and lock-step replay
+loses nothing."""
+import array
+import os
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+
+from mb_analysis.recording.reader import read_recording
+from mb_analysis.recording.recorder import Recorder
+from mb_analysis.recording.replay import Replay
+from mb_analysis.recording.schema import QosProfile
+from mb_analysis.recording.writer import McapRecordingWriter
+
+SRC = Path(__file__).resolve().parents[2] / "src" / "mb_analysis"
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def node_env(ros) -> dict:
+    return dict(ros.env, PYTHONPATH=os.pathsep.join([str(SRC), ros.env.get("PYTHONPATH", "")]))
+
+
+def module_process(ros, module: str, params: dict, **popen) -> subprocess.Popen:
+    """``python -m module --ros-args -p ...`` in the test's domain."""
+    cmd = [sys.executable, "-m", module, "--ros-args"]
+    for key, value in params.items():
+        cmd += ["-p", f"{key}:={value}"]
+    proc = subprocess.Popen(cmd, env=node_env(ros), start_new_session=True, **popen)
+    ros.processes.append((proc, Path("/dev/null")))
+    return proc
+
+
+@pytest.fixture
+def nodes(ros):
+    """Nodes made in the test's context and spun by its executor; destroyed at the end."""
+    made = []
+
+    def make(cls, **params):
+        node = cls(context=ros.context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        ros.executor.add_node(node)
+        made.append(node)
+        return node
+
+    yield make
+    for node in made:
+        if isinstance(node, Recorder):
+            node.finish()
+        ros.executor.remove_node(node)
+        node.destroy_node()
+
+
+def sample_block(k: int, samples: int = 100):
+    from mb_interfaces.msg import SampleBlock
+    block = SampleBlock(sensor="laser_displacement", location="yoke_bush", sample_rate_hz=10_000.0,
+                        first_index=k * samples, channel_names=["x", "y"], units=["m", "m"],
+                        samples_per_channel=samples, resolution=[1e-9, 1e-9])
+    start_ns = k * samples * 100_000
+    block.header.stamp.sec, block.header.stamp.nanosec = divmod(start_ns, 1_000_000_000)
+    block.header.frame_id = "stator"
+    block.data = array.array("d", [1e-6 * (k + i / samples) for i in range(2 * samples)])
+    return block
+
+
+def test_independent_readers_decode_every_recorded_message(ros, nodes, tmp_path):
+    from mb_interfaces.msg import RigEvent
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from sensor_msgs.msg import Imu
+    from std_msgs.msg import String
+
+    count = 20
+    made = {
+        "/chatter": [String(data=f"hello {i}") for i in range(count)],
+        "/imu": [Imu() for _ in range(count)],
+        "/sensors/laser": [sample_block(k) for k in range(count)],
+        "/rig/events": [RigEvent(type=RigEvent.IMPULSE_APPLIED, source="hammer", value=0.01 * i, value_unit="N s",
+                                 keys=["plane"], values=["upper"]) for i in range(count)],
+    }
+    for i, imu in enumerate(made["/imu"]):
+        imu.header.frame_id = "rotor"
+        imu.header.stamp.sec = i
+        imu.linear_acceleration.z = 9.81 + i
+        imu.orientation_covariance[4] = 0.5 * i
+    publishers = {topic: ros.node.create_publisher(type(msgs[0]), topic, RELIABLE) for topic, msgs in made.items()}
+    recorder = nodes(Recorder, output=str(tmp_path / "bag"), topics=list(made),
+                     config_json='{"preset": "wang2005", "params": {"m_kg": 1.2}}')
+    ros.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 10, "recorder subscriptions")
+    for i in range(count):
+        for topic, msgs in made.items():
+            publishers[topic].publish(msgs[i])
+    counts = lambda: {t["topic_metadata"]["name"]: t["message_count"]
+                      for t in recorder.writer.bag_metadata()["topics_with_message_count"]}
+    ros.spin_until(lambda: counts() == {t: count for t in made}, 10, "every message written")
+    assert recorder.dropped_samples() == 0
+    assert recorder.progress_stamp_ns() == count * 100 * 100_000  # end of the last block
+    recorder.finish()
+
+    # rosbags: reads the bag folder through metadata.yaml, decodes with the schemas in the file.
+    with AnyReader([tmp_path / "bag"]) as reader:
+        decoded = {}
+        for connection, _, raw in reader.messages():
+            decoded.setdefault(connection.topic, []).append(reader.deserialize(raw, connection.msgtype))
+    assert [m.data for m in decoded["/chatter"]] == [m.data for m in made["/chatter"]]
+    assert [m.linear_acceleration.z for m in decoded["/imu"]] == [m.linear_acceleration.z for m in made["/imu"]]
+    assert [m.first_index for m in decoded["/sensors/laser"]] == [m.first_index for m in made["/sensors/laser"]]
+    assert [list(m.data) for m in decoded["/sensors/laser"]] == [list(m.data) for m in made["/sensors/laser"]]
+    assert [m.values for m in decoded["/rig/events"]] == [["upper"]] * count
+
+    # mcap_ros2: builds its decoder from the ros2msg schema text alone.
+    (path,) = sorted((tmp_path / "bag").glob("*.mcap"))
+    with open(path, "rb") as handle:
+        mcap_reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        assert mcap_reader.get_header().profile == "ros2"
+        got = {}
+        for schema, channel, message, ros_msg in mcap_reader.iter_decoded_messages():
+            got.setdefault(channel.topic, []).append((ros_msg, message))
+            assert channel.metadata["topic_type_hash"].startswith("RIHS01_")
+            assert "reliability: reliable" in channel.metadata["offered_qos_profiles"]
+    assert {t: len(v) for t, v in got.items()} == {t: count for t in made}
+    assert [m.orientation_covariance[4] for m, _ in got["/imu"]] == [0.5 * i for i in range(count)]
+    assert [m.header.frame_id for m, _ in got["/sensors/laser"]] == ["stator"] * count
+    # publish_time is the header stamp; log_time the receive time.
+    assert [rec.publish_time for _, rec in got["/imu"]] == [i * 1_000_000_000 for i in range(count)]
+    assert [m.data for m, _ in got["/chatter"]] == [m.data for m in made["/chatter"]]
+
+
+def test_sigkilled_recorder_leaves_a_readable_file(ros, tmp_path):
+    from std_msgs.msg import String
+    publisher = ros.node.create_publisher(String, "/chatter", RELIABLE)
+    proc = module_process(ros, "mb_analysis.recording.recorder",
+                          {"output": str(tmp_path / "bag"), "topics": "[/chatter]"})
+    ros.spin_until(lambda: publisher.get_subscription_count() > 0, 20, "the recorder's subscription")
+    path = tmp_path / "bag" / "bag_0.mcap"
+    sent = 0
+
+    def readable_messages():
+        nonlocal sent
+        publisher.publish(String(data=f"message {sent}"))
+        sent += 1
+        return sum(1 for _ in read_recording(path)) >= 10
+
+    ros.spin_until(readable_messages, 20, "a flushed chunk in the recording")
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(5)
+    reader = read_recording(path)
+    messages = list(reader)
+    assert messages and [deserialize_message(m.data, String).data for m in messages] == [
+        f"message {i}" for i in range(len(messages))]
+    assert not reader.damage.intact and "did not finish" in reader.damage.summary()
+    assert not (tmp_path / "bag" / "metadata.yaml").exists()
+
+
+def test_unwritable_output_is_a_clear_error(ros, tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    proc = module_process(ros, "mb_analysis.recording.recorder", {"output": str(blocker / "bag")},
+                          stderr=subprocess.PIPE, text=True)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 1
+    assert str(blocker / "bag") in err and "cannot write recording" in err
+
+
+def write_blocks(folder: Path, blocks: int, chunk_size: int = 20_000) -> dict:
+    """A recording of SampleBlocks on two topics and a String topic, written directly; returns counts."""
+    from std_msgs.msg import String
+    with McapRecordingWriter(folder, chunk_size=chunk_size) as writer:
+        for topic in ("/sensors/laser", "/sensors/accel"):
+            writer.add_topic(topic, "mb_interfaces/msg/SampleBlock", [QosProfile()])
+        writer.add_topic("/notes", "std_msgs/msg/String", [QosProfile()])
+        for k in range(blocks):
+            block = sample_block(k)
+            stamp = k * 100 * 100_000
+            for topic in ("/sensors/laser", "/sensors/accel"):
+                writer.write(topic, serialize_message(block), stamp, stamp)
+            if k % 10 == 0:
+                writer.write("/notes", serialize_message(String(data=f"note {k}")), stamp, stamp)
+    return {"/sensors/laser": blocks, "/sensors/accel": blocks, "/notes": (blocks + 9) // 10}
+
+
+def test_truncated_recording_replays_with_a_warning_naming_the_loss(ros, tmp_path):
+    from mcap.reader import make_reader
+    write_blocks(tmp_path / "bag", 200)
+    path = tmp_path / "bag" / "bag_0.mcap"
+    with open(path, "rb") as handle:
+        last = max(make_reader(handle).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+    path.write_bytes(path.read_bytes()[: last.chunk_start_offset + last.chunk_length // 2])
+    (tmp_path / "bag" / "metadata.yaml").unlink()
+    holds = sum(1 for _ in read_recording(path))
+    proc = module_process(ros, "mb_analysis.recording.replay", {"recording": str(path), "rate": "0.0"},
+                          stderr=subprocess.PIPE, text=True)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    assert f"replayed {holds} messages" in err
+    warning = next(line for line in err.splitlines() if "is damaged" in line)
+    assert "messages lost" in warning and "bytes unreadable" in warning and "s of log time" in warning
+
+
+def test_lock_step_replay_publishes_every_message(ros, nodes, tmp_path):
+    expected = write_blocks(tmp_path / "source", 300)
+    recorder = nodes(Recorder, output=str(tmp_path / "copy"), topics=list(expected))
+    replay = nodes(Replay, recording=str(tmp_path / "source"), rate=0.0, pace_with=["/recorder"], window=0.02)
+    outcome = {}
+    worker = threading.Thread(target=lambda: outcome.update(result=replay.run()), daemon=True)
+    worker.start()
+    ros.spin_until(lambda: not worker.is_alive(), 40, "the replay to finish")
+    result = outcome["result"]
+    assert result.published == expected
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in recorder.writer.bag_metadata()["topics_with_message_count"]}
+    ros.spin_until(lambda: {t["topic_metadata"]["name"]: t["message_count"]
+                            for t in recorder.writer.bag_metadata()["topics_with_message_count"]} == expected,
+                   10, f"every replayed message recorded (have {counts})")
+    assert recorder.dropped_samples() == 0
+    recorder.finish()
+    copied = [m.data for m in read_recording(tmp_path / "copy") if m.topic == "/sensors/laser"]
+    original = [m.data for m in read_recording(tmp_path / "source") if m.topic == "/sensors/laser"]
+    assert copied == original  # bytes untouched through replay and recording
