@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import random
 import signal
 import subprocess
 import tempfile
@@ -21,13 +22,13 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# Fast DDS maps domain d to UDP ports 7400 + 250 d (+ offsets): ids up to 232 are valid. Start from the process id
-# so that two test runs on one machine rarely share a domain.
-_domains = itertools.count((os.getpid() * 7) % 150)
+# Fast DDS maps domain d to UDP ports 7400 + 250 d (+ offsets): ids up to 232 are valid. Each test run walks the
+# ids in its own random order, so two runs on one machine rarely share a domain at the same moment.
+_domains = itertools.cycle(random.Random(os.getpid() ^ time.time_ns()).sample(range(10, 230), 220))
 
 
 def next_domain_id() -> int:
-    return 10 + next(_domains) % 220
+    return next(_domains)
 
 
 def executable(package: str, name: str) -> Path:

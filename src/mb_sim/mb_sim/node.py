@@ -1,0 +1,370 @@
+"""The ``rotor_sim`` node: a thin ROS 2 adapter around :class:`mb_sim.model.RotorSimulation`.
+
+It owns simulated time. Every block of ``block_duration_s`` it advances the model, publishes the exact truth
+samples on ``/rig/truth`` (``mb_interfaces/SampleBlock``, the instruments' input), then ``/clock``; the rotor state
+on ``/rig/state`` at ``state_rate_hz``; rig events on ``/rig/events``. Services: ``~/fire_hammer``
+(``mb_interfaces/FireHammer``) and ``~/reset`` (``std_srvs/Trigger``). Every physical parameter of
+:data:`mb_sim.params.PARAMS` is a ROS parameter (a preset is a ``--params-file``) and can change while running;
+an invalid value is refused with the reason and the node carries on.
+
+Two modes (parameter ``mode``):
+
+``realtime``
+    paced by the wall clock (steady time) at ``real_time_factor``.
+``fast``
+    as fast as possible without losing a sample: the node never runs more than ``pace_window_s`` of simulated
+    time ahead of the slowest node named in ``pace_with``, as reported on ``/rig/progress``
+    (``mb_interfaces/Progress``).
+
+Simulated time only moves forward: ``~/reset`` restarts the rotor, not the clock, and sample indices stay
+continuous.
+"""
+from __future__ import annotations
+
+import array
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import Trigger
+
+from mb_interfaces.msg import Progress, RigEvent, RotorState, SampleBlock
+from mb_interfaces.srv import FireHammer
+from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
+from mb_sim.params import PARAMS, ParameterError, check_params
+
+# Blocks and progress must never be lost: reliable, and deep enough for the pacing window.
+BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
+PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=50)
+# Late joiners (a recorder, a runner) still get the run's events.
+EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATE_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
+# As ROS expects of /clock: best effort, depth 1.
+CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1)
+
+MODES = ('realtime', 'fast')
+# How close the spin speed must come to the command for SPEED_REACHED [-, relative] (and at least 0.05 Hz).
+SPEED_TOLERANCE = 0.005
+# Longest run of work in one timer callback [s], so services and parameter changes stay responsive.
+CALLBACK_BUDGET_S = 0.02
+
+
+def to_time_msg(seconds: float) -> TimeMsg:
+    ns = int(round(seconds * 1e9))
+    return TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def float_array(values) -> array.array:
+    out = array.array('d')
+    out.frombytes(memoryview(values.astype('float64', copy=False).tobytes()))
+    return out
+
+
+class RotorSimNode(Node):
+    """Simulation node of the rig (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('rotor_sim', **kwargs)
+        self._declare_parameters()
+        values = {name: self.get_parameter(name).value for name in PARAMS}
+        # raises ParameterError (the caller exits with status 2) when a preset or -p value is out of range
+        params = check_params({name: float(v) for name, v in values.items()})
+        self.sim = RotorSimulation(params, start=self._param('start'))
+        self.truth_rate_hz = float(self._param('truth_rate_hz'))
+        self.block_samples = max(1, int(round(self._param('block_duration_s') * self.truth_rate_hz)))
+        self.sim.advance(0, self.truth_rate_hz)  # refuses a truth rate that the step does not divide
+
+        self.time_offset_s = 0.0  # simulated time at the last reset: published time = offset + model time
+        self.next_index = 0
+        self.blocks_published = 0
+        self.progress: dict[str, float] = {}
+        self.paced_ready = False
+        self.running_since_wall = None
+        self.running_since_sim = 0.0
+        self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
+        self.finished_reported = False
+        self.touchdown_reported = False
+
+        self.truth_pub = self.create_publisher(SampleBlock, '/rig/truth', BLOCK_QOS)
+        self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
+        self.state_pub = self.create_publisher(RotorState, '/rig/state', STATE_QOS)
+        self.event_pub = self.create_publisher(RigEvent, '/rig/events', EVENT_QOS)
+        self.create_subscription(Progress, '/rig/progress', self._on_progress, PROGRESS_QOS)
+        self.create_service(FireHammer, '~/fire_hammer', self._on_fire_hammer)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        # The node owns simulated time, so it paces itself on the steady clock whatever use_sim_time says.
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer = self.create_timer(0.001, self._tick, clock=self.steady)
+        self._publish_clock()
+        self.get_logger().info(
+            f"{self._param('mode')} mode, truth {self.truth_rate_hz:g} Hz in blocks of {self.block_samples}, "
+            f"dt {params['dt']:g} s, speed {params['speed_hz']:g} Hz, start '{self._param('start')}'")
+
+    # --- parameters ---------------------------------------------------------------------------------------------
+    def _declare_parameters(self) -> None:
+        for spec in PARAMS.values():
+            descriptor = ParameterDescriptor(
+                description=f'{spec.description} [{spec.unit}] ({spec.source})',
+                floating_point_range=[FloatingPointRange(from_value=float(spec.minimum),
+                                                         to_value=float(spec.maximum), step=0.0)],
+                dynamic_typing=True)  # so that -p k:=800 (an integer) is taken as 800.0
+            self.declare_parameter(spec.name, float(spec.default), descriptor)
+        node_params = [
+            ('preset', '', 'name of the preset the parameters came from (recorded with the run) [-]'),
+            ('mode', 'realtime', f'pacing: one of {MODES}'),
+            ('real_time_factor', 1.0, 'simulated seconds per wall second in realtime mode [-]'),
+            ('truth_rate_hz', 10000.0, 'sample rate of /rig/truth; a whole number of steps dt per sample [Hz]'),
+            ('block_duration_s', 0.01, 'simulated time per published block [s]'),
+            ('state_rate_hz', 50.0, 'rate of /rig/state [Hz]'),
+            ('start', 'rest', f'initial condition and reset state: one of {STARTS}'),
+            ('running', True, 'advance the simulation (false pauses it)'),
+            ('run_until_s', 0.0, 'pause when simulated time reaches this (0: no limit) [s]'),
+            ('pace_with', [''], 'fast mode: fully qualified names of the nodes to lock-step with on /rig/progress'),
+            ('pace_window_s', 0.1, 'fast mode: how far simulated time may run ahead of the slowest paced node [s]'),
+        ]
+        for name, default, text in node_params:
+            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+
+    def _param(self, name):
+        return self.get_parameter(name).value
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        physical = {}
+        for p in parameters:
+            if p.name in PARAMS:
+                if p.type_ not in (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER):
+                    return SetParametersResult(successful=False,
+                                               reason=f'{p.name} = {p.value!r}: must be a number [{PARAMS[p.name].unit}]')
+                physical[p.name] = float(p.value)
+            elif p.name == 'mode' and p.value not in MODES:
+                return SetParametersResult(successful=False, reason=f'mode = {p.value!r}: one of {MODES}')
+            elif p.name == 'start' and p.value not in STARTS:
+                return SetParametersResult(successful=False, reason=f'start = {p.value!r}: one of {STARTS}')
+            elif p.name in ('truth_rate_hz', 'block_duration_s', 'dt') and self.blocks_published:
+                return SetParametersResult(successful=False, reason=f'{p.name} cannot change once the run has begun')
+            elif p.name in ('real_time_factor', 'state_rate_hz', 'pace_window_s') and not (
+                    isinstance(p.value, (int, float)) and math.isfinite(p.value) and p.value > 0):
+                return SetParametersResult(successful=False, reason=f'{p.name} = {p.value!r}: must be a number > 0')
+            elif p.name == 'run_until_s' and not (isinstance(p.value, (int, float)) and p.value >= 0):
+                return SetParametersResult(successful=False, reason=f'run_until_s = {p.value!r}: must be >= 0')
+        if 'dt' in physical and self.blocks_published:
+            return SetParametersResult(successful=False, reason='dt cannot change once the run has begun')
+        if physical:
+            try:
+                self.sim.set_params(**physical)
+            except ParameterError as error:
+                return SetParametersResult(successful=False, reason=str(error))
+            for name, value in physical.items():
+                self._event(RigEvent.PARAMETER_CHANGED, f'{name} = {value:g} {PARAMS[name].unit}', value,
+                            PARAMS[name].unit, parameter=name)
+            if 'speed_hz' in physical:
+                self.speed_reached_reported = False
+        for p in parameters:
+            if p.name in ('running', 'mode', 'real_time_factor'):
+                self.running_since_wall = None  # re-anchor real-time pacing
+            if p.name == 'run_until_s':
+                self.finished_reported = False
+            if p.name == 'pace_with':
+                self.paced_ready = False
+        return SetParametersResult(successful=True)
+
+    # --- services -----------------------------------------------------------------------------------------------
+    def _on_fire_hammer(self, request, response):
+        direction = (request.direction.x, request.direction.y)
+        if math.hypot(*direction) == 0.0:
+            direction = (1.0, 0.0)
+        try:
+            start, impulse = self.sim.fire_hammer(
+                peak_force_n=request.peak_force_n or None, impulse_ns=request.impulse_ns or None,
+                duration_s=request.duration_s or None, z_body_m=request.z_body_m, direction=direction,
+                delay_s=request.delay_s)
+        except ParameterError as error:
+            response.accepted, response.message = False, str(error)
+            return response
+        start += self.time_offset_s
+        response.accepted, response.start_time, response.impulse_ns = True, to_time_msg(start), impulse
+        response.message = f'half-sine pulse of {impulse:.4g} N s starting at {start:.6f} s'
+        self._event(RigEvent.IMPULSE_APPLIED, response.message, impulse, 'N s', stamp=start,
+                    start_s=f'{start:.9f}', z_body_m=f'{request.z_body_m:g}',
+                    direction=f'{direction[0]:g},{direction[1]:g}')
+        return response
+
+    def _on_reset(self, request, response):
+        self.time_offset_s = self.sim_time
+        self.sim.reset(start=self._param('start'))
+        self.touchdown_reported = False
+        self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
+        self._event(RigEvent.RESET, f"rotor restarted from '{self._param('start')}' at {self.time_offset_s:.6f} s",
+                    self.time_offset_s, 's')
+        response.success, response.message = True, f'reset at {self.time_offset_s:.6f} s'
+        return response
+
+    # --- stepping -----------------------------------------------------------------------------------------------
+    @property
+    def sim_time(self) -> float:
+        return self.time_offset_s + self.sim.t
+
+    def _on_progress(self, msg: Progress) -> None:
+        self.progress[msg.node] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+    def _paced_nodes(self) -> list[str]:
+        return [n for n in self._param('pace_with') if n]
+
+    def _pacing_ready(self) -> bool:
+        """Fast mode starts once every paced node is on the graph with its subscriptions, so none misses a block."""
+        if self.paced_ready:
+            return True
+        present = {(ns.rstrip('/') + '/' + name) for name, ns in self.get_node_names_and_namespaces()}
+        for fqn in self._paced_nodes():
+            if fqn not in present:
+                return False
+            ns, _, name = fqn.rpartition('/')
+            if not self.get_subscriber_names_and_types_by_node(name, ns or '/'):
+                return False
+        if self.truth_pub.get_subscription_count() == 0 and self._paced_nodes():
+            return False
+        self.paced_ready = True
+        return True
+
+    def _allowed_until(self) -> float:
+        """Simulated time up to which the next block may reach."""
+        if self._param('mode') == 'fast':
+            paced = self._paced_nodes()
+            if not paced:
+                return math.inf
+            if not self._pacing_ready():
+                return -math.inf
+            slowest = min(self.progress.get(n, self.running_since_sim) for n in paced)
+            return slowest + self._param('pace_window_s')
+        now = self.steady.now().nanoseconds * 1e-9
+        if self.running_since_wall is None:
+            self.running_since_wall, self.running_since_sim = now, self.sim_time
+        return self.running_since_sim + (now - self.running_since_wall) * self._param('real_time_factor')
+
+    def _tick(self) -> None:
+        if not self._param('running') or self.sim.touchdown is not None:
+            return
+        if self.blocks_published == 0 and self.sim_time == 0.0:
+            self.running_since_sim = 0.0
+        budget_end = time.monotonic() + CALLBACK_BUDGET_S
+        while time.monotonic() < budget_end:
+            until = self._param('run_until_s')
+            if until > 0 and self.sim_time + 0.5 / self.truth_rate_hz >= until:
+                if not self.finished_reported:
+                    self.finished_reported = True
+                    self._event(RigEvent.RUN_FINISHED, f'reached run_until_s = {until:g} s', self.sim_time, 's')
+                return
+            n = self.block_samples
+            if until > 0:
+                n = min(n, max(1, int(round((until - self.sim_time) * self.truth_rate_hz))))
+            if self.sim_time + n / self.truth_rate_hz > self._allowed_until() + 1e-12:
+                return
+            if self.blocks_published == 0:
+                self._event(RigEvent.RUN_STARTED, f"run started in {self._param('mode')} mode", 0.0, 's')
+            self._step(n)
+            if self.sim.touchdown is not None:
+                return
+
+    def _step(self, n: int) -> None:
+        t0 = self.sim_time
+        block = self.sim.advance(n, self.truth_rate_hz)
+        msg = SampleBlock()
+        msg.header.stamp = to_time_msg(t0)
+        msg.header.frame_id = 'stator'
+        msg.sensor, msg.location = 'truth', 'rotor'
+        msg.sample_rate_hz = self.truth_rate_hz
+        msg.first_index = self.next_index
+        msg.channel_names = [name for name, _ in TRUTH_CHANNELS]
+        msg.units = [unit for _, unit in TRUTH_CHANNELS]
+        msg.samples_per_channel = block.n
+        msg.data = float_array(block.as_array().ravel())
+        msg.resolution = float_array(np.zeros(len(TRUTH_CHANNELS)))  # exact: not quantised
+        self.truth_pub.publish(msg)
+        self.next_index += block.n
+        self.blocks_published += 1
+        self._publish_clock()
+        period_blocks = max(1, int(round(self.truth_rate_hz / self.block_samples / self._param('state_rate_hz'))))
+        if self.blocks_published % period_blocks == 0 or block.touchdown is not None:
+            self._publish_state()
+        self._check_speed()
+        if block.touchdown is not None and not self.touchdown_reported:
+            self.touchdown_reported = True
+            td = block.touchdown
+            t_td = self.time_offset_s + td.time_s
+            self._event(RigEvent.TOUCHDOWN, f'touchdown: {td.message()}; the simulation stopped (reset to go on)',
+                        td.gap_m, 'm', stamp=t_td, plane=td.plane, time_s=f'{t_td:.9f}')
+            self.get_logger().error(f'touchdown at {t_td:.6f} s: {td.message()}; stopped')
+
+    def _check_speed(self) -> None:
+        if self.speed_reached_reported:
+            return
+        target = self.sim.commanded_speed_hz
+        speed = self.sim.state_summary()['speed_hz']
+        if abs(speed - target) <= max(SPEED_TOLERANCE * abs(target), 0.05):
+            self.speed_reached_reported = True
+            self._event(RigEvent.SPEED_REACHED, f'speed {speed:.3f} Hz reached (commanded {target:g} Hz)', speed,
+                        'Hz')
+
+    # --- publishing ---------------------------------------------------------------------------------------------
+    def _publish_clock(self) -> None:
+        self.clock_pub.publish(ClockMsg(clock=to_time_msg(self.sim_time)))
+
+    def _publish_state(self) -> None:
+        s = self.sim.state_summary()
+        msg = RotorState()
+        msg.header.stamp = to_time_msg(self.sim_time)
+        msg.header.frame_id = 'stator'
+        msg.position.x, msg.position.y, msg.position.z = s['position']
+        msg.velocity.x, msg.velocity.y, msg.velocity.z = s['velocity']
+        msg.tilt_x, msg.tilt_y, msg.spin_angle = s['tilt_x'], s['tilt_y'], s['spin_angle']
+        q = s['quaternion']  # (w, x, y, z)
+        msg.orientation.w, msg.orientation.x, msg.orientation.y, msg.orientation.z = q
+        msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = s['angular_velocity']
+        for field in ('speed_hz', 'commanded_speed_hz', 'drive_torque_nm', 'friction_torque_nm',
+                      'pivot_normal_force_n', 'upper_bearing_radial_m', 'lower_bearing_radial_m', 'clearance_m'):
+            setattr(msg, field, float(s[field]))
+        msg.touchdown = bool(s['touchdown'])
+        self.state_pub.publish(msg)
+
+    def _event(self, kind: int, description: str, value: float = 0.0, unit: str = '', stamp: float | None = None,
+               **details: str) -> None:
+        msg = RigEvent()
+        msg.header.stamp = to_time_msg(self.sim_time if stamp is None else stamp)
+        msg.type, msg.source, msg.description = kind, self.get_fully_qualified_name(), description
+        msg.value, msg.value_unit = (float(value), unit) if math.isfinite(value) else (0.0, '')
+        msg.keys, msg.values = list(details), [str(v) for v in details.values()]
+        self.event_pub.publish(msg)
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run mb_sim rotor_sim [--ros-args ...]``."""
+    rclpy.init(args=sys.argv if args is None else args)
+    node = None
+    try:
+        node = RotorSimNode()
+        rclpy.spin(node)
+    except ParameterError as error:
+        print(f'rotor_sim: {error}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
