@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bearing import bearing_forces
 from .hammer import hammer_force
 from .motor import motor_torque
 from .pivot import pivot_contact
-from .rotor import SPEED_INTEGRAL, gravity_and_preload, rigid_body_rhs
+from .bearing import bearing_forces, bearing_plane_offsets
+from .rotor import (OMEGA, POS, QUAT, SPEED_INTEGRAL, VEL, body_point, gravity_and_preload, quaternion_matrix,
+                    rigid_body_rhs)
 from .unbalance import unbalance_force
 
 
@@ -48,3 +49,23 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
         "radial": radial,
     }
     return derivative, diagnostics
+
+
+def mechanical_energy(params, state):
+    """Kinetic plus potential energy [J]: gravity and preload, bearing springs (k_c = 0), pivot penalty spring.
+
+    Conserved by the model when c = 0, mu = 0, b_v = 0, pivot_damping = 0, no drive, no unbalance, no hammer.
+    """
+    inertia = np.array([params["It"], params["It"], params["Ip"]])
+    omega = state[OMEGA]
+    kinetic = 0.5 * params["m"] * float(state[VEL] @ state[VEL]) + 0.5 * float(omega @ (inertia * omega))
+    potential = (params["m"] * params["g"] + params["Fa"]) * state[POS][2]
+    for z_body in bearing_plane_offsets(params):
+        position, _, _ = body_point(state, z_body)
+        potential += 0.5 * params["k"] * float(position[:2] @ position[:2])
+    axis = quaternion_matrix(state[QUAT])[:, 2]
+    centre_z = state[POS][2] - (params["l3"] - params["r_f"]) * axis[2]
+    penetration = params["r_f"] - centre_z
+    if penetration > 0.0:
+        potential += 0.5 * params["pivot_stiffness"] * penetration**2
+    return kinetic + potential

@@ -1,0 +1,42 @@
+"""The compiled kernel's right-hand side equals the sum of the element reference functions."""
+
+import numpy as np
+import pytest
+
+from mb_sim.model import kernel, make_pulse, reference_rhs
+from mb_sim.model.rotor import NY, quaternion_from_tilt
+from mb_sim.params import resolve_params
+
+
+def random_state(rng, params):
+    state = np.zeros(NY)
+    state[0:2] = rng.normal(0, 1e-4, 2)
+    state[2] = params["l3"] - rng.uniform(-1e-6, 5e-6)  # both in contact and lifted off
+    state[3:6] = rng.normal(0, 1e-2, 3)
+    state[6:10] = quaternion_from_tilt(*rng.normal(0, 5e-3, 2), rng.uniform(0, 6.3))
+    state[10:12] = rng.normal(0, 1.0, 2)
+    state[12] = rng.uniform(-50, 500)
+    state[13] = rng.uniform(0, 100)
+    state[14] = rng.normal(0, 0.1)
+    return state
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_kernel_rhs_equals_reference_elements(seed):
+    rng = np.random.default_rng(seed)
+    params = resolve_params(overrides={"k_c": 50.0, "l_e": 2e-3, "unbalance_phase": 0.7, "U": 1e-5,
+                                       "speed_kp": 1.0 if seed % 2 else 1e-3})
+    pulse = make_pulse(peak_force_n=0.8, duration_s=2e-3, start_s=0.0, z_body_m=4e-3, direction=(0.6, -0.8))
+    commanded = 2 * np.pi * 60.5
+    t = 0.7e-3
+    states = [random_state(rng, params) for _ in range(4)]
+    y = np.array(states).T.copy()
+    column = kernel.pack_params(params, commanded, pulse)
+    dy, diag = kernel.rhs_columns(t, y, np.repeat(column[:, None], len(states), axis=1))
+    for s, state in enumerate(states):
+        expected, parts = reference_rhs(t, state, params, commanded, pulse)
+        np.testing.assert_allclose(dy[:, s], expected, rtol=1e-9, atol=1e-9 * float(np.max(np.abs(expected))))
+        np.testing.assert_allclose(diag[kernel.D_NORMAL, s], parts["pivot_normal_force"], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(diag[kernel.D_DRIVE, s], parts["drive_torque"], rtol=1e-12, atol=1e-18)
+        np.testing.assert_allclose(diag[kernel.D_LOSS, s], parts["friction_torque"], rtol=1e-12, atol=1e-18)
+        np.testing.assert_allclose(diag[[kernel.D_BFX, kernel.D_BFY], s], parts["bearing_force"][:2], rtol=1e-12)

@@ -1,0 +1,73 @@
+"""The parameter table: defaults, ranges, presets and the errors that name what is wrong."""
+
+import math
+
+import pytest
+
+from mb_sim.params import (PARAMS, ParameterError, default_params, list_presets, load_preset, parse_set_args,
+                           resolve_params, validate_value)
+
+MODEL_MD_NAMES = ["m", "Ip", "It", "speed_hz", "mu", "Fa", "clearance", "k_c", "k", "c", "U", "l_up", "l_low", "l3",
+                  "r_f", "l_e", "h_laser", "a_c", "b_v", "g", "ring_inner_id", "ring_inner_od", "ring_outer_id",
+                  "ring_outer_od", "ring_height", "Br", "Dz"]
+
+
+def test_every_model_md_name_is_declared_with_finite_bounds_and_a_valid_default():
+    for name in MODEL_MD_NAMES:
+        assert name in PARAMS
+    for spec in PARAMS.values():
+        assert math.isfinite(spec.minimum) and math.isfinite(spec.maximum) and spec.minimum < spec.maximum
+        assert validate_value(spec.name, spec.default) == spec.default
+        assert spec.unit and spec.source and spec.description
+
+
+def test_table_2_1_values_and_derived_bearing_coefficients():
+    p = default_params()
+    # k per plane: m (2 pi 23.5 Hz)^2 shared by two planes; c per plane from zeta = 0.0655 (MODEL.md)
+    assert p["k"] == pytest.approx(0.071 * (2 * math.pi * 23.5) ** 2 / 2, rel=2e-3)
+    assert 2 * p["c"] == pytest.approx(2 * 0.0655 * math.sqrt(2 * p["k"] * p["m"]), rel=2e-3)
+
+
+def test_b_v_is_the_couette_drag_of_the_yoke():
+    expected = 2 * math.pi * 1.81e-5 * 0.0205**3 * 1.34e-2 / 7e-4
+    assert PARAMS["b_v"].default == pytest.approx(expected, rel=1e-12)
+    assert PARAMS["b_v"].default == pytest.approx(1.9e-8, rel=0.02)
+
+
+@pytest.mark.parametrize("name, value, fragment", [
+    ("m", 0.0, "'m'"), ("m", -1.0, "'m'"), ("k", float("nan"), "not finite"), ("clearance", -1e-4, "'clearance'"),
+    ("mu", float("inf"), "not finite"), ("U", "abc", "not a number"),
+])
+def test_bad_values_are_refused_naming_parameter_value_and_range(name, value, fragment):
+    with pytest.raises(ParameterError) as info:
+        validate_value(name, value)
+    message = str(info.value)
+    assert fragment in message and name in message and "allowed" in message
+
+
+def test_unknown_name_lists_close_names():
+    with pytest.raises(ParameterError, match="close names: .*clearance"):
+        resolve_params(overrides={"clearence": 1e-4})
+
+
+def test_cross_checks_refuse_impossible_geometry():
+    with pytest.raises(ParameterError, match="r_f"):
+        resolve_params(overrides={"r_f": 0.02, "l3": 0.01})
+    with pytest.raises(ParameterError, match="ring_outer_id"):
+        resolve_params(overrides={"ring_inner_od": 8e-3})
+
+
+def test_parse_set_args():
+    assert parse_set_args(["k=800", " mu = 0 "]) == {"k": 800.0, "mu": 0.0}
+    with pytest.raises(ParameterError, match="NAME=VALUE"):
+        parse_set_args(["k800"])
+
+
+def test_presets_layering_and_contents():
+    assert {"wang2005", "wang2005_damper"} <= set(list_presets())
+    assert load_preset("wang2005") == default_params()
+    damper = resolve_params("wang2005_damper", {"U": 2e-6})
+    assert (damper["k"], damper["c"], damper["l_up"], damper["l_low"], damper["U"]) == (1288.0, 0.2, 3.65e-3,
+                                                                                      7.85e-3, 2e-6)
+    with pytest.raises(ParameterError, match="not found"):
+        load_preset("no_such_preset")
