@@ -37,7 +37,9 @@ def harmonic_amplitudes(spin_angle, signal, orders=HARMONIC_ORDERS):
     columns = [np.ones_like(spin_angle)]
     for order in orders:
         columns += [np.cos(order * spin_angle), np.sin(order * spin_angle)]
-    coefficients, *_ = np.linalg.lstsq(np.column_stack(columns), signal, rcond=None)
+    basis = np.column_stack(columns)
+    # normal equations: a 7 x 7 solve, far cheaper than an SVD-based lstsq for thousands of samples
+    coefficients = np.linalg.solve(basis.T @ basis, basis.T @ signal)
     return {order: float(math.hypot(coefficients[1 + 2 * i], coefficients[2 + 2 * i]))
             for i, order in enumerate(orders)}
 

@@ -1,0 +1,119 @@
+"""Performance figures of the rotor model, each beside a baseline measured in the same run.
+
+- ``model_rtf``: rotor seconds per wall second on one core (wang2005, the default step ``dt``), against
+  scipy ``solve_ivp`` DOP853 on a Python right-hand side of the same equations (the element reference
+  functions), measured over a shorter span.
+- ``batch_speedup``: 256 scenarios advanced as one batch against 256 single runs.
+- ``dt_study``: RRO error of each step against a tight reference (dt = 1e-5 s), to justify the default step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+
+def _figure(name, value, unit, baseline_name, baseline_value, **extra):
+    ratio = None if not baseline_value else value / baseline_value
+    return {"name": name, "value": value, "unit": unit, "baseline_name": baseline_name,
+            "baseline_value": baseline_value, "ratio": ratio, **extra}
+
+
+def _solve_ivp_rtf(params, span_s):
+    from scipy.integrate import solve_ivp
+
+    from mb_sim.model import initial_state, reference_rhs
+
+    state, rate = initial_state(params, "spinning")
+
+    def rhs(t, y):
+        y = y.copy()
+        y[6:10] /= np.linalg.norm(y[6:10])
+        return reference_rhs(t, y, params, rate)[0]
+
+    wall = time.perf_counter()
+    solution = solve_ivp(rhs, (0.0, span_s), state, method="DOP853", rtol=1e-8, atol=1e-12)
+    wall = time.perf_counter() - wall
+    if not solution.success:
+        raise RuntimeError(f"solve_ivp baseline failed: {solution.message}")
+    return span_s / wall
+
+
+def model_rtf(duration_s=6.0, repeats=3, baseline_span_s=0.05):
+    """Rotor-s per wall-s of ``simulate`` on wang2005 (best of ``repeats``) and its solve_ivp baseline."""
+    from mb_sim.model import simulate
+    from mb_sim.params import resolve_params
+
+    params = resolve_params("wang2005")
+    simulate(params, duration_s=0.01)
+    rtf = max(simulate(params, duration_s=duration_s).rtf for _ in range(repeats))
+    baseline = _solve_ivp_rtf(params, baseline_span_s)
+    return _figure("model_rtf", rtf, "rotor-s/wall-s", "solve_ivp DOP853 (rtol 1e-8), Python RHS", baseline,
+                   dt_s=params["dt"], threads=1)
+
+
+def batch_speedup(n_scenarios=256, duration_s=0.5, chunk=8):
+    """Throughput of one batch of ``n_scenarios`` against the same scenarios run one by one."""
+    from mb_sim.model import simulate, simulate_batch
+    from mb_sim.params import resolve_params
+
+    import numba
+
+    base = resolve_params("wang2005")
+    rng = np.random.default_rng(1)
+    scenarios = [{**base, "U": float(u), "speed_hz": float(f)}
+                 for u, f in zip(rng.uniform(0.5e-6, 3e-6, n_scenarios), rng.uniform(40.0, 100.0, n_scenarios))]
+    simulate_batch(scenarios[:2], duration_s=0.01, chunk=chunk)
+    simulate(scenarios[0], duration_s=0.01)
+    wall = time.perf_counter()
+    for scenario in scenarios:
+        simulate(scenario, duration_s=duration_s)
+    single_wall = time.perf_counter() - wall
+    wall = time.perf_counter()
+    simulate_batch(scenarios, duration_s=duration_s, chunk=chunk)
+    batch_wall = time.perf_counter() - wall
+    total = n_scenarios * duration_s
+    return _figure("batch_speedup", total / batch_wall, "scenario rotor-s/wall-s", f"{n_scenarios} single runs",
+                   total / single_wall, batch_wall_s=batch_wall, single_runs_wall_s=single_wall,
+                   threads=numba.get_num_threads(), chunk=chunk)
+
+
+def dt_study(steps=(1e-5, 2.5e-5, 5e-5, 1e-4, 2e-4), speeds_hz=(50.0, 60.5, 100.0), duration_s=3.0, out=sys.stdout):
+    """Print the RRO error of each step against the first (tightest) one; return the rows."""
+    from mb_sim.model import simulate
+    from mb_sim.params import resolve_params
+
+    rows = []
+    for speed in speeds_hz:
+        reference = None
+        for dt in steps:
+            params = resolve_params("wang2005", {"dt": dt, "speed_hz": speed})
+            # the same 10 kHz output for every step where it divides, so sampling does not enter the comparison
+            rate = 1e4 if abs(1e-4 / dt - round(1e-4 / dt)) < 1e-9 else 1.0 / dt
+            result = simulate(params, duration_s=duration_s, sample_rate_hz=rate)
+            reference = result.rro_m if reference is None else reference
+            rows.append({"speed_hz": speed, "dt_s": dt, "rro_um": result.rro_m * 1e6,
+                         "relative_error": (result.rro_m - reference) / reference, "rtf": result.rtf,
+                         "sample_rate_hz": rate})
+            print(f"speed {speed:6.1f} Hz  dt {dt:8.1e} s  RRO {result.rro_m * 1e6:9.4f} um  "
+                  f"error {rows[-1]['relative_error']:+.2e}  rtf {result.rtf:7.1f}", file=out)
+    return rows
+
+
+FIGURES = {"model_rtf": model_rtf, "batch_speedup": batch_speedup}
+
+
+def figures(only=None):
+    """Every figure of this file (or those named in ``only``)."""
+    return [FIGURES[name]() for name in (only or FIGURES)]
+
+
+if __name__ == "__main__":
+    if "--dt-study" in sys.argv:
+        dt_study()
+    else:
+        print(json.dumps({"figures": figures()}, indent=1))
