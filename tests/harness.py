@@ -50,16 +50,20 @@ class RosHarness:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(f'test_harness_{domain_id}', context=self.context)
+        self.name = self.node.get_fully_qualified_name()
+        self._progress_pub = None
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.processes: list[tuple[subprocess.Popen, Path]] = []
         self._logdir = Path(tempfile.mkdtemp(prefix='mb_rig_test_'))
 
     # --- processes -------------------------------------------------------------------------------------------
-    def start(self, package: str, name: str, *args: str, params: dict | None = None,
+    def start(self, package: str, name: str, *args: str, params: dict | None = None, params_file=None,
               node_name: str | None = None) -> subprocess.Popen:
-        """Start ``ros2 run package name`` as a subprocess with sim time on, parameters given as -p NAME:=VALUE."""
+        """Start ``ros2 run package name`` as a subprocess: a parameters file, then -p NAME:=VALUE for each param."""
         cmd = [str(executable(package, name))] + list(args) + ['--ros-args']
+        if params_file:
+            cmd += ['--params-file', str(params_file)]
         if node_name:
             cmd += ['-r', f'__node:={node_name}']
         for key, value in (params or {}).items():
@@ -106,6 +110,24 @@ class RosHarness:
         """Subscribe and return the list the messages arrive in."""
         received: list = []
         self.node.create_subscription(msg_type, topic, received.append, qos)
+        return received
+
+    def subscribe_blocks(self, topic: str) -> list:
+        """Subscribe to SampleBlocks and report each one on /rig/progress, so a fast-mode simulation paced with
+        this harness (``self.name``) never outruns the test."""
+        from mb_interfaces.msg import Progress, SampleBlock
+        if self._progress_pub is None:
+            self._progress_pub = self.node.create_publisher(Progress, '/rig/progress', RELIABLE_DEEP)
+        received: list = []
+
+        def on_block(msg):
+            received.append(msg)
+            end_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec + round(
+                msg.samples_per_channel * 1e9 / msg.sample_rate_hz)
+            progress = Progress(node=self.name, blocks_processed=len(received))
+            progress.header.stamp.sec, progress.header.stamp.nanosec = divmod(end_ns, 1_000_000_000)
+            self._progress_pub.publish(progress)
+        self.node.create_subscription(SampleBlock, topic, on_block, RELIABLE_DEEP)
         return received
 
     def collect(self, msg_type, topic: str, count: int, timeout: float, qos: QoSProfile = RELIABLE_DEEP) -> list:

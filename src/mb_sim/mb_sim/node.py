@@ -11,6 +11,8 @@ Two modes (parameter ``mode``):
 
 ``realtime``
     paced by the wall clock (steady time) at ``real_time_factor``.
+In both, the run starts only once every node named in ``pace_with`` is on the graph with its subscriptions.
+
 ``fast``
     as fast as possible without losing a sample: the node never runs more than ``pace_window_s`` of simulated
     time ahead of the slowest node named in ``pace_with``, as reported on ``/rig/progress``
@@ -29,10 +31,12 @@ import time
 import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
@@ -130,7 +134,8 @@ class RotorSimNode(Node):
             ('start', 'rest', f'initial condition and reset state: one of {STARTS}'),
             ('running', True, 'advance the simulation (false pauses it)'),
             ('run_until_s', 0.0, 'pause when simulated time reaches this (0: no limit) [s]'),
-            ('pace_with', [''], 'fast mode: fully qualified names of the nodes to lock-step with on /rig/progress'),
+            ('pace_with', [''], 'fully qualified names of the nodes the run waits for before it starts and, in '
+             'fast mode, lock-steps with on /rig/progress'),
             ('pace_window_s', 0.1, 'fast mode: how far simulated time may run ahead of the slowest paced node [s]'),
         ]
         for name, default, text in node_params:
@@ -143,7 +148,7 @@ class RotorSimNode(Node):
         physical = {}
         for p in parameters:
             if p.name in PARAMS:
-                if p.type_ not in (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER):
+                if p.type_ not in (Parameter.Type.DOUBLE, Parameter.Type.INTEGER):
                     return SetParametersResult(successful=False,
                                                reason=f'{p.name} = {p.value!r}: must be a number [{PARAMS[p.name].unit}]')
                 physical[p.name] = float(p.value)
@@ -239,12 +244,12 @@ class RotorSimNode(Node):
 
     def _allowed_until(self) -> float:
         """Simulated time up to which the next block may reach."""
+        paced = self._paced_nodes()
+        if paced and not self._pacing_ready():
+            return -math.inf
         if self._param('mode') == 'fast':
-            paced = self._paced_nodes()
             if not paced:
                 return math.inf
-            if not self._pacing_ready():
-                return -math.inf
             slowest = min(self.progress.get(n, self.running_since_sim) for n in paced)
             return slowest + self._param('pace_window_s')
         now = self.steady.now().nanoseconds * 1e-9
@@ -354,8 +359,8 @@ def main(args: list[str] | None = None) -> int:
     try:
         node = RotorSimNode()
         rclpy.spin(node)
-    except ParameterError as error:
-        print(f'rotor_sim: {error}', file=sys.stderr)
+    except (ParameterError, InvalidParameterValueException, InvalidParameterTypeException) as error:
+        print(f'rotor_sim: refused to start: {error}', file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

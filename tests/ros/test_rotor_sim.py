@@ -1,0 +1,161 @@
+"""The virtual bench on ROS: rotor_sim and the instruments, started through their launchers, checked on topics."""
+import math
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from mb_interfaces.msg import RigEvent, SampleBlock
+from mb_interfaces.srv import FireHammer
+from mb_analysis.damping import log_decrement
+from mb_sim import linear
+from mb_sim.params import resolve_params
+
+PRESET = 'src/mb_sim/config/wang2005.yaml'
+INSTRUMENTS = ['/accelerometer', '/laser_displacement', '/torque_meter', '/load_cell', '/tachometer',
+               '/hammer_force']
+EVENTS_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def start_sim(ros, *, fast=True, pace_instruments=True, **params):
+    """rotor_sim on the wang2005 preset; in fast mode paced with the instruments and the harness."""
+    from harness import ROOT
+    base = {'mode': 'fast' if fast else 'realtime'}
+    if fast or pace_instruments is None:  # realtime: the harness only gates the start
+        base['pace_with'] = '[' + ','.join((INSTRUMENTS if pace_instruments else []) + [ros.name]) + ']'
+    base.update(params)
+    return ros.start('mb_sim', 'rotor_sim', params=base, params_file=ROOT / PRESET)
+
+
+def start_instruments(ros):
+    return ros.start('mb_sensors', 'instruments', params={'use_sim_time': True})
+
+
+def samples(blocks, channel):
+    """Concatenate one channel of consecutive blocks, asserting that no sample is missing."""
+    for a, b in zip(blocks, blocks[1:]):
+        assert b.first_index == a.first_index + a.samples_per_channel, (a.first_index, b.first_index)
+    c = list(blocks[0].channel_names).index(channel)
+    return np.concatenate([np.frombuffer(b.data, dtype=np.float64).reshape(-1, b.samples_per_channel)[c]
+                           for b in blocks])
+
+
+def dominant_frequency(x, rate):
+    """Peak of the Hann-windowed, zero-padded spectrum, refined by a parabola through the top three bins."""
+    x = (x - x.mean()) * np.hanning(len(x))
+    n = 1 << 20
+    spectrum = np.abs(np.fft.rfft(x, n))
+    k = int(np.argmax(spectrum))
+    a, b, c = np.log(spectrum[k - 1:k + 2])
+    return (k + 0.5 * (a - c) / (a - 2 * b + c)) * rate / n
+
+
+def end_time(block):
+    return block.header.stamp.sec + block.header.stamp.nanosec * 1e-9 + block.samples_per_channel / block.sample_rate_hz
+
+
+def test_clock_advances_and_truth_is_continuous_in_realtime(ros):
+    clocks = ros.subscribe(Clock, '/clock', CLOCK_QOS)
+    truth = ros.subscribe(SampleBlock, '/rig/truth')
+    start_sim(ros, fast=False, pace_instruments=None, start='spinning')
+    ros.spin_until(lambda: len(truth) >= 60, 60, '60 truth blocks')
+    assert truth[0].first_index == 0
+    samples(truth, 'laser_x')  # asserts continuity
+    times = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
+    assert len(times) > 10 and all(b > a for a, b in zip(times, times[1:]))
+    assert times[-1] >= 0.5
+
+
+def test_invalid_preset_value_exits_2_naming_it(ros):
+    proc = ros.start('mb_sim', 'rotor_sim', params={'m': -1.0})
+    assert proc.wait(60) == 2
+    log = ros.log_of(proc)
+    assert "'m'" in log or ' m ' in log, log
+    assert '-1' in log
+
+
+def test_instruments_in_fast_mode(ros):
+    """Laser at the spin speed, torque meter mean = the model's friction loss, no gap anywhere, speed change."""
+    events = ros.subscribe(RigEvent, '/rig/events', EVENTS_QOS)
+    laser = ros.subscribe_blocks('/sensors/laser_displacement')
+    torque = ros.subscribe_blocks('/sensors/torque_meter')
+    tacho = ros.subscribe_blocks('/sensors/tachometer')
+    start_instruments(ros)
+    start_sim(ros, start='spinning', run_until_s=3.0)
+    finished = lambda: any(e.type == RigEvent.RUN_FINISHED for e in events)  # noqa: E731
+    ros.spin_until(lambda: finished() and laser and end_time(laser[-1]) >= 2.999, 120, 'a 3 s run')
+
+    rate = laser[0].sample_rate_hz
+    x = samples(laser, 'x')[int(1.0 * rate):]
+    assert dominant_frequency(x, rate) == pytest.approx(60.5, rel=0.005)
+
+    params = resolve_params('wang2005')
+    normal = params['m'] * params['g'] + params['Fa']
+    omega = 2 * math.pi * params['speed_hz']
+    loss = 2.0 / 3.0 * params['mu'] * normal * params['a_c'] + params['b_v'] * omega
+    t_rate = torque[0].sample_rate_hz
+    measured = samples(torque, 'drive_torque')[int(1.0 * t_rate):]
+    sigma_mean = measured.std() / math.sqrt(len(measured))
+    # 2 % for the whirl's own share of the pivot losses, plus 4 standard errors of the mean
+    assert abs(measured.mean() - loss) < 0.02 * loss + 4 * sigma_mean, (measured.mean(), loss)
+    samples(tacho, 'speed')
+
+    # change the speed while running: the tachometer follows
+    client = AsyncParameterClient(ros.node, '/rotor_sim')
+    ros.spin_until(lambda: client.services_are_ready(), 30, 'rotor_sim parameter services')
+    future = client.set_parameters([Parameter('speed_hz', value=40.0), Parameter('run_until_s', value=6.0)])
+    ros.spin_until(future.done, 30, 'set_parameters')
+    assert all(r.successful for r in future.result().results), [r.reason for r in future.result().results]
+    ros.spin_until(lambda: tacho and end_time(tacho[-1]) >= 5.999, 120, 'the run at 40 Hz')
+    speed = samples(tacho, 'speed')
+    tail = speed[-int(0.5 * tacho[0].sample_rate_hz):]
+    assert np.mean(tail) == pytest.approx(40.0, rel=0.005)
+    assert any(e.type == RigEvent.SPEED_REACHED and abs(e.value - 40.0) < 0.5 for e in events)
+
+
+def test_invalid_parameter_is_refused_and_the_node_keeps_publishing(ros):
+    truth = ros.subscribe(SampleBlock, '/rig/truth')
+    start_sim(ros, fast=False)
+    ros.spin_until(lambda: len(truth) >= 5, 60, 'truth blocks')
+    client = AsyncParameterClient(ros.node, '/rotor_sim')
+    ros.spin_until(lambda: client.services_are_ready(), 30, 'rotor_sim parameter services')
+    future = client.set_parameters([Parameter('k', value=-5.0)])
+    ros.spin_until(future.done, 30, 'set_parameters')
+    result = future.result().results[0]
+    assert not result.successful
+    assert 'k' in result.reason and '-5' in result.reason, result.reason
+    before = len(truth)
+    ros.spin_until(lambda: len(truth) >= before + 20, 30, 'truth blocks after the refusal')
+    samples(truth, 'laser_x')
+
+
+def test_hammer_at_rest_decays_at_the_linear_model_frequency(ros):
+    """mu = 0: the pivot slides freely, so the linear 'sliding' model applies (MODEL.md, the hammer test)."""
+    events = ros.subscribe(RigEvent, '/rig/events', EVENTS_QOS)
+    accel = ros.subscribe_blocks('/sensors/accelerometer')
+    start_instruments(ros)
+    start_sim(ros, start='rest', speed_hz=0.0, mu=0.0, run_until_s=0.2)
+    ros.spin_until(lambda: any(e.type == RigEvent.RUN_FINISHED for e in events), 60, 'the first 0.2 s')
+    hammer = ros.node.create_client(FireHammer, '/rotor_sim/fire_hammer')
+    request = FireHammer.Request(peak_force_n=0.5, duration_s=1e-3, z_body_m=0.0)
+    request.direction.x = 1.0
+    reply = ros.call(hammer, request)
+    assert reply.accepted, reply.message
+    client = AsyncParameterClient(ros.node, '/rotor_sim')
+    future = client.set_parameters([Parameter('run_until_s', value=3.2)])
+    ros.spin_until(future.done, 30, 'set_parameters')
+    ros.spin_until(lambda: accel and end_time(accel[-1]) >= 3.199, 120, '3 s of decay')
+    assert any(e.type == RigEvent.IMPULSE_APPLIED for e in events)
+
+    rate = accel[0].sample_rate_hz
+    x = samples(accel, 'x')[int(0.2 * rate):]
+    result = log_decrement(x, rate)
+    assert result.ok, result.status_text
+    modes = linear.modal(resolve_params('wang2005', {'mu': 0.0, 'speed_hz': 0.0}), 0.0, pivot='sliding').modes
+    nearest = min(modes, key=lambda m: abs(m.frequency_hz - result.fn_hz))
+    assert result.fn_hz == pytest.approx(nearest.frequency_hz, rel=0.01)
+    assert result.zeta == pytest.approx(nearest.zeta, rel=0.05)
