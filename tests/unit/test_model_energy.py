@@ -5,7 +5,6 @@ Tolerance: drift below 1e-6 of the vibration energy (the energy above the static
 10 s, a far stricter measure than relative to the total.
 """
 
-import numpy as np
 import pytest
 
 from mb_sim.model import RotorSimulation, initial_state, mechanical_energy

@@ -74,3 +74,12 @@ def test_sample_rate_must_divide_the_step():
         sim.advance(10, 3000.0)
     block = sim.advance(10, 5000.0)
     assert block.n == 10 and sim.t == pytest.approx(10 / 5000.0)
+
+
+def test_pivot_penalty_stiffness_does_not_move_the_runout():
+    # MODEL.md 4: the penalty choice must move the results by less than 1 %; 1e6 N/m (default) against 1e8 N/m
+    base = resolve_params(overrides={"dt": 2e-5})
+    soft = simulate(base, duration_s=1.0, sample_rate_hz=10_000.0)
+    stiff = simulate({**base, "pivot_stiffness": 1e8}, duration_s=1.0, sample_rate_hz=10_000.0)
+    np.testing.assert_allclose(stiff.rro_m, soft.rro_m, rtol=1e-2)
+    np.testing.assert_allclose(stiff.drive_torque_nm, soft.drive_torque_nm, rtol=1e-2)

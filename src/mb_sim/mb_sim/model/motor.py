@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from .rotor import OMEGA, QUAT, SPEED_INTEGRAL, quaternion_matrix
 
