@@ -98,6 +98,7 @@ class RotorSimNode(Node):
         self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
         self.finished_reported = False
         self.touchdown_reported = False
+        self.ramp_target_hz = None  # speed_hz target while a speed ramp is under way [Hz]
 
         self.truth_pub = self.create_publisher(SampleBlock, '/rig/truth', BLOCK_QOS)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
@@ -134,6 +135,7 @@ class RotorSimNode(Node):
             ('start', 'rest', f'initial condition and reset state: one of {STARTS}'),
             ('running', True, 'advance the simulation (false pauses it)'),
             ('run_until_s', 0.0, 'pause when simulated time reaches this (0: no limit) [s]'),
+            ('speed_ramp_hz_per_s', 0.0, 'rate at which the speed command moves to speed_hz (0: a step) [Hz/s]'),
             ('pace_with', [''], 'fully qualified names of the nodes the run waits for before it starts and, in '
              'fast mode, lock-steps with on /rig/progress'),
             ('pace_window_s', 0.1, 'fast mode: how far simulated time may run ahead of the slowest paced node [s]'),
@@ -165,7 +167,15 @@ class RotorSimNode(Node):
                 return SetParametersResult(successful=False, reason=f'run_until_s = {p.value!r}: must be >= 0')
         if 'dt' in physical and self.blocks_published:
             return SetParametersResult(successful=False, reason='dt cannot change once the run has begun')
+        ramp = next((p.value for p in parameters if p.name == 'speed_ramp_hz_per_s'),
+                    self._param('speed_ramp_hz_per_s'))
+        if not (isinstance(ramp, (int, float)) and math.isfinite(ramp) and ramp >= 0):
+            return SetParametersResult(successful=False, reason=f'speed_ramp_hz_per_s = {ramp!r}: must be >= 0')
         if physical:
+            if 'speed_hz' in physical and ramp > 0:
+                # the ramp moves the command block by block from the present command to this target
+                self.ramp_target_hz = physical['speed_hz']
+                physical['speed_hz'] = self.sim.commanded_speed_hz
             try:
                 self.sim.set_params(**physical)
             except ParameterError as error:
@@ -281,8 +291,20 @@ class RotorSimNode(Node):
             if self.sim.touchdown is not None:
                 return
 
+    def _ramp_command(self, duration_s: float) -> None:
+        """Move the speed command toward the ramp target by at most the ramp rate over this block."""
+        command = self.sim.commanded_speed_hz
+        step = self._param('speed_ramp_hz_per_s') * duration_s
+        new = min(self.ramp_target_hz, command + step) if self.ramp_target_hz > command else max(
+            self.ramp_target_hz, command - step)
+        self.sim.command_speed(new)
+        if new == self.ramp_target_hz:
+            self.ramp_target_hz = None
+
     def _step(self, n: int) -> None:
         t0 = self.sim_time
+        if self.ramp_target_hz is not None:
+            self._ramp_command(n / self.truth_rate_hz)
         block = self.sim.advance(n, self.truth_rate_hz)
         msg = SampleBlock()
         msg.header.stamp = to_time_msg(t0)
@@ -312,7 +334,7 @@ class RotorSimNode(Node):
             self.get_logger().error(f'touchdown at {t_td:.6f} s: {td.message()}; stopped')
 
     def _check_speed(self) -> None:
-        if self.speed_reached_reported:
+        if self.speed_reached_reported or self.ramp_target_hz is not None:
             return
         target = self.sim.commanded_speed_hz
         speed = self.sim.state_summary()['speed_hz']
