@@ -20,6 +20,8 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
+from mb_analysis.campaigns.graph import executable, launch, stop  # noqa: F401 (executable: for the tests)
+
 ROOT = Path(__file__).resolve().parent.parent
 
 # Fast DDS maps domain d to UDP ports 7400 + 250 d (+ offsets): ids up to 232 are valid. Each test run walks the
@@ -29,12 +31,6 @@ _domains = itertools.cycle(random.Random(os.getpid() ^ time.time_ns()).sample(ra
 
 def next_domain_id() -> int:
     return next(_domains)
-
-
-def executable(package: str, name: str) -> Path:
-    """The installed launcher of ``ros2 run package name``, found through the ament index."""
-    from ament_index_python.packages import get_package_prefix
-    return Path(get_package_prefix(package)) / 'lib' / package / name
 
 
 RELIABLE_DEEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -61,18 +57,9 @@ class RosHarness:
     def start(self, package: str, name: str, *args: str, params: dict | None = None, params_file=None,
               node_name: str | None = None) -> subprocess.Popen:
         """Start ``ros2 run package name`` as a subprocess: a parameters file, then -p NAME:=VALUE for each param."""
-        cmd = [str(executable(package, name))] + list(args) + ['--ros-args']
-        if params_file:
-            cmd += ['--params-file', str(params_file)]
-        if node_name:
-            cmd += ['-r', f'__node:={node_name}']
-        for key, value in (params or {}).items():
-            if isinstance(value, bool):
-                value = 'true' if value else 'false'
-            cmd += ['-p', f'{key}:={value}']
         log = self._logdir / f'{package}_{name}_{len(self.processes)}.log'
-        proc = subprocess.Popen(cmd, env=self.env, stdout=open(log, 'w'), stderr=subprocess.STDOUT,
-                                start_new_session=True)
+        proc = launch(package, name, *args, params=params, params_file=params_file, node_name=node_name,
+                      env=self.env, log_path=log)
         self.processes.append((proc, log))
         return proc
 
@@ -84,14 +71,7 @@ class RosHarness:
 
     def stop(self, proc: subprocess.Popen, timeout: float = 10.0) -> int:
         """SIGINT, as Ctrl-C would; SIGKILL if it does not end in time. Returns the exit status."""
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
-        return proc.returncode
+        return stop(proc, timeout)
 
     # --- waiting ---------------------------------------------------------------------------------------------
     def spin_until(self, predicate, timeout: float, what: str = 'condition') -> None:

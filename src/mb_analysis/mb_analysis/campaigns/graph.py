@@ -1,0 +1,56 @@
+"""Starting and stopping the rig's nodes as processes, through the launchers ``ros2 run`` uses.
+
+Used by the campaign runner, ``./rig analyze``, the benchmarks and the graph tests, so that all of them run the
+nodes exactly as a user does.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+from pathlib import Path
+
+
+def executable(package: str, name: str) -> Path:
+    """The installed launcher of ``ros2 run package name``, found through the ament index."""
+    from ament_index_python.packages import get_package_prefix
+    return Path(get_package_prefix(package)) / 'lib' / package / name
+
+
+def ros_args(params: dict | None = None, params_file=None, node_name: str | None = None) -> list[str]:
+    """``--ros-args`` for a parameters file, a node name and -p NAME:=VALUE per parameter."""
+    args = ['--ros-args']
+    if params_file:
+        args += ['--params-file', str(params_file)]
+    if node_name:
+        args += ['-r', f'__node:={node_name}']
+    for key, value in (params or {}).items():
+        if isinstance(value, bool):
+            value = 'true' if value else 'false'
+        elif isinstance(value, (list, tuple)):
+            value = '[' + ','.join(str(v) for v in value) + ']'
+        args += ['-p', f'{key}:={value}']
+    return args
+
+
+def launch(package: str, name: str, *args: str, params: dict | None = None, params_file=None,
+           node_name: str | None = None, env: dict | None = None, log_path: Path | None = None,
+           cwd: Path | None = None) -> subprocess.Popen:
+    """Start ``ros2 run package name args --ros-args ...`` in its own process group, output to ``log_path``."""
+    cmd = [str(executable(package, name)), *args, *ros_args(params, params_file, node_name)]
+    out = open(log_path, 'w') if log_path else subprocess.DEVNULL
+    return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, cwd=cwd)
+
+
+def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
+    """SIGINT, as Ctrl-C would; SIGKILL to the process group if it does not end in time. Returns the exit status."""
+    if proc.poll() is None:
+        try:
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        except ProcessLookupError:
+            pass
+    return proc.returncode
