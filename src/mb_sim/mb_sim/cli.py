@@ -41,23 +41,27 @@ def _run(body, argv):
 
 
 def _simulate(argv):
-    from .model import simulate
+    from .model import STARTS, simulate
 
     parser = _Parser(prog="rig simulate", description="Steady-state run of the rotor model (no ROS).")
     _common(parser)
     parser.add_argument("--duration", type=float, default=6.0, help="rotor time in seconds (default 6)")
+    parser.add_argument("--start", choices=STARTS, default="spinning",
+                        help="initial condition: spinning (centred at speed, the default), steady (on the linear "
+                             "steady response: no slow transient) or rest")
     args = parser.parse_args(argv)
     params = resolve_params(args.preset, parse_set_args(args.overrides))
     if not (args.duration > 0 and args.duration < 1e5):
         raise ParameterError(f"--duration {args.duration!r}: must be a positive number of seconds below 1e5")
-    result = simulate(params, duration_s=args.duration)
+    result = simulate(params, duration_s=args.duration, start=args.start)
     summary = result.to_dict()
     summary["preset"] = args.preset
+    summary["start"] = args.start
     if args.json:
         print(json.dumps(summary))
         return 0
     print(f"preset {args.preset}, speed {params['speed_hz'] * 60:.0f} rpm, U {params['U']:.3g} kg m, "
-          f"{args.duration:g} s rotor time (rtf {summary['rtf']:.0f})")
+          f"{args.duration:g} s rotor time from {args.start} (rtf {summary['rtf']:.0f})")
     if summary["touchdown"] is not False:
         print(result.touchdown.message())
         return 0

@@ -295,3 +295,181 @@ def critical_speeds(params, max_speed_hz=500.0, n_grid=400, pivot="sliding", spl
     forward.sort()
     backward.sort()
     return (forward, backward) if split else forward
+
+
+def rotating_force_amplitude(magnitude, phase, z_body):
+    """Complex generalised-force amplitude of a forward-rotating horizontal force.
+
+    The force ``magnitude (cos(n Omega t + phase), sin(n Omega t + phase))`` on the body point on the axis
+    ``z_body`` above the CM is the real part of ``Q e^(i n Omega t)`` in the coordinates ``[X, Y, tilt_x,
+    tilt_y]``, its torque about the CM being ``(-z_body F_Y, z_body F_X)``.
+    """
+    return magnitude * np.exp(1j * phase) * np.array([1.0, -1.0j, 1.0j * z_body, z_body])
+
+
+def periodic_forces(params, speed_hz):
+    """Generalised-force amplitudes of the forces locked to the spin angle, by order of the spin frequency.
+
+    Returns
+    -------
+    dict of int to ndarray (complex, 4)
+        Order 1: the mass unbalance ``U Omega^2`` at ``l_e`` (MODEL.md 5).  Orders with zero force are left out.
+    """
+    omega = 2.0 * math.pi * speed_hz
+    forces = {}
+    if params["U"] * omega != 0.0:
+        forces[1] = rotating_force_amplitude(params["U"] * omega**2, params["unbalance_phase"], params["l_e"])
+    return forces
+
+
+def _contact_matrices(params):
+    """Contact point of the pivot in the linear coordinates: ``v_contact = B_c q' + Omega r_f S q``.
+
+    ``B_c`` maps ``q`` to the horizontal position of the material point at the contact (body point ``-l3``);
+    spin adds ``Omega r_f`` times the tilt (the contact lies ``r_f tilt`` off the spin axis).
+    """
+    l3 = params["l3"]
+    contact = np.array([[1.0, 0.0, 0.0, -l3], [0.0, 1.0, l3, 0.0]])
+    tilt = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    return contact, tilt
+
+
+@dataclass
+class SteadyResponse:
+    """Steady periodic response of the linearised rotor (sliding pivot) to the forces locked to the spin angle.
+
+    The displacement is ``q(t) = Re(sum_n q_n e^(i n Omega t))`` in ``[X, Y, tilt_x, tilt_y]``, spin angle
+    ``Omega t``.  Pivot friction (``mu > 0``) enters as the viscous damper at the contact point that dissipates
+    what the regularised Coulomb force ``mu N v / sqrt(v^2 + v_reg^2)`` dissipates: for the circular whirl of one
+    order (an isotropic rotor under a rotating force) the contact speed is constant and that damper gives
+    exactly the Coulomb force, so the response is the nonlinear model's periodic solution; with several orders
+    the rms contact speed is used (an approximation).
+
+    Attributes
+    ----------
+    speed_hz : float
+    amplitudes : dict of int to ndarray (complex, 4)
+        ``q_n`` by order n.
+    friction_damping_ns_per_m : float
+        Equivalent damping of the pivot friction at the contact [N s/m] (0 when mu = 0).
+    contact_speed_m_per_s : float
+        Rms sliding speed of the contact point [m/s].
+    """
+
+    speed_hz: float
+    amplitudes: dict
+    friction_damping_ns_per_m: float
+    contact_speed_m_per_s: float
+    status: str = "ok"
+
+    def state(self, t=0.0):
+        """Real displacement and velocity ``q, q'`` at time ``t`` [s] (spin angle ``2 pi speed_hz t``)."""
+        omega = 2.0 * math.pi * self.speed_hz
+        q = np.zeros(4)
+        rate = np.zeros(4)
+        for order, amplitude in self.amplitudes.items():
+            phasor = amplitude * np.exp(1j * order * omega * t)
+            q += phasor.real
+            rate += (1j * order * omega * phasor).real
+        return q, rate
+
+    def body_point_amplitude(self, z_body, order=1):
+        """Complex X and Y amplitudes [m] (0-pk magnitude) at the body point on the axis ``z_body`` above the CM."""
+        x, y, tilt_x, tilt_y = self.amplitudes.get(order, np.zeros(4, dtype=complex))
+        return complex(x + z_body * tilt_y), complex(y - z_body * tilt_x)
+
+    def runout(self, z_body):
+        """Pk-pk runout ``(rro_x, rro_y, rro)`` [m] at the body point ``z_body`` (single order: ``2 |amplitude|``).
+
+        With several orders the pk-pk values are taken from one revolution sampled finely.
+        """
+        omega = 2.0 * math.pi * self.speed_hz
+        if omega == 0.0 or not self.amplitudes:
+            return 0.0, 0.0, 0.0
+        psi = np.linspace(0.0, 2.0 * math.pi, 4096, endpoint=False)
+        x = np.zeros_like(psi)
+        y = np.zeros_like(psi)
+        for order in self.amplitudes:
+            ax, ay = self.body_point_amplitude(z_body, order)
+            x += (ax * np.exp(1j * order * psi)).real
+            y += (ay * np.exp(1j * order * psi)).real
+        rro_x, rro_y = float(np.ptp(x)), float(np.ptp(y))
+        return rro_x, rro_y, math.hypot(rro_x, rro_y)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (amplitudes as [re, im] per coordinate)."""
+        return {"speed_hz": self.speed_hz,
+                "amplitudes": {f"{n}X": {name: [v.real, v.imag] for name, v in zip(COORDINATES, q)}
+                               for n, q in self.amplitudes.items()},
+                "friction_damping_ns_per_m": self.friction_damping_ns_per_m,
+                "contact_speed_m_per_s": self.contact_speed_m_per_s, "status": self.status}
+
+
+def harmonic_response(params, speed_hz, order, force, friction_damping=0.0):
+    """Complex amplitude ``q_n`` of the response to ``Re(force e^(i n Omega t))`` (sliding pivot).
+
+    Solves ``(K + c_f Omega r_f B_c^T S - (n Omega)^2 M + i n Omega (D + c_f B_c^T B_c)) q_n = force``, ``D``
+    holding the gyroscopics at the spin speed and ``c_f`` the friction damping at the contact.
+    """
+    mass, damping, stiffness = linear_matrices(params, speed_hz)
+    contact, tilt = _contact_matrices(params)
+    omega = 2.0 * math.pi * speed_hz
+    frequency = order * omega
+    damping = damping + friction_damping * contact.T @ contact
+    stiffness = stiffness + friction_damping * omega * params["r_f"] * contact.T @ tilt
+    return np.linalg.solve(stiffness - frequency**2 * mass + 1j * frequency * damping, force)
+
+
+def _contact_speed(params, speed_hz, amplitudes):
+    contact, tilt = _contact_matrices(params)
+    omega = 2.0 * math.pi * speed_hz
+    total = 0.0
+    for order, q in amplitudes.items():
+        velocity = (1j * order * omega * contact + omega * params["r_f"] * tilt) @ q
+        total += 0.5 * float(np.sum(np.abs(velocity) ** 2))
+    return math.sqrt(total)
+
+
+def steady_response(params, speed_hz=None) -> SteadyResponse:
+    """Steady periodic response to the unbalance (and the other forces locked to the spin angle).
+
+    Parameters
+    ----------
+    params : dict
+        Parameter values (completed with defaults, validated).
+    speed_hz : float, optional
+        Spin speed [Hz]; default the ``speed_hz`` parameter.
+
+    Returns
+    -------
+    SteadyResponse
+        With pivot friction the contact speed ``v`` solves ``v = speed(c_f(v))``, ``c_f = mu N / sqrt(v^2 +
+        v_reg^2)`` (Brent's method), see ``SteadyResponse``.
+    """
+    params = check_params(dict(params))
+    speed_hz = params["speed_hz"] if speed_hz is None else float(speed_hz)
+    if not (math.isfinite(speed_hz) and speed_hz >= 0.0):
+        raise ParameterError(f"speed_hz = {speed_hz!r}: must be a finite number >= 0")
+    forces = periodic_forces(params, speed_hz)
+
+    def solve(friction_damping):
+        return {n: harmonic_response(params, speed_hz, n, f, friction_damping) for n, f in forces.items()}
+
+    friction_force = params["mu"] * (params["m"] * params["g"] + params["Fa"])
+    v_reg = params["friction_v_reg"]
+    if friction_force == 0.0 or not forces:
+        amplitudes = solve(0.0)
+        return SteadyResponse(speed_hz, amplitudes, 0.0, _contact_speed(params, speed_hz, amplitudes))
+
+    def mismatch(speed):
+        return _contact_speed(params, speed_hz, solve(friction_force / math.hypot(speed, v_reg))) - speed
+
+    upper = _contact_speed(params, speed_hz, solve(0.0))
+    while mismatch(upper) > 0.0:  # more friction moving the contact faster: widen the bracket
+        upper *= 2.0
+        if upper > 1e3:
+            raise ParameterError("steady_response: no periodic solution with pivot friction found "
+                                 f"(mu = {params['mu']:g}, speed_hz = {speed_hz:g})")
+    speed = brentq(mismatch, 0.0, upper, xtol=1e-15, rtol=1e-12)
+    friction_damping = friction_force / math.hypot(speed, v_reg)
+    return SteadyResponse(speed_hz, solve(friction_damping), friction_damping, speed)

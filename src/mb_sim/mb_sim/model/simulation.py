@@ -7,13 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..linear import steady_response
 from ..params import ParameterError, check_params, validate_value
 from . import kernel
 from .clearance import PLANES, Touchdown
 from .hammer import make_pulse
 from .motor import balancing_integral
 from .pivot import static_penetration
-from .rotor import NY, quaternion_matrix, tilt_angles, twist_angle
+from .rotor import NY, quaternion_from_tilt, quaternion_matrix, tilt_angles, twist_angle
 
 TRUTH_CHANNELS = kernel.TRUTH_CHANNELS
 """Truth output channels (name, unit).  ``laser_*`` and ``accel_*``: the laser target, a body point on the axis
@@ -22,14 +23,38 @@ axis).  ``bearing_force_*``: total force of both bearings on the rotor (the base
 ``*_gap_radial``: radial displacement of the upper/lower bearing point from the bearing axis (touchdown when
 it reaches ``clearance``)."""
 
-STARTS = ("rest", "spinning")
+STARTS = ("rest", "spinning", "steady")
+
+
+def _place_on_response(state, params, response):
+    """Write the linear steady response at t = 0 (spin angle 0) into ``state``: X, Y, tilts and their rates.
+
+    The attitude is ``Rx(tilt_x) Ry(tilt_y)``; its angular velocity ``tilt_x' X + tilt_y' Rx(tilt_x) Y +
+    psi' axis`` with ``psi'`` chosen so that the body spin rate is exactly ``Omega``.  The pivot sphere keeps
+    its static penetration.
+    """
+    (x, y, tilt_x, tilt_y), (vx, vy, rate_x, rate_y) = response.state(0.0)
+    omega = 2.0 * math.pi * response.speed_hz
+    state[6:10] = quaternion_from_tilt(tilt_x, tilt_y)
+    rot = quaternion_matrix(state[6:10])
+    axis = rot[:, 2]
+    swing = rate_x * np.array([1.0, 0.0, 0.0]) + rate_y * np.array([0.0, math.cos(tilt_x), math.sin(tilt_x)])
+    inertial = swing + (omega - float(axis @ swing)) * axis
+    state[10:13] = rot.T @ inertial
+    state[0], state[1], state[3], state[4] = x, y, vx, vy
+    arm = params["l3"] - params["r_f"]
+    state[2] = params["r_f"] - static_penetration(params) + arm * axis[2]
+    state[5] = -arm * (rate_x * math.sin(tilt_x) * math.cos(tilt_y) + rate_y * math.cos(tilt_x) * math.sin(tilt_y))
 
 
 def initial_state(params, start):
-    """Initial state and commanded spin rate for ``start`` = "rest" or "spinning".
+    """Initial state and commanded spin rate for ``start`` = "rest", "spinning" or "steady".
 
     "rest": centred, not spinning, on the pivot in static equilibrium, drive commanded to 0.
     "spinning": centred, spinning at ``speed_hz`` with the speed loop already balancing the losses.
+    "steady": spinning as above, the rotor placed on the linearised model's steady periodic response at
+    ``speed_hz`` (``mb_sim.linear.steady_response``: the unbalance whirl, pivot friction included), so that the
+    slow, lightly damped modes (backward conical near 0.45 Hz, zeta ~0.006 at 60.5 Hz) are not excited.
     """
     if start not in STARTS:
         raise ParameterError(f"start {start!r}: allowed values are {', '.join(STARTS)}")
@@ -37,7 +62,9 @@ def initial_state(params, start):
     state[2] = params["l3"] - static_penetration(params)
     state[6] = 1.0
     commanded_rate = 0.0
-    if start == "spinning":
+    if start == "steady":
+        _place_on_response(state, params, steady_response(params))
+    if start in ("spinning", "steady"):
         commanded_rate = 2.0 * math.pi * params["speed_hz"]
         state[12] = commanded_rate
         normal = params["m"] * params["g"] + params["Fa"]
@@ -104,7 +131,7 @@ class RotorSimulation:
     ----------
     params : dict, optional
         Parameter values by name (completed with defaults, validated).
-    start : {"rest", "spinning"}
+    start : {"rest", "spinning", "steady"}
         Initial condition (see ``initial_state``).  At "rest" the commanded speed is 0 until
         ``command_speed`` or ``set_params(speed_hz=...)`` is called.
     """

@@ -188,8 +188,9 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning")
         Rotor time [s].
     sample_rate_hz : float, optional
         Output rate of the window; default the largest 1/(n dt) not above 10 kHz.
-    start : {"spinning", "rest"}
-        Initial condition; ``./rig simulate`` starts centred and spinning at ``speed_hz``.
+    start : {"spinning", "rest", "steady"}
+        Initial condition (``initial_state``); ``./rig simulate`` starts centred and spinning at ``speed_hz``,
+        "steady" on the linear steady response (no slow transient).
     """
     checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
         [params], duration_s, sample_rate_hz, start)
