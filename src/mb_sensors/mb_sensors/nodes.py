@@ -1,0 +1,339 @@
+"""ROS 2 nodes of the rig's instruments: thin adapters around :mod:`mb_sensors.models`.
+
+Each instrument node subscribes the simulation's truth blocks on ``/rig/truth``, runs its measuring chain and
+publishes ``mb_interfaces/msg/SampleBlock`` on ``/sensors/<instrument>`` and, after every truth block, a
+``mb_interfaces/msg/Progress`` on ``/rig/progress`` for the simulation's lock-step pacing.
+
+Run one instrument::
+
+    python -m mb_sensors.nodes laser_displacement --ros-args -p use_sim_time:=true
+
+or all of them in one process (one truth subscription shared by all the instrument nodes)::
+
+    python -m mb_sensors.nodes all --ros-args -p use_sim_time:=true
+"""
+
+from __future__ import annotations
+
+import array
+import sys
+from dataclasses import replace
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from mb_interfaces.msg import Progress, SampleBlock
+
+from mb_sensors.models import (
+    INSTRUMENTS,
+    InstrumentChain,
+    InstrumentDefaults,
+    InstrumentParameterError,
+    InstrumentSettings,
+    TruthStreamTracker,
+    decimation_ratio,
+    instrument_defaults,
+    validate_settings,
+)
+
+TRUTH_TOPIC = "/rig/truth"
+PROGRESS_TOPIC = "/rig/progress"
+TRUTH_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
+SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
+PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=50)
+
+_CHANNEL_PARAMETERS = ("resolution", "noise_sigma", "range_max")
+
+
+def _float_range(low: float, high: float) -> list[FloatingPointRange]:
+    return [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
+
+
+def _int_range(low: int, high: int) -> list[IntegerRange]:
+    return [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+
+
+def _stamp_ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _set_stamp(stamp, ns: int) -> None:
+    stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
+
+
+class InstrumentNode(Node):
+    """One instrument of the rig, configured by its :class:`~mb_sensors.models.InstrumentDefaults`.
+
+    Parameters
+    ----------
+    instrument : str
+        Key of :data:`mb_sensors.models.INSTRUMENTS`; also the node name and the output topic's last part.
+    subscribe : bool
+        Subscribe ``/rig/truth`` itself; False when a shared subscription hands it the blocks
+        (see :func:`run`).
+    """
+
+    def __init__(self, instrument: str, subscribe: bool = True, **node_kwargs):
+        self.spec: InstrumentDefaults = instrument_defaults(instrument)
+        super().__init__(instrument, **node_kwargs)
+        self.settings = self._declare_parameters()
+        validate_settings(self.spec, self.settings)
+        self.chain: InstrumentChain | None = None
+        self.tracker = TruthStreamTracker()
+        self.blocks_processed = 0
+        self.dropped_samples = 0
+        self.saturated_samples = 0
+        self._truth_rate_hz: float | None = None
+        # (truth rate, truth channel names) the chain was built for; None = build at the next block
+        self._stream_key: tuple | None = None
+        self._source_rows: list[int] = []
+        self.publisher = self.create_publisher(SampleBlock, f"/sensors/{instrument}", SENSOR_QOS)
+        self.progress_publisher = self.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS)
+        if subscribe:
+            self.create_subscription(SampleBlock, TRUTH_TOPIC, self.on_truth, TRUTH_QOS)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.get_logger().info(
+            f"{instrument}: {self.settings.sample_rate_hz:g} Hz, location {self.settings.location!r}, "
+            f"resolution {self.settings.resolution.tolist()}, noise sigma {self.settings.noise_sigma.tolist()}")
+
+    # -- parameters ------------------------------------------------------------------------------------------
+    def _declare_parameters(self) -> InstrumentSettings:
+        spec, defaults = self.spec, InstrumentSettings.defaults(self.spec.name)
+        declare = self.declare_parameter
+        declare("sample_rate_hz", defaults.sample_rate_hz, ParameterDescriptor(
+            description="output sample rate [Hz]; must divide the truth sample rate by an integer",
+            floating_point_range=_float_range(1.0, 1e6)))
+        declare("location", defaults.location, ParameterDescriptor(
+            description=f"where the instrument sits, one of {sorted(spec.sources)} [-]"))
+        declare("sensitivity", defaults.sensitivity, ParameterDescriptor(
+            description="gain of the instrument relative to its calibration [-]",
+            floating_point_range=_float_range(0.01, 100.0)))
+        declare("aaf_enabled", defaults.aaf_enabled, ParameterDescriptor(
+            description="anti-alias Butterworth low-pass before decimation on/off [-]"))
+        declare("aaf_cutoff_fraction", defaults.aaf_cutoff_fraction, ParameterDescriptor(
+            description="anti-alias -3 dB cutoff as a fraction of sample_rate_hz [-]",
+            floating_point_range=_float_range(0.01, 0.49)))
+        declare("aaf_order", defaults.aaf_order, ParameterDescriptor(
+            description="anti-alias Butterworth order [-]", integer_range=_int_range(1, 12)))
+        declare("saturation_enabled", defaults.saturation_enabled, ParameterDescriptor(
+            description="clip the output to +-range_max and count the clipped samples [-]"))
+        declare("seed", defaults.seed, ParameterDescriptor(
+            description="seed of the noise generator [-]", integer_range=_int_range(0, 2**31 - 1)))
+        if "base" in spec.sources:
+            declare("base_mass", defaults.base_mass, ParameterDescriptor(
+                description="mass of the free base for location 'base' (assumed) [kg]",
+                floating_point_range=_float_range(1e-3, 1e3)))
+        for prefix in spec.param_prefixes:
+            channel = next(c for c in spec.channels if c.param_prefix == prefix)
+            declare(prefix + "resolution", channel.resolution, ParameterDescriptor(
+                description=f"quantisation step, 0 = none [{channel.unit}]; {channel.source}",
+                floating_point_range=_float_range(0.0, 1e4 * channel.resolution)))
+            declare(prefix + "noise_sigma", channel.noise_sigma, ParameterDescriptor(
+                description=f"standard deviation of the additive Gaussian noise [{channel.unit}]",
+                floating_point_range=_float_range(0.0, 1e4 * channel.noise_sigma)))
+            declare(prefix + "range_max", channel.range_max, ParameterDescriptor(
+                description=f"full-scale range, output clipped to +-range_max when saturation_enabled "
+                            f"[{channel.unit}]",
+                floating_point_range=_float_range(0.0, 1e3 * max(channel.range_max, 1.0))))
+        self._parameter_names = self._parameters_declared()
+        return self._settings_from({name: self.get_parameter(name).value for name in self._parameter_names})
+
+    def _parameters_declared(self) -> list[str]:
+        names = ["sample_rate_hz", "location", "sensitivity", "aaf_enabled", "aaf_cutoff_fraction", "aaf_order",
+                 "saturation_enabled", "seed"]
+        if "base" in self.spec.sources:
+            names.append("base_mass")
+        return names + [prefix + name for prefix in self.spec.param_prefixes for name in _CHANNEL_PARAMETERS]
+
+    def _settings_from(self, values: dict) -> InstrumentSettings:
+        spec = self.spec
+        per_channel = {name: np.array([float(values[c.param_prefix + name]) for c in spec.channels])
+                       for name in _CHANNEL_PARAMETERS}
+        return InstrumentSettings(
+            sample_rate_hz=float(values["sample_rate_hz"]), location=str(values["location"]),
+            sensitivity=float(values["sensitivity"]), aaf_enabled=bool(values["aaf_enabled"]),
+            aaf_cutoff_fraction=float(values["aaf_cutoff_fraction"]), aaf_order=int(values["aaf_order"]),
+            saturation_enabled=bool(values["saturation_enabled"]), seed=int(values["seed"]),
+            base_mass=float(values.get("base_mass", 1.0)), **per_channel)
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        parameters = [p for p in parameters if p.name in self._parameter_names]  # e.g. not use_sim_time
+        if not parameters:
+            return SetParametersResult(successful=True)
+        values = {name: self.get_parameter(name).value for name in self._parameter_names}
+        values.update({p.name: p.value for p in parameters})
+        try:
+            candidate = self._settings_from(values)
+            validate_settings(self.spec, candidate)
+            if self._truth_rate_hz is not None:
+                decimation_ratio(self._truth_rate_hz, candidate.sample_rate_hz)
+        except (InstrumentParameterError, KeyError, TypeError, ValueError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        noise_only = all(p.name.endswith("noise_sigma") for p in parameters)
+        self.settings = candidate
+        if self.chain is not None:
+            if noise_only:
+                self.chain.update_noise(candidate.noise_sigma)
+            else:
+                # a new chain restarts the filter; the output index stays tied to the truth index
+                self.chain, self._stream_key = None, None
+        self.get_logger().info("parameters changed: " + ", ".join(f"{p.name}={p.value}" for p in parameters))
+        return SetParametersResult(successful=True)
+
+    # -- truth blocks ----------------------------------------------------------------------------------------
+    def _configure(self, truth: SampleBlock) -> None:
+        """Build the chain for this truth stream (rate and channel layout); log why if it cannot."""
+        self.chain = None
+        self._truth_rate_hz = truth.sample_rate_hz
+        self._stream_key = (truth.sample_rate_hz, tuple(truth.channel_names))
+        try:
+            chain = InstrumentChain(self.spec, replace(self.settings), truth.sample_rate_hz)
+            names = list(truth.channel_names)
+            missing = [name for name in chain.source_channels if name not in names]
+            if missing:
+                raise InstrumentParameterError(
+                    "truth channel_names", names, f"a truth stream that carries {missing}")
+        except InstrumentParameterError as error:
+            self.get_logger().error(f"no measurement: {error}")
+            return
+        self.chain = chain
+        self._source_rows = [names.index(name) for name in chain.source_channels]
+
+    def on_truth(self, truth: SampleBlock) -> None:
+        """Measure one truth block, publish the instrument block, then the progress."""
+        n = truth.samples_per_channel
+        check = self.tracker.observe(truth.first_index, n)
+        if check.kind == "gap":
+            self.dropped_samples += check.missing
+            self.get_logger().warning(
+                f"truth gap: {check.missing} samples missing before index {truth.first_index}; filter restarted")
+            if self.chain is not None:
+                self.chain.reset()
+        elif check.kind == "reset":
+            self.get_logger().info(f"truth index went back to {truth.first_index}: simulation reset")
+            if self.chain is not None:
+                self.chain.reset(reseed=True)
+        if self._stream_key != (truth.sample_rate_hz, tuple(truth.channel_names)):
+            self._configure(truth)
+        if self.chain is not None and n > 0:
+            self._measure(truth, n)
+        self.blocks_processed += 1
+        self._publish_progress(truth, n)
+
+    def _measure(self, truth: SampleBlock, n: int) -> None:
+        block = np.frombuffer(truth.data, dtype=np.float64).reshape(-1, n)[self._source_rows]
+        try:
+            out = self.chain.process(block, truth.first_index)
+        except ValueError as error:
+            # the block is skipped: downstream sees it as a gap in this instrument's first_index
+            self.get_logger().error(f"block skipped: {error}")
+            self.chain.reset()
+            return
+        if out.saturated:
+            self.saturated_samples += out.saturated
+            self.get_logger().warning(
+                f"{out.saturated} samples clipped to the range in the block at index {out.first_index} "
+                f"({self.saturated_samples} so far)", throttle_duration_sec=1.0)
+        m = out.data.shape[1]
+        if m == 0:
+            return
+        msg = SampleBlock()
+        _set_stamp(msg.header.stamp,
+                   _stamp_ns(truth.header.stamp) + round(out.offset * 1e9 / truth.sample_rate_hz))
+        msg.header.frame_id = self.spec.frame_id
+        msg.sensor = self.spec.name
+        msg.location = self.settings.location
+        msg.sample_rate_hz = self.chain.settings.sample_rate_hz
+        msg.first_index = out.first_index
+        msg.channel_names = [c.name for c in self.spec.channels]
+        msg.units = [c.unit for c in self.spec.channels]
+        msg.samples_per_channel = m
+        msg.data = array.array("d", out.data.tobytes())
+        msg.resolution = array.array("d", self.chain.settings.resolution.tobytes())
+        self.publisher.publish(msg)
+
+    def _publish_progress(self, truth: SampleBlock, n: int) -> None:
+        progress = Progress()
+        end_ns = _stamp_ns(truth.header.stamp) + (round(n * 1e9 / truth.sample_rate_hz) if n else 0)
+        _set_stamp(progress.header.stamp, end_ns)
+        progress.node = self.get_fully_qualified_name()
+        progress.blocks_processed = self.blocks_processed
+        progress.dropped_samples = self.dropped_samples
+        self.progress_publisher.publish(progress)
+
+
+def run(instruments: list[str], args: list[str] | None = None) -> int:
+    """Start the given instrument nodes in one process and spin them until shutdown.
+
+    With several instruments, one truth subscription (on the first node) hands every block to all of them, so
+    the block is received and decoded once; each node keeps its own parameters, publishers and progress.
+    A single-threaded executor is used: the work is numpy under the GIL, so more threads would not help.
+    """
+    rclpy.init(args=args)
+    nodes: list[InstrumentNode] = []
+    try:
+        try:
+            nodes = [InstrumentNode(name, subscribe=len(instruments) == 1) for name in instruments]
+        except InstrumentParameterError as error:
+            print(f"mb_sensors: {error}", file=sys.stderr)
+            return 2
+        if len(nodes) > 1:
+            def fan_out(truth: SampleBlock) -> None:
+                for node in nodes:
+                    node.on_truth(truth)
+            nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main(args: list[str] | None = None) -> int:
+    """``python -m mb_sensors.nodes <instrument|all> [--ros-args ...]``."""
+    argv = sys.argv if args is None else args
+    names = remove_ros_args(argv)[1:]
+    allowed = sorted(INSTRUMENTS) + ["all"]
+    if len(names) != 1 or names[0] not in allowed:
+        print(f"usage: python -m mb_sensors.nodes <instrument> [--ros-args ...], instrument one of {allowed}",
+              file=sys.stderr)
+        return 2
+    instruments = list(INSTRUMENTS) if names[0] == "all" else names
+    return run(instruments, argv)
+
+
+def _entry(instrument: str):
+    def entry(args: list[str] | None = None) -> int:
+        argv = sys.argv if args is None else args
+        return run([instrument], argv)
+    entry.__name__ = f"main_{instrument}"
+    entry.__doc__ = f"Entry point of the {instrument} node."
+    return entry
+
+
+main_accelerometer = _entry("accelerometer")
+main_laser_displacement = _entry("laser_displacement")
+main_torque_meter = _entry("torque_meter")
+main_load_cell = _entry("load_cell")
+main_tachometer = _entry("tachometer")
+main_hammer_force = _entry("hammer_force")
+
+
+def main_all(args: list[str] | None = None) -> int:
+    """Entry point running every instrument node in one process."""
+    return run(list(INSTRUMENTS), sys.argv if args is None else args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
