@@ -473,3 +473,124 @@ def steady_response(params, speed_hz=None) -> SteadyResponse:
     speed = brentq(mismatch, 0.0, upper, xtol=1e-15, rtol=1e-12)
     friction_damping = friction_force / math.hypot(speed, v_reg)
     return SteadyResponse(speed_hz, solve(friction_damping), friction_damping, speed)
+
+
+@dataclass
+class StabilityThreshold:
+    """Where the least-damped mode of the linearised rotor crosses the imaginary axis.
+
+    Attributes
+    ----------
+    name : str
+        The varied quantity: "speed_hz" (``instability_onset``) or "k_c" (``critical_cross_coupling``).
+    value : float or None
+        First value, going up from the start of the search, where a mode becomes unstable (None: none found).
+    unit : str
+    crossings : list of (float, str)
+        Every zero crossing of the largest real part in the searched range, with "destabilising" (stable
+        below, unstable above) or "stabilising".
+    frequency_hz, whirl : float or None, str or None
+        Damped frequency and whirl direction of the mode that goes unstable at ``value``.
+    fixed : dict
+        The other operating condition (the speed for a k_c threshold, k_c for a speed threshold).
+    status : str
+        "ok", "stable in range" or "unstable at the start of the range" (then ``value`` is the first
+        destabilising crossing after it restabilises, if any).
+    """
+
+    name: str
+    value: float | None
+    unit: str
+    crossings: list
+    frequency_hz: float | None
+    whirl: str | None
+    fixed: dict
+    status: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {"name": self.name, "value": self.value, "unit": self.unit,
+                "crossings": [{"value": v, "kind": kind} for v, kind in self.crossings],
+                "frequency_hz": self.frequency_hz, "whirl": self.whirl, "fixed": dict(self.fixed),
+                "status": self.status}
+
+
+def max_real_part(params, speed_hz, pivot="sliding"):
+    """Largest real part of the eigenvalues of the linearised rotor [1/s] (no validation; for searches)."""
+    return float(np.max(np.linalg.eigvals(state_matrix(params, speed_hz, pivot)).real))
+
+
+def _threshold(growth, grid, name, unit, fixed, mode_at):
+    """First destabilising zero crossing of ``growth`` over ``grid``, refined by Brent's method."""
+    values = np.array([growth(v) for v in grid])
+    crossings = []
+    for i in np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]:
+        root = float(brentq(growth, grid[i], grid[i + 1], xtol=1e-12 * max(1.0, abs(grid[i + 1])), rtol=1e-12))
+        crossings.append((root, "destabilising" if values[i + 1] > values[i] else "stabilising"))
+    onset = next((v for v, kind in crossings if kind == "destabilising"), None)
+    status = "ok" if onset is not None else "stable in range"
+    if values[0] > 0.0:
+        status = "unstable at the start of the range"
+    frequency, whirl = (None, None)
+    if onset is not None:
+        mode = max(mode_at(onset).modes, key=lambda m: m.eigenvalue.real)
+        frequency, whirl = mode.frequency_hz, mode.whirl
+    return StabilityThreshold(name, onset, unit, crossings, frequency, whirl, fixed, status)
+
+
+def instability_onset(params, max_speed_hz=500.0, n_grid=200, pivot="sliding") -> StabilityThreshold:
+    """Spin speed [Hz] where the least-damped mode's real part crosses zero (eigenvalues, bisection).
+
+    The largest real part is followed over ``n_grid`` speeds from 0 to ``max_speed_hz``; each sign change is
+    refined with Brent's method.  With a constant cross-coupled stiffness ``k_c > 0`` the forward modes are
+    driven; speed lifts the forward conical frequency and so stabilises it, while ``k_c < 0`` drives the
+    backward conical mode whose frequency (and damping) falls with speed: an onset as the speed rises.
+    """
+    params = check_params(dict(params))
+    if not (math.isfinite(max_speed_hz) and max_speed_hz > 0.0):
+        raise ParameterError(f"max_speed_hz = {max_speed_hz!r}: must be a positive number")
+    grid = np.linspace(0.0, max_speed_hz, int(n_grid))
+    return _threshold(lambda s: max_real_part(params, s, pivot), grid, "speed_hz", "Hz", {"k_c": params["k_c"]},
+                      lambda s: modal(params, s, pivot))
+
+
+def critical_cross_coupling(params, speed_hz=None, k_c_max=None, n_grid=200, sign=1.0, pivot="sliding"):
+    """Cross-coupled stiffness [N/m, each plane] at which the rotor goes unstable at ``speed_hz``.
+
+    Parameters
+    ----------
+    params : dict
+    speed_hz : float, optional
+        Spin speed; default the ``speed_hz`` parameter.
+    k_c_max : float, optional
+        End of the search (magnitude); default ``2 k``.
+    n_grid : int
+        Grid points of ``|k_c|`` from 0 to ``k_c_max`` before the bisection; crossings are ordered and labelled
+        going away from ``k_c = 0``.
+    sign : {1.0, -1.0}
+        Search positive ``k_c`` (drives forward whirl) or negative (drives backward whirl).
+
+    Returns
+    -------
+    StabilityThreshold
+        ``value`` signed like ``sign``.
+    """
+    params = check_params(dict(params))
+    speed_hz = params["speed_hz"] if speed_hz is None else float(speed_hz)
+    if not (math.isfinite(speed_hz) and speed_hz >= 0.0):
+        raise ParameterError(f"speed_hz = {speed_hz!r}: must be a finite number >= 0")
+    if sign not in (1.0, -1.0):
+        raise ParameterError(f"sign = {sign!r}: allowed values are 1.0 and -1.0")
+    k_c_max = 2.0 * params["k"] if k_c_max is None else float(k_c_max)
+    if not (math.isfinite(k_c_max) and k_c_max > 0.0):
+        raise ParameterError(f"k_c_max = {k_c_max!r}: must be a positive number of N/m")
+    magnitudes = np.linspace(0.0, k_c_max, int(n_grid))
+
+    def growth(magnitude):
+        return max_real_part({**params, "k_c": sign * magnitude}, speed_hz, pivot)
+
+    result = _threshold(growth, magnitudes, "k_c", "N/m", {"speed_hz": speed_hz},
+                        lambda magnitude: modal({**params, "k_c": sign * magnitude}, speed_hz, pivot))
+    result.value = None if result.value is None else sign * result.value
+    result.crossings = [(sign * v, kind) for v, kind in result.crossings]
+    return result

@@ -26,20 +26,20 @@ it reaches ``clearance``)."""
 STARTS = ("rest", "spinning", "steady")
 
 
-def _place_on_response(state, params, response):
-    """Write the linear steady response at t = 0 (spin angle 0) into ``state``: X, Y, tilts and their rates.
+def place_linear(state, params, q, rate, spin_rate):
+    """Write linear coordinates ``q = [X, Y, tilt_x, tilt_y]`` and their rates into ``state`` (spin angle 0).
 
     The attitude is ``Rx(tilt_x) Ry(tilt_y)``; its angular velocity ``tilt_x' X + tilt_y' Rx(tilt_x) Y +
     psi' axis`` with ``psi'`` chosen so that the body spin rate is exactly ``Omega``.  The pivot sphere keeps
     its static penetration.
     """
-    (x, y, tilt_x, tilt_y), (vx, vy, rate_x, rate_y) = response.state(0.0)
-    omega = 2.0 * math.pi * response.speed_hz
+    x, y, tilt_x, tilt_y = (float(v) for v in q)
+    vx, vy, rate_x, rate_y = (float(v) for v in rate)
     state[6:10] = quaternion_from_tilt(tilt_x, tilt_y)
     rot = quaternion_matrix(state[6:10])
     axis = rot[:, 2]
     swing = rate_x * np.array([1.0, 0.0, 0.0]) + rate_y * np.array([0.0, math.cos(tilt_x), math.sin(tilt_x)])
-    inertial = swing + (omega - float(axis @ swing)) * axis
+    inertial = swing + (spin_rate - float(axis @ swing)) * axis
     state[10:13] = rot.T @ inertial
     state[0], state[1], state[3], state[4] = x, y, vx, vy
     arm = params["l3"] - params["r_f"]
@@ -63,7 +63,8 @@ def initial_state(params, start):
     state[6] = 1.0
     commanded_rate = 0.0
     if start == "steady":
-        _place_on_response(state, params, steady_response(params))
+        response = steady_response(params)
+        place_linear(state, params, *response.state(0.0), 2.0 * math.pi * params["speed_hz"])
     if start in ("spinning", "steady"):
         commanded_rate = 2.0 * math.pi * params["speed_hz"]
         state[12] = commanded_rate
@@ -164,6 +165,22 @@ class RotorSimulation:
         self._pulse = None
         self._column = kernel.pack_params(self._params, rate)
         self.touchdown = None
+
+    def set_linear_state(self, q, q_rate):
+        """Move the rotor to the linear coordinates ``q = [X, Y, tilt_x, tilt_y]`` [m, rad] with rates ``q_rate``.
+
+        The spin rate, spin-loop integral and time are kept; the spin angle restarts at 0 and the pivot keeps
+        its static penetration (an initial perturbation for decay and stability tests).
+        """
+        q = np.asarray(q, dtype=float)
+        q_rate = np.asarray(q_rate, dtype=float)
+        if q.shape != (4,) or q_rate.shape != (4,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(q_rate))):
+            raise ParameterError(f"set_linear_state: q and q_rate must be 4 finite numbers, got {q!r}, {q_rate!r}")
+        state = self._y[:, 0].copy()
+        spin_rate = float(state[12])
+        place_linear(state, self._params, q, q_rate, spin_rate)
+        state[12], state[13] = spin_rate, 0.0
+        self._y[:, 0] = state
 
     def set_params(self, **changes):
         """Change parameters while running (validated; ``speed_hz`` also becomes the commanded speed)."""
