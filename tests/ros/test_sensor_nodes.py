@@ -1,0 +1,166 @@
+"""Instrument nodes on the graph: synthetic truth blocks in, instrument blocks and progress out."""
+import array
+
+import numpy as np
+from numpy.testing import assert_allclose
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from mb_interfaces.msg import Progress, SampleBlock
+
+TRUTH_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
+TRUTH_RATE = 10_000.0
+BLOCK = 100
+TRUTH_CHANNELS = ["laser_x", "laser_y", "accel_x", "accel_y", "cm_x", "cm_y", "cm_z", "tilt_x", "tilt_y",
+                  "spin_angle", "speed_hz", "drive_torque", "friction_torque", "pivot_normal_force", "hammer_force",
+                  "bearing_force_x", "bearing_force_y", "upper_gap_radial", "lower_gap_radial"]
+WHIRL_HZ = 60.5
+AMPLITUDE_M = 30e-6  # 0-pk
+
+
+def truth_block(first_index: int) -> SampleBlock:
+    """A truth block: a 60.5 Hz whirl on the laser target, 2.58 N on the pivot, zeros elsewhere.
+
+    The channel order is shuffled against the documented list so that a node reading by position would fail.
+    """
+    names = TRUTH_CHANNELS[::-1]
+    t = (first_index + np.arange(BLOCK)) / TRUTH_RATE
+    data = np.zeros((len(names), BLOCK))
+    data[names.index("laser_x")] = AMPLITUDE_M * np.sin(2 * np.pi * WHIRL_HZ * t)
+    data[names.index("laser_y")] = AMPLITUDE_M * np.cos(2 * np.pi * WHIRL_HZ * t)
+    data[names.index("pivot_normal_force")] = 2.58
+    msg = SampleBlock()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(first_index * 100_000, 1_000_000_000)
+    msg.header.frame_id = "stator"
+    msg.sensor = "truth"
+    msg.sample_rate_hz = TRUTH_RATE
+    msg.first_index = first_index
+    msg.channel_names = names
+    msg.units = ["-"] * len(names)
+    msg.samples_per_channel = BLOCK
+    msg.data = array.array("d", data.tobytes())
+    msg.resolution = array.array("d", [0.0] * len(names))
+    return msg
+
+
+def start_and_connect(ros, executable, output_topic):
+    """Start the node, subscribe its outputs, and wait until it hears the truth publisher and we hear it."""
+    truth = ros.node.create_publisher(SampleBlock, "/rig/truth", TRUTH_QOS)
+    blocks = ros.subscribe(SampleBlock, output_topic)
+    progress = ros.subscribe(Progress, "/rig/progress")
+    proc = ros.start("mb_sensors", "instruments", params={"use_sim_time": True})
+    subscriptions = [s for s in ros.node.subscriptions if s.topic_name in (output_topic, "/rig/progress")]
+    ros.spin_until(lambda: truth.get_subscription_count() >= 1
+                   and all(s.get_publisher_count() >= 1 for s in subscriptions), 60, f"{executable} connected")
+    return proc, truth, blocks, progress
+
+
+def publish_lockstep(ros, truth, progress, first_indices, node_name):
+    """Publish the blocks, never more than 50 ahead of what the node reports processed."""
+    def processed():
+        return max((p.blocks_processed for p in progress if p.node == node_name), default=0)
+    for k, first_index in enumerate(first_indices):
+        ros.spin_until(lambda: k - processed() < 50, 30, f"progress from {node_name}")
+        truth.publish(truth_block(first_index))
+    ros.spin_until(lambda: processed() >= len(first_indices), 30, f"progress of all blocks from {node_name}")
+
+
+def concatenated(blocks, channel):
+    index = list(blocks[0].channel_names).index(channel)
+    return np.concatenate([np.frombuffer(b.data).reshape(len(b.channel_names), -1)[index] for b in blocks])
+
+
+def test_laser_measures_the_whirl(ros):
+    proc, truth, blocks, progress = start_and_connect(ros, "laser_displacement", "/sensors/laser_displacement")
+    n_blocks = 400  # 4 s of truth
+    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(n_blocks)], "/laser_displacement")
+    ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= n_blocks * BLOCK, 30, "all laser samples")
+
+    first = blocks[0]
+    assert (first.sensor, first.location, first.header.frame_id) == ("laser_displacement", "yoke_bush", "stator")
+    assert list(first.channel_names) == ["x", "y"] and list(first.units) == ["m", "m"]
+    assert first.sample_rate_hz == TRUTH_RATE
+    assert_allclose(first.resolution, [0.5e-6, 0.5e-6])
+    indices = [b.first_index for b in blocks]
+    assert indices[0] == 0
+    assert all(b.first_index == a.first_index + a.samples_per_channel for a, b in zip(blocks, blocks[1:]))
+    for b in blocks[:5]:  # stamp = sim time of the first sample
+        assert b.header.stamp.sec * 10**9 + b.header.stamp.nanosec == b.first_index * 100_000
+
+    x = concatenated(blocks, "x")
+    steady = x[2000:]  # after the filter's start-up
+    spectrum = np.abs(np.fft.rfft(steady * np.hanning(steady.size), n=2**20))
+    frequencies = np.fft.rfftfreq(2**20, 1 / TRUTH_RATE)
+    assert_allclose(frequencies[np.argmax(spectrum)], WHIRL_HZ, rtol=0.005)
+    t = np.arange(steady.size) / TRUTH_RATE
+    basis = np.column_stack([np.sin(2 * np.pi * WHIRL_HZ * t), np.cos(2 * np.pi * WHIRL_HZ * t)])
+    coefficients, *_ = np.linalg.lstsq(basis, steady, rcond=None)
+    assert_allclose(np.hypot(*coefficients), AMPLITUDE_M, rtol=0.01)  # 0-pk amplitude preserved
+    assert np.std(steady - basis @ coefficients) < 3 * 0.5e-6  # what is left is noise and quantisation
+
+    mine = [p for p in progress if p.node == "/laser_displacement"]
+    assert mine[-1].blocks_processed == n_blocks and mine[-1].dropped_samples == 0
+    last = mine[-1].header.stamp
+    assert last.sec * 10**9 + last.nanosec == n_blocks * BLOCK * 100_000  # end of the last truth block
+
+
+def test_gap_and_reset_reach_the_output(ros):
+    proc, truth, blocks, progress = start_and_connect(ros, "load_cell", "/sensors/load_cell")
+    # 20 blocks, 7 blocks missing, 10 more, then the simulation restarts at 0
+    indices = [k * BLOCK for k in range(20)] + [k * BLOCK for k in range(27, 37)] + [0, BLOCK]
+    publish_lockstep(ros, truth, progress, indices, "/load_cell")
+    ros.spin_until(lambda: len(blocks) >= len(indices), 30, "load cell blocks")
+
+    assert blocks[0].sample_rate_hz == 1000.0 and blocks[0].samples_per_channel == BLOCK // 10
+    firsts = [b.first_index for b in blocks]
+    assert firsts[:20] == [10 * k for k in range(20)]
+    assert firsts[20] == 270  # the gap of 700 truth samples is a gap of 70 load-cell samples
+    assert firsts[30:] == [0, 10]  # reset
+    mine = [p for p in progress if p.node == "/load_cell"]
+    assert mine[-1].dropped_samples == 7 * BLOCK
+    assert mine[-1].blocks_processed == len(indices)
+    force = concatenated(blocks, "axial_force")
+    assert_allclose(force, 2.58, atol=3e-3)  # filter restarted at the level, no step after the gap
+
+
+def test_parameter_change_is_validated(ros):
+    proc, truth, blocks, progress = start_and_connect(ros, "laser_displacement", "/sensors/laser_displacement")
+    client = ros.node.create_client(SetParameters, "/laser_displacement/set_parameters")
+
+    def set_double(name, value):
+        request = SetParameters.Request(parameters=[ParameterMsg(
+            name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
+        return ros.call(client, request).results[0]
+
+    publish_lockstep(ros, truth, progress, [0], "/laser_displacement")  # the node now knows the truth rate
+    refused = set_double("sample_rate_hz", 3000.0)
+    assert not refused.successful and "sample_rate_hz" in refused.reason and "integer" in refused.reason
+    assert not set_double("noise_sigma", -1e-6).successful  # below the declared range
+    assert set_double("sample_rate_hz", 2000.0).successful
+    publish_lockstep(ros, truth, progress, [BLOCK, 2 * BLOCK], "/laser_displacement")
+    ros.spin_until(lambda: len(blocks) >= 3, 30, "blocks at the new rate")
+    assert blocks[-1].sample_rate_hz == 2000.0
+    assert blocks[-1].first_index == 2 * BLOCK // 5  # still tied to the truth index
+
+
+def test_all_instruments_in_one_process(ros):
+    topics = ["accelerometer", "laser_displacement", "torque_meter", "load_cell", "tachometer", "hammer_force"]
+    truth = ros.node.create_publisher(SampleBlock, "/rig/truth", TRUTH_QOS)
+    received = {name: ros.subscribe(SampleBlock, f"/sensors/{name}") for name in topics}
+    progress = ros.subscribe(Progress, "/rig/progress")
+    ros.start("mb_sensors", "instruments", params={"use_sim_time": True})
+    ros.spin_until(lambda: truth.get_subscription_count() >= 1
+                   and all(s.get_publisher_count() >= 1 for s in ros.node.subscriptions), 60, "instruments up")
+    for k in range(10):
+        truth.publish(truth_block(k * BLOCK))
+    def samples(name):
+        return sum(b.samples_per_channel for b in received[name])
+
+    # every truth sample measured: 1000 at 10 kHz, 100 at 1 kHz; then every node's progress for block 10
+    expected = {name: 10 * BLOCK // (10 if name in ("torque_meter", "load_cell") else 1) for name in topics}
+    ros.spin_until(lambda: all(samples(name) >= expected[name] for name in topics)
+                   and {p.node for p in progress if p.blocks_processed == 10} == {f"/{n}" for n in topics},
+                   30, "every instrument's samples and progress")
+    assert {name: samples(name) for name in topics} == expected
+    assert_allclose(concatenated(received["load_cell"], "axial_force"), 2.58, atol=3e-3)
