@@ -147,7 +147,7 @@ def _fit_orders(x: np.ndarray, theta: np.ndarray, orders, sample_rate: float, si
     # An order of pure noise has a Rayleigh amplitude: P(A > s sigma) = exp(-s^2 / 2), 4e-6 for s = 5.
     floor = max(significance * max(unc.values()), min_amplitude)
     significant = tuple(k for k in orders if amplitudes[k] > floor)
-    duration = x.size / sample_rate
+    duration = (x.size - 1) / sample_rate  # the angle advances over n - 1 sample intervals
     return OrderSpectrum(status=RunoutStatus.OK, status_text="ok", orders=tuple(orders), amplitudes=amplitudes,
                          phases_deg=phases, amplitude_uncertainty=unc, cos_coefficients=cos_c,
                          sin_coefficients=sin_c, significant=significant, noise_floor=floor, mean=float(coef[0]),
