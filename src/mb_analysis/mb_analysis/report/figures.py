@@ -1,0 +1,201 @@
+"""The report's figures, drawn with matplotlib's Agg canvas (no display, no pyplot state) into PNG files.
+
+The analyses draw themselves (``DampingResult.plot_decay``, ``RunoutResult.plot_orbit``, ``FrictionCurve.
+plot_friction``, ``CampbellResult.plot_campbell``...); this module lays those out on figures, adds what a
+bearing engineer reads beside them (spectra, the 3-D trajectory, sweep curves with the dissertation's points) and
+labels every amplitude axis with pk-pk, 0-pk or RMS.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import mpl_toolkits.mplot3d  # noqa: E402,F401 - registers the "3d" projection
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+__all__ = ["amplitude_spectrum", "decay_figure", "spectrum_figure", "runout_time_orbit_figure",
+           "trajectory_figure", "order_spectrum_figure", "sweep_figure", "friction_figure", "run_up_figure",
+           "campbell_figure", "timeline_figure"]
+
+
+def _figure(width: float = 8.0, height: float = 4.5) -> Figure:
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def amplitude_spectrum(signal, sample_rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided amplitude spectrum, 0-pk, of a record (mean removed, Hann window, coherent gain corrected).
+
+    A sinusoid ``A sin(2 pi f t)`` at a bin frequency shows as ``A``; NaN samples (gaps) are set to the mean.
+    """
+    x = np.asarray(signal, dtype=float)
+    x = np.where(np.isfinite(x), x, np.nanmean(x) if np.isfinite(x).any() else 0.0)
+    n = x.size
+    if n < 2:
+        return np.zeros(0), np.zeros(0)
+    window = np.hanning(n)
+    spectrum = np.fft.rfft((x - x.mean()) * window)
+    amplitude = 2.0 * np.abs(spectrum) / window.sum()
+    return np.fft.rfftfreq(n, 1.0 / sample_rate), amplitude
+
+
+def decay_figure(result, path: Path, *, title: str, t_offset_s: float, unit: str = "m/s^2") -> Path:
+    """Decay after an impulse with the log-decrement peaks and envelope (left), ln|peak| fit (right)."""
+    fig = _figure(11.0, 4.5)
+    decay, fit = fig.subplots(1, 2, width_ratios=(2, 1))
+    result.plot_decay(decay)
+    decay.set_ylabel(f"acceleration X [{unit}] (instantaneous)")
+    decay.set_xlabel(f"time since {t_offset_s:.3f} s of simulated time [s]")
+    result.plot_fit(fit)
+    fit.set_ylabel(f"ln |peak acceleration 0-pk / ({unit})|")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def spectrum_figure(freqs_hz, amplitude, path: Path, *, title: str, ylabel: str, marks: dict | None = None,
+                    f_max_hz: float | None = None) -> Path:
+    """Amplitude spectrum with labelled vertical marks (e.g. the identified and the linear-model frequency)."""
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.plot(freqs_hz, amplitude, lw=0.8)
+    for i, (label, frequency) in enumerate((marks or {}).items()):
+        if frequency is not None:
+            ax.axvline(frequency, color=f"C{i + 1}", ls="--", lw=0.8, label=f"{label}: {frequency:.2f} Hz")
+    if f_max_hz:
+        ax.set_xlim(0.0, f_max_hz)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    if marks:
+        ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def runout_time_orbit_figure(result, path: Path, *, title: str) -> Path:
+    """Laser X and Y against time, and the orbit, over the whole revolutions analysed."""
+    fig = _figure(11.0, 4.5)
+    trace, orbit = fig.subplots(1, 2, width_ratios=(2, 1))
+    result.plot_time(trace)
+    trace.set_ylabel("laser displacement [um] (instantaneous)")
+    result.plot_orbit(orbit)
+    orbit.set_title(f"orbit, RRO {result.rro_pkpk * 1e6:.1f} um pk-pk")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def trajectory_figure(times_s, x_m, y_m, path: Path, *, title: str) -> Path:
+    """3-D trajectory of the laser target: X and Y [um] against time, as Fig. 2-13 draws it."""
+    fig = _figure(7.0, 6.0)
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(np.asarray(times_s), np.asarray(x_m) * 1e6, np.asarray(y_m) * 1e6, lw=0.6)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("X [um]")
+    ax.set_zlabel("Y [um]")
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def order_spectrum_figure(result, path: Path, *, title: str) -> Path:
+    """Order spectrum of the radial displacement, the fitted orders marked, and the per-order X/Y amplitudes."""
+    fig = _figure(11.0, 4.5)
+    spectrum, bars = fig.subplots(1, 2)
+    result.plot_spectrum(spectrum)
+    if result.x_spectrum is not None:
+        result.x_spectrum.plot_spectrum(bars, scale=1e6, unit="[um]")
+        bars.set_title("X order fit (significant orders coloured)")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def sweep_figure(values, rro_um, path: Path, *, xlabel: str, title: str, rro_x_um=None, rro_y_um=None,
+                 harmonics_1x_um=None, reference=None) -> Path:
+    """RRO pk-pk against the swept quantity, with X/Y parts, the 1X amplitude and the dissertation's points."""
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.plot(values, rro_um, "o-", label="rig RRO (pk-pk, root-sum-square of X and Y)")
+    if rro_x_um is not None:
+        ax.plot(values, rro_x_um, "s--", ms=4, lw=0.8, label="rig RRO_x pk-pk")
+    if rro_y_um is not None:
+        ax.plot(values, rro_y_um, "^--", ms=4, lw=0.8, label="rig RRO_y pk-pk")
+    if harmonics_1x_um is not None:
+        ax.plot(values, harmonics_1x_um, "d:", ms=4, label="rig 1X radial amplitude 0-pk")
+    if reference:
+        ref_x, ref_y = zip(*reference)
+        ax.plot(ref_x, ref_y, "k*", ms=10, label="dissertation RRO pk-pk")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("RRO pk-pk / 1X 0-pk [um]")
+    ax.set_title(title)
+    ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def friction_figure(curve, path: Path, *, title: str) -> Path:
+    """Friction torque against speed: the rig's points, its fitted line and the ball-bearing reference."""
+    fig = _figure()
+    ax = fig.add_subplot()
+    curve.plot_friction(ax)
+    ax.set_ylabel("friction torque (mean) [N m]")
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def run_up_figure(speeds_rpm, amplitude_um, path: Path, *, title: str, peak_rpm=None,
+                  critical_rpm=(), reference_rpm=None) -> Path:
+    """1X amplitude against speed in the run-up, the measured peak and the linear critical speeds marked."""
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.plot(speeds_rpm, amplitude_um, lw=0.9, label="rig 1X amplitude")
+    if peak_rpm is not None:
+        ax.axvline(peak_rpm, color="C1", lw=0.9, label=f"1X peak {peak_rpm:.0f} rpm")
+    for i, speed in enumerate(critical_rpm):
+        ax.axvline(speed, color="C2", ls="--", lw=0.9,
+                   label=f"linear critical speed {speed:.0f} rpm" if i == 0 else None)
+    if reference_rpm is not None:
+        ax.axvline(reference_rpm, color="k", ls=":", lw=0.9, label=f"dissertation {reference_rpm:.0f} rpm")
+    ax.set_xlabel("spin speed [rpm]")
+    ax.set_ylabel("1X radial amplitude 0-pk [um]")
+    ax.set_title(title)
+    ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def campbell_figure(result, path: Path, *, title: str, operating_rpm=None) -> Path:
+    """Campbell diagram of the linearised model with the 1X line and the critical speeds."""
+    fig = _figure()
+    ax = fig.add_subplot()
+    result.plot_campbell(ax)
+    if operating_rpm is not None:
+        ax.axvline(operating_rpm, color="0.6", ls="-.", lw=0.8, label=f"operating speed {operating_rpm:.0f} rpm")
+        ax.legend(fontsize="small")
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def timeline_figure(panels: list[tuple[str, np.ndarray, dict[str, np.ndarray]]], windows: list[dict],
+                    events: list[dict], path: Path, *, title: str, max_points: int = 20000) -> Path:
+    """Whole-record overview: one panel per instrument (``(ylabel, times, channels)``), windows shaded."""
+    fig = _figure(11.0, 2.2 * len(panels) + 1.0)
+    axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
+    for ax, (ylabel, times, channels) in zip(axes, panels):
+        step = max(1, times.size // max_points)  # decimated for drawing only
+        for name, values in channels.items():
+            ax.plot(times[::step], values[::step], lw=0.6, label=name)
+        for i, window in enumerate(windows):
+            ax.axvspan(window["t_start_s"], window["t_end_s"], color=f"C{2 + i % 6}", alpha=0.15)
+        for event in events:
+            ax.axvline(event["t_s"], color="k", lw=0.4, alpha=0.5)
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize="x-small", loc="upper right")
+    axes[-1].set_xlabel("simulated time [s] (shaded: analysis windows; lines: rig events)")
+    fig.suptitle(title)
+    return _save(fig, path)
