@@ -500,7 +500,8 @@ def run_sweep(preset="wang2005", overrides=None, grid=None, monte_carlo=None, du
         Rotor time of each scenario [s].
     start : {"spinning", "rest"}
     workers : int, optional
-        Local process-pool size (default ``os.cpu_count()``); 1 runs in this process.
+        Local process-pool size (default ``os.cpu_count()``); 1 runs in this process.  The pool spawns fresh
+        interpreters, so a script calling this with ``workers > 1`` needs ``if __name__ == "__main__":``.
     scheduler : str, optional
         Dask scheduler address; when given, the chunks run there instead.
     chunk : int
