@@ -286,3 +286,29 @@ def test_sweep_friction_and_run_up_reports(tmp_path):
     (tmp_path / "run_up" / "results.json").write_text(json.dumps(run_up))
     html = build_report(tmp_path / "run_up").read_text()
     assert {"run_up_1x.png", "campbell.png"} <= set(figure_names(html)) and ">1305<" in html
+
+
+def test_recording_streams_follow_stamps_across_a_reset_and_count_a_gap(tmp_path):
+    from mb_analysis.report.records import load_recording
+
+    fs = 100.0
+    writer = McapRecordingWriter(tmp_path / "bag")
+    writer.add_topic("/sensors/laser_displacement", SAMPLE_BLOCK)
+    # blocks of 10 samples: indices 0, 10, (20 lost), 30; then a reset at 5.0 s restarts the index at 0
+    pieces = [(0, 0.0), (10, 0.1), (30, 0.3), (0, 5.0), (10, 5.1)]
+    for first, stamp in pieces:
+        rows = np.vstack([stamp + np.arange(10) / fs, np.zeros(10)])
+        msg = block_message("laser_displacement", fs, first, ["x", "y"], rows)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), int(round((stamp % 1) * 1e9))
+        ns = int(round(stamp * 1e9))
+        writer.write("/sensors/laser_displacement", rclpy_serialization.serialize_message(msg), ns, ns)
+    path = writer.close()[0]
+    stream = load_recording(path).streams["/sensors/laser_displacement"]
+    assert stream.dropped_samples == 10
+    x = stream.channels["x"]
+    finite = np.isfinite(x)
+    assert np.isnan(x[20:30]).all() and finite.sum() == 50
+    # each sample's value is its own simulated time, so the time axis is right where the two agree
+    assert_allclose(stream.times_s[finite], x[finite], atol=1e-9)
+    times, channels = stream.window(5.0, 5.2)
+    assert_allclose(times, 5.0 + np.arange(20) / fs, atol=1e-9)

@@ -57,6 +57,7 @@ def decay_figure(result, path: Path, *, title: str, t_offset_s: float, unit: str
     decay.set_ylabel(f"acceleration X [{unit}] (instantaneous)")
     decay.set_xlabel(f"time since {t_offset_s:.3f} s of simulated time [s]")
     result.plot_fit(fit)
+    fit.set_xlabel(decay.get_xlabel())
     fit.set_ylabel(f"ln |peak acceleration 0-pk / ({unit})|")
     fig.suptitle(title)
     return _save(fig, path)

@@ -186,17 +186,26 @@ def _model_params(data: dict, report: _Report) -> dict:
 
 
 def _window_of(windows: list[dict], label: str | None, time_s: float | None, index: int, kinds: tuple):
-    """The window of a procedure step: by label, else containing ``time_s``, else the ``index``-th of ``kinds``."""
+    """The window of a procedure step, or None.
+
+    Looked for by label (exact, then contained in the window's label), then as the window of one of ``kinds``
+    (a kind containing one of them) that starts nearest before ``time_s`` and holds it, then as the
+    ``index``-th window of those kinds. When no window has one of the kinds, every window is a candidate.
+    """
     usable = [w for w in windows if isinstance(w, dict) and _has_window(w)]
-    for window in usable:
-        if label and window.get("label") == label:
-            return window
-    if time_s is not None:
+    candidates = [w for w in usable if any(k in str(w.get("kind", "")) for k in kinds)] or usable
+    if label:
         for window in usable:
-            if window["t_start_s"] - 0.5 <= time_s <= window["t_end_s"]:
+            if window.get("label") == label:
                 return window
-    of_kind = [w for w in usable if w.get("kind") in kinds]
-    return of_kind[index] if index < len(of_kind) else None
+        for window in candidates:
+            if label in str(window.get("label", "")):
+                return window
+    if time_s is not None:
+        holding = [w for w in candidates if w["t_start_s"] - 0.5 <= time_s < w["t_end_s"]]
+        if holding:
+            return min(holding, key=lambda w: abs(w["t_start_s"] - time_s))
+    return candidates[index] if index < len(candidates) else None
 
 
 # -- campaign sections ---------------------------------------------------------------------------------------------
@@ -456,9 +465,10 @@ def _timeline_section(report: _Report, recordings: _Recordings, data: dict) -> N
         report.note("no instrument stream could be read from the recording; no timeline")
         return
     panels = []
-    for topic, ylabel, scale in ((ACCELEROMETER, "acceleration [m/s^2]", 1.0), (LASER, "laser [um]", 1e6),
+    for topic, ylabel, scale in ((ACCELEROMETER, "acceleration, instantaneous [m/s^2]", 1.0),
+                                 (LASER, "laser displacement, instantaneous [um]", 1e6),
                                  (TACHOMETER, "speed [rpm]", 60.0), (TORQUE_METER, "drive torque [N m]", 1.0),
-                                 (HAMMER, "hammer force [N]", 1.0)):
+                                 (HAMMER, "hammer force, instantaneous [N]", 1.0)):
         stream = recording.streams.get(topic)
         if stream is None:
             continue
