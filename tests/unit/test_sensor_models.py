@@ -126,6 +126,17 @@ def test_anti_alias_filter_passes_band_and_attenuates_above_cutoff(order):
     assert_allclose(gains, [aaf.gain_at(f) for f in frequencies], rtol=0.01, atol=1e-4)
 
 
+@pytest.mark.parametrize("order", [1, 4, 7])
+def test_anti_alias_filter_equals_scipy_sosfilt(order):
+    from scipy import signal
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal((3, 5000)) + 2.0
+    aaf = AntiAliasFilter(3, TRUTH_RATE, 400.0, order)
+    y = np.concatenate([aaf.process(x[:, i:i + 100]) for i in range(0, 5000, 100)], axis=1)
+    reference, _ = signal.sosfilt(aaf.sos, x, axis=-1, zi=signal.sosfilt_zi(aaf.sos)[:, None, :] * x[None, :, :1])
+    assert_allclose(y, reference, rtol=0, atol=1e-12)
+
+
 def test_decimated_tone_above_nyquist_is_suppressed():
     """A 900 Hz tone measured at 1 kHz would alias to 100 Hz at full amplitude; the filter holds it down."""
     chain = chain_for("torque_meter", noise_sigma=np.zeros(1), resolution=np.zeros(1))

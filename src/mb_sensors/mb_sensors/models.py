@@ -126,7 +126,11 @@ class AntiAliasFilter:
             return x.copy()
         if self._zi is None:
             self._zi = self._unit_zi[:, None, :] * x[None, :, 0, None]
-        y, self._zi = signal.sosfilt(self.sos, x, axis=-1, zi=self._zi)
+        # the biquads one by one through lfilter: the same arithmetic as sosfilt (direct form II transposed,
+        # section after section) at a fraction of its per-call overhead on blocks of a hundred samples
+        y = x
+        for k, section in enumerate(self.sos):
+            y, self._zi[k] = signal.lfilter(section[:3], section[3:], y, axis=-1, zi=self._zi[k])
         return y
 
     def gain_at(self, frequency_hz: float) -> float:

@@ -92,6 +92,9 @@ class InstrumentNode(Node):
         # (truth rate, truth channel names) the chain was built for; None = build at the next block
         self._stream_key: tuple | None = None
         self._source_rows: list[int] = []
+        self._template: SampleBlock | None = None
+        self._template_chain: InstrumentChain | None = None
+        self._progress = Progress(node=self.get_fully_qualified_name())
         self.publisher = self.create_publisher(SampleBlock, f"/sensors/{instrument}", SENSOR_QOS)
         self.progress_publisher = self.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS)
         if subscribe:
@@ -242,26 +245,36 @@ class InstrumentNode(Node):
         m = out.data.shape[1]
         if m == 0:
             return
-        msg = SampleBlock()
+        msg = self._block_message()
         _set_stamp(msg.header.stamp,
                    _stamp_ns(truth.header.stamp) + round(out.offset * 1e9 / truth.sample_rate_hz))
-        msg.header.frame_id = self.spec.frame_id
-        msg.sensor = self.spec.name
-        msg.location = self.settings.location
-        msg.sample_rate_hz = self.chain.settings.sample_rate_hz
         msg.first_index = out.first_index
-        msg.channel_names = [c.name for c in self.spec.channels]
-        msg.units = [c.unit for c in self.spec.channels]
         msg.samples_per_channel = m
         msg.data = array.array("d", out.data.tobytes())
-        msg.resolution = array.array("d", self.chain.settings.resolution.tobytes())
         self.publisher.publish(msg)
 
+    def _block_message(self) -> SampleBlock:
+        """The outgoing message with the fields that change only with the settings already filled in.
+
+        One message is reused: publish() serialises it before returning, and setting the constant fields
+        (each checked by the message's setters) once per chain rather than once per block saves their cost.
+        """
+        if self._template is None or self._template_chain is not self.chain:
+            msg = SampleBlock()
+            msg.header.frame_id = self.spec.frame_id
+            msg.sensor = self.spec.name
+            msg.location = self.chain.settings.location
+            msg.sample_rate_hz = self.chain.settings.sample_rate_hz
+            msg.channel_names = [c.name for c in self.spec.channels]
+            msg.units = [c.unit for c in self.spec.channels]
+            msg.resolution = array.array("d", self.chain.settings.resolution.tobytes())
+            self._template, self._template_chain = msg, self.chain
+        return self._template
+
     def _publish_progress(self, truth: SampleBlock, n: int) -> None:
-        progress = Progress()
+        progress = self._progress
         end_ns = _stamp_ns(truth.header.stamp) + (round(n * 1e9 / truth.sample_rate_hz) if n else 0)
         _set_stamp(progress.header.stamp, end_ns)
-        progress.node = self.get_fully_qualified_name()
         progress.blocks_processed = self.blocks_processed
         progress.dropped_samples = self.dropped_samples
         self.progress_publisher.publish(progress)
