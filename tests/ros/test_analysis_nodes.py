@@ -171,7 +171,7 @@ def test_damping_estimator_gap_gives_status_gap(ros):
 
 
 def test_damping_estimator_services_analyze_and_clear(ros):
-    start_node(ros, 'damping_estimator', record_s=2.0)
+    start_node(ros, 'damping_estimator', record_s=2)  # an integer is taken as seconds too
     results = ros.subscribe(DampingEstimate, '/analysis/damping', RESULT_QOS)
     feeder = Feeder(ros, '/damping_estimator', ['/sensors/accelerometer', '/sensors/hammer_force'])
     feeder.feed(damping_items(duration_s=1.5, event=False))  # no event: nothing is analysed by itself

@@ -113,8 +113,6 @@ class InputStream:
         self.channels = tuple(channels)
         self.keep_s = float(keep_s)
         self.dropped_samples = 0
-        self.gap_count = 0
-        self.blocks = 0
         self.assembler: BlockAssembler | None = None
         self.anchor: tuple[int, float] | None = None
         self.end_s: float | None = None
@@ -151,7 +149,6 @@ class InputStream:
                 # a gap longer than the window held: nothing of the old samples is usable with the new ones
                 lost = block.first_index - expected
                 self.dropped_samples += lost
-                self.gap_count += 1
                 self.clear()
         if self.assembler is None:
             self.assembler = BlockAssembler(self.channels, fill_gaps=True,
@@ -161,9 +158,7 @@ class InputStream:
         self.assembler.add(block)  # ValueError on a bad block, before anything else changes
         step = self.assembler.dropped_samples - before
         self.dropped_samples += step
-        self.gap_count += 1 if step else 0
         lost += step
-        self.blocks += 1
         self.end_s = self.time_of(self.assembler.next_index)
         names = list(block.channel_names)
         for name in self.channels:
@@ -211,6 +206,7 @@ class AnalysisNode(Node):
     def __init__(self, name: str, **kwargs):
         super().__init__(name, **kwargs)
         self._values: dict = {}
+        self._float_ranges: dict[str, tuple[float, float]] = {}
         self.streams: dict[str, InputStream] = {}
         self.required: set[str] = set()
         self.blocks_processed = 0
@@ -221,13 +217,25 @@ class AnalysisNode(Node):
     # --- parameters -------------------------------------------------------------------------------------------
     def _declare(self, name: str, default, description: str, low=None, high=None, read_only: bool = False):
         descriptor = ParameterDescriptor(description=description, read_only=read_only)
-        if low is not None and isinstance(default, float):
+        if isinstance(default, float):
+            # dynamic typing so that -p record_s:=2 (an integer) is taken as 2.0; the range is checked here
+            descriptor.dynamic_typing = True
             descriptor.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high),
                                                                   step=0.0)]
+            self._float_ranges[name] = (float(low), float(high))
         elif low is not None and isinstance(default, int) and not isinstance(default, bool):
             descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
         self.declare_parameter(name, default, descriptor)
-        self._values[name] = self.get_parameter(name).value
+        self._values[name] = self._checked(name, self.get_parameter(name).value)
+
+    def _checked(self, name: str, value):
+        """The value of a number parameter as a float inside its range (AnalysisParameterError otherwise)."""
+        if name not in self._float_ranges:
+            return value
+        low, high = self._float_ranges[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+            raise AnalysisParameterError(f'{name} = {value!r}: must be a number in [{low:g}, {high:g}]')
+        return float(value)
 
     def _start(self) -> None:
         """Validate the parameters as declared (AnalysisParameterError), then take set-parameter requests."""
@@ -242,8 +250,8 @@ class AnalysisNode(Node):
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         candidate = dict(self._values)
-        candidate.update({p.name: p.value for p in parameters if p.name in self._values})
         try:
+            candidate.update({p.name: self._checked(p.name, p.value) for p in parameters if p.name in self._values})
             self._validate(candidate)
         except AnalysisParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
