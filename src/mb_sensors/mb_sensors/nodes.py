@@ -22,6 +22,7 @@ from dataclasses import replace
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -292,7 +293,7 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
     try:
         try:
             nodes = [InstrumentNode(name, subscribe=len(instruments) == 1) for name in instruments]
-        except InstrumentParameterError as error:
+        except (InstrumentParameterError, ParameterException) as error:
             print(f"mb_sensors: {error}", file=sys.stderr)
             return 2
         if len(nodes) > 1:
