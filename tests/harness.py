@@ -47,7 +47,8 @@ class RosHarness:
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(f'test_harness_{domain_id}', context=self.context)
         self.name = self.node.get_fully_qualified_name()
-        self._progress_pub = None
+        self._reporter = None
+        self._block_ends: dict[str, int] = {}
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.processes: list[tuple[subprocess.Popen, Path]] = []
@@ -93,20 +94,21 @@ class RosHarness:
         return received
 
     def subscribe_blocks(self, topic: str) -> list:
-        """Subscribe to SampleBlocks and report each one on /rig/progress, so a fast-mode simulation paced with
+        """Subscribe to SampleBlocks and report progress on /rig/progress, so a fast-mode simulation paced with
         this harness (``self.name``) never outruns the test."""
-        from mb_interfaces.msg import Progress, SampleBlock
-        if self._progress_pub is None:
-            self._progress_pub = self.node.create_publisher(Progress, '/rig/progress', RELIABLE_DEEP)
+        from mb_interfaces.msg import SampleBlock
+        from mb_sim.progress import ProgressReporter
+        if self._reporter is None:
+            self._reporter = ProgressReporter(self.node)
         received: list = []
+        self._block_ends[topic] = 0
 
         def on_block(msg):
             received.append(msg)
-            end_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec + round(
+            self._block_ends[topic] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec + round(
                 msg.samples_per_channel * 1e9 / msg.sample_rate_hz)
-            progress = Progress(node=self.name, blocks_processed=len(received))
-            progress.header.stamp.sec, progress.header.stamp.nanosec = divmod(end_ns, 1_000_000_000)
-            self._progress_pub.publish(progress)
+            # the slowest of the topics followed is how far the harness has got
+            self._reporter.update(min(self._block_ends.values()), len(received), 0)
         self.node.create_subscription(SampleBlock, topic, on_block, RELIABLE_DEEP)
         return received
 

@@ -40,8 +40,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import remove_ros_args
 from std_srvs.srv import Trigger
 
-from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics, SampleBlock
+from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
 from mb_sim.params import PARAMS
+from mb_sim.progress import ProgressReporter
 
 from mb_analysis.blocks import BlockAssembler
 from mb_analysis.damping import DampingStatus, log_decrement
@@ -56,10 +57,8 @@ RESULT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryP
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=50)
 
 EVENT_TOPIC = '/rig/events'
-PROGRESS_TOPIC = '/rig/progress'
 # Two sample times closer than this are the same instant [s] (stamps are whole nanoseconds).
 TIME_TOLERANCE_S = 1e-9
 
@@ -212,7 +211,7 @@ class AnalysisNode(Node):
         self.blocks_processed = 0
         self.results_published = 0
         self.result_pub = self.create_publisher(self.result_type, self.result_topic, RESULT_QOS)
-        self.progress_pub = self.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS)
+        self.progress = ProgressReporter(self)
 
     # --- parameters -------------------------------------------------------------------------------------------
     def _declare(self, name: str, default, description: str, low=None, high=None, read_only: bool = False):
@@ -286,13 +285,9 @@ class AnalysisNode(Node):
         ends = [s.end_s for s in self.streams.values() if s.end_s is not None]
         if not ends:
             return
-        msg = Progress()
         # an input not heard of yet (an optional one) does not hold the others back
-        set_stamp(msg.header.stamp, min(ends))
-        msg.node = self.get_fully_qualified_name()
-        msg.blocks_processed = self.blocks_processed
-        msg.dropped_samples = sum(s.dropped_samples for s in self.streams.values())
-        self.progress_pub.publish(msg)
+        self.progress.update(round(min(ends) * 1e9), self.blocks_processed,
+                             sum(s.dropped_samples for s in self.streams.values()))
 
     def data_end_s(self, keys=None) -> float | None:
         """End of the data received on all the given inputs (default the required ones) [s], or None."""

@@ -35,7 +35,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from rclpy.node import Node, NodeNameNonExistentError
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -245,7 +245,10 @@ class RotorSimNode(Node):
             if fqn not in present:
                 return False
             ns, _, name = fqn.rpartition('/')
-            if not self.get_subscriber_names_and_types_by_node(name, ns or '/'):
+            try:
+                if not self.get_subscriber_names_and_types_by_node(name, ns or '/'):
+                    return False
+            except NodeNameNonExistentError:  # seen by name, its details not discovered yet
                 return False
         if self.truth_pub.get_subscription_count() == 0 and self._paced_nodes():
             return False

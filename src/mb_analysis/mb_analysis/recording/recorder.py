@@ -27,7 +27,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
-from .ros_support import PROGRESS_TOPIC, SAMPLE_BLOCK_TYPE, block_end_ns, message_class, to_bag_qos
+from mb_sim.progress import ProgressReporter
+
+from .ros_support import SAMPLE_BLOCK_TYPE, block_end_ns, message_class, to_bag_qos
 from .schema import InterfaceNotFoundError, message_definition
 from .writer import COMPRESSIONS, McapRecordingWriter
 
@@ -123,11 +125,7 @@ class Recorder(Node):
         self.failed: OSError | None = None
         self.finished = False
         self._warned: set[str] = set()
-        progress_class = message_class("mb_interfaces/msg/Progress")
-        self.progress = progress_class
-        self.progress_publisher = self.create_publisher(
-            progress_class, PROGRESS_TOPIC,
-            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
+        self.reporter = ProgressReporter(self)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.discovery_timer = self.create_timer(float(get("discovery_period").value), self.discover, clock=wall)
         self.progress_timer = self.create_timer(0.5, self.publish_progress, clock=wall)
@@ -225,13 +223,7 @@ class Recorder(Node):
 
     def publish_progress(self) -> None:
         """Publish how far the recording has got (``mb_interfaces/msg/Progress``)."""
-        message = self.progress()
-        stamp = self.progress_stamp_ns()
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-        message.node = self.get_fully_qualified_name()
-        message.blocks_processed = self.blocks_processed
-        message.dropped_samples = self.dropped_samples()
-        self.progress_publisher.publish(message)
+        self.reporter.update(self.progress_stamp_ns(), self.blocks_processed, self.dropped_samples())
 
     def finish(self) -> list[Path]:
         """Stop recording and close the bag cleanly (summary, metadata records, ``metadata.yaml``)."""

@@ -10,7 +10,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 from .schema import DURATION_INFINITE_NS, QosProfile, split_type_name
 
 SAMPLE_BLOCK_TYPE = "mb_interfaces/msg/SampleBlock"
-PROGRESS_TOPIC = "/rig/progress"
+from mb_sim.progress import PROGRESS_TOPIC  # noqa: E402,F401 (one definition for every node)
 
 
 def message_class(type_name: str):

@@ -1,0 +1,57 @@
+"""Progress reports on ``/rig/progress`` (``mb_interfaces/Progress``), the lock-step of the rig's fast mode.
+
+Every consumer of the simulation's output says how far (in simulated time) it has processed its inputs; the
+simulation never runs more than its pacing window ahead of the slowest. Reporting after every block would cost
+thousands of messages per wall second in fast mode, so a :class:`ProgressReporter` publishes at most every
+``min_interval_s`` of wall time, and a steady-clock timer sends the latest state when it has not been sent yet, so
+the last block of a run is always reported within ``min_interval_s``.
+"""
+from __future__ import annotations
+
+import time
+
+from rclpy.clock import Clock, ClockType
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+PROGRESS_TOPIC = '/rig/progress'
+PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100)
+
+
+class ProgressReporter:
+    """Publishes a node's progress, throttled in wall time (see the module docstring).
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The consumer; its fully qualified name is the report's ``node``.
+    min_interval_s : float
+        Shortest wall time between two reports [s].
+    """
+
+    def __init__(self, node, min_interval_s: float = 0.02):
+        from mb_interfaces.msg import Progress
+        self._msg_type = Progress
+        self._node = node
+        self._pub = node.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS)
+        self._interval = min_interval_s
+        self._last_wall = 0.0
+        self._state = None  # (stamp_ns, blocks, dropped) not yet published
+        node.create_timer(min_interval_s, self.flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def update(self, stamp_ns: int, blocks_processed: int, dropped_samples: int) -> None:
+        """Record that inputs up to ``stamp_ns`` (simulated time) are processed; publish if it is time to."""
+        self._state = (int(stamp_ns), int(blocks_processed), int(dropped_samples))
+        if time.monotonic() - self._last_wall >= self._interval:
+            self.flush()
+
+    def flush(self) -> None:
+        """Publish the latest state now, if it has not been published."""
+        if self._state is None:
+            return
+        stamp_ns, blocks, dropped = self._state
+        msg = self._msg_type(node=self._node.get_fully_qualified_name(), blocks_processed=blocks,
+                             dropped_samples=dropped)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        self._pub.publish(msg)
+        self._state = None
+        self._last_wall = time.monotonic()
