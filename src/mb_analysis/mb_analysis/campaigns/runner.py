@@ -1,0 +1,407 @@
+"""The campaign runner: one test procedure through the ROS graph, recorded, analysed.
+
+A campaign is a data file (``campaigns/<name>.yaml``): the preset, the runs (one ROS graph each: rotor_sim, the
+instruments, the three analysis nodes and the recorder, started through their ``ros2 run`` launchers) and, per
+run, the points of the procedure. A point names its procedure and its settings:
+
+``impulse``
+    rotor at rest; ``settle_s``; hammer (``hammer``: peak force, duration, body height, direction); ``record_s``
+    of free decay. The damping_estimator's result is the point's.
+``runout``
+    rotor reset to ``start`` at the point's speed; ``settle_s``; ``record_revolutions`` whole revolutions. The
+    runout_analyzer's record over them is the point's.
+``friction``
+    the same, for ``plateau_s``; the friction_analyzer's curve after the last point is the campaign's.
+``run-up``
+    from ``from_hz``, a speed ramp of ``ramp_hz_per_s`` to ``to_hz``; the runout_analyzer's short records on the
+    way give the 1X amplitude against speed.
+
+Simulated time drives everything: the runner advances the simulation with ``run_until_s`` and waits until every
+consumer reports on ``/rig/progress`` that it has processed up to there, so a result is never read early and, in
+fast mode, no sample is dropped (the rotor_sim lock-steps with all of them).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from mb_analysis.campaigns.graph import launch, stop
+
+CAMPAIGN_DIR = Path(__file__).resolve().parent
+INSTRUMENTS = ('accelerometer', 'laser_displacement', 'torque_meter', 'load_cell', 'tachometer', 'hammer_force')
+ANALYSES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
+PROCEDURES = ('impulse', 'runout', 'friction', 'run-up')
+EXCLUDED_FROM_RECORDING = r'^/rig/truth$'  # the exact simulation output: 1.5 MB per simulated second
+
+
+class CampaignError(ValueError):
+    """A bad campaign name, file or setting: the message names it and what is allowed."""
+
+
+class CampaignFailure(RuntimeError):
+    """The graph did not do what the procedure needed (a node died, a result never came)."""
+
+
+def available_campaigns() -> list[str]:
+    return sorted(p.stem for p in CAMPAIGN_DIR.glob('*.yaml'))
+
+
+def load_campaign(name: str) -> dict:
+    """The campaign file ``name`` (a name of :func:`available_campaigns` or a path), checked."""
+    path = Path(name)
+    if not path.suffix:
+        path = CAMPAIGN_DIR / f'{name}.yaml'
+    if not path.is_file():
+        raise CampaignError(f"campaign {name!r} not found; available: {', '.join(available_campaigns())}")
+    campaign = yaml.safe_load(path.read_text())
+    campaign.setdefault('name', path.stem)
+    for i, run in enumerate(campaign.get('runs') or []):
+        for j, point in enumerate(run.get('points') or []):
+            if point.get('procedure') not in PROCEDURES:
+                raise CampaignError(f"{path.name}: runs[{i}].points[{j}].procedure = {point.get('procedure')!r}: "
+                                    f"one of {PROCEDURES}")
+    if not campaign.get('runs'):
+        raise CampaignError(f'{path.name}: no runs')
+    return campaign
+
+
+@dataclass
+class PointResult:
+    """What one point of the procedure gave: its settings, its window of simulated time, the analysis result."""
+
+    label: str
+    procedure: str
+    settings: dict
+    t_start_s: float
+    t_end_s: float
+    result: dict | None = None
+    stream: list = field(default_factory=list)
+
+
+def message_to_dict(msg) -> dict:
+    """A ROS message as plain JSON-safe Python (non-finite floats become None)."""
+    out = {}
+    for name in msg.get_fields_and_field_types():
+        value = getattr(msg, name)
+        if hasattr(value, 'get_fields_and_field_types'):
+            value = message_to_dict(value)
+        elif not isinstance(value, (str, bool, int, float)):
+            value = [float(v) if isinstance(v, float) else v for v in list(value)]
+        if isinstance(value, float) and not math.isfinite(value):
+            value = None
+        out[name] = value
+    return out
+
+
+def stamp_s(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class RigSession:
+    """One ROS graph of the rig for one run of a campaign, driven from an in-process node."""
+
+    def __init__(self, run_dir: Path, label: str, params: dict, node_params: dict, analysis_params: dict,
+                 config: dict, env: dict | None = None, say=print):
+        self.run_dir, self.label, self.params, self.say = run_dir, label, params, say
+        self.node_params = node_params
+        self.analysis_params = analysis_params
+        self.config = config
+        self.env = dict(env or os.environ)
+        self.processes: list = []
+        self.t = 0.0
+        self.recording_dir = run_dir / f'recording_{label}'
+
+    # --- the graph --------------------------------------------------------------------------------------------
+    def __enter__(self):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics
+        self.RigEvent = RigEvent
+        logs = self.run_dir / 'logs'
+        logs.mkdir(parents=True, exist_ok=True)
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(self.env.get('ROS_DOMAIN_ID', '0')))
+        self.node = rclpy.create_node(f'campaign_runner_{os.getpid()}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        reliable = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+        self.events, self.progress, self.results = [], {}, {'damping': [], 'runout': [], 'friction': []}
+        self.node.create_subscription(RigEvent, '/rig/events', self.events.append, latched)
+        self.node.create_subscription(Progress, '/rig/progress', self._on_progress, reliable)
+        for key, cls in (('damping', DampingEstimate), ('runout', RunoutHarmonics), ('friction', FrictionCurve)):
+            self.node.create_subscription(cls, f'/analysis/{key}', self.results[key].append, latched)
+
+        def start(package, name, **kwargs):
+            proc = launch(package, name, env=self.env, log_path=logs / f'{self.label}_{name}.log', **kwargs)
+            self.processes.append((name, proc))
+            return proc
+        sim_time = {'use_sim_time': True}
+        start('mb_sensors', 'instruments', params=sim_time)
+        for name in ANALYSES:
+            start('mb_analysis', name, params={**sim_time, **self.analysis_params.get(name, {})})
+        self.wait_for_nodes(INSTRUMENTS + ANALYSES, 60)
+        recorder_file = self.run_dir / f'recorder_{self.label}.yaml'  # a JSON string is not a -p value
+        recorder_file.write_text(yaml.safe_dump({'recorder': {'ros__parameters': {
+            **sim_time, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
+            'config_json': json.dumps(self.config)}}}))
+        start('mb_analysis', 'recorder', params_file=recorder_file)
+        self.wait_for_subscriptions('recorder', [f'/sensors/{n}' for n in INSTRUMENTS], 60)
+        self.paced = [f'/{n}' for n in INSTRUMENTS + ANALYSES + ('recorder',)]
+        params_file = self.run_dir / f'params_{self.label}.yaml'
+        params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': {
+            **{k: float(v) for k, v in self.params.items()}, **self.node_params,
+            'pace_with': self.paced, 'running': False}}}, sort_keys=False))
+        start('mb_sim', 'rotor_sim', params_file=params_file)
+        self.wait_for_nodes(('rotor_sim',), 60)
+        self.wait_for_subscriptions('recorder', ['/rig/events', '/rig/state'], 60)
+        self.set(running=True)
+        return self
+
+    def __exit__(self, *exc):
+        from std_srvs.srv import Trigger
+        recorder = next((p for n, p in self.processes if n == 'recorder'), None)
+        try:
+            if recorder is not None and recorder.poll() is None:
+                client = self.node.create_client(Trigger, '/recorder/stop')
+                if client.wait_for_service(timeout_sec=5.0):
+                    self._call(client, Trigger.Request(), 30)
+        finally:
+            for _, proc in reversed(self.processes):
+                stop(proc)
+            self.executor.shutdown()
+            self.node.destroy_node()
+            self.context.try_shutdown()
+
+    def _on_progress(self, msg) -> None:
+        self.progress[msg.node] = (stamp_s(msg.header.stamp), msg.dropped_samples)
+
+    @property
+    def dropped_samples(self) -> int:
+        return int(sum(dropped for _, dropped in self.progress.values()))
+
+    def recordings(self) -> list[str]:
+        return sorted(str(p) for p in self.recording_dir.glob('*.mcap'))
+
+    # --- waiting ----------------------------------------------------------------------------------------------
+    def spin_until(self, predicate, timeout: float, what: str) -> None:
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            for name, proc in self.processes:
+                if proc.poll() is not None:
+                    log = self.run_dir / 'logs' / f'{self.label}_{name}.log'
+                    tail = log.read_text(errors='replace')[-2000:] if log.exists() else ''
+                    raise CampaignFailure(f'{name} ended (exit {proc.returncode}) while waiting for {what}:\n{tail}')
+            if time.monotonic() > deadline:
+                where = ', '.join(f'{n} {t:.3f} s' for n, (t, _) in sorted(self.progress.items())) or 'none yet'
+                raise CampaignFailure(f'timed out after {timeout:g} s waiting for {what} (progress: {where})')
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def wait_for_nodes(self, names, timeout: float) -> None:
+        wanted = set(names)
+        self.spin_until(lambda: wanted <= set(self.node.get_node_names()), timeout, f'nodes {sorted(wanted)}')
+
+    def wait_for_subscriptions(self, node: str, topics, timeout: float) -> None:
+        from rclpy.node import NodeNameNonExistentError
+
+        def subscribed():
+            try:
+                have = {t for t, _ in self.node.get_subscriber_names_and_types_by_node(node, '/')}
+            except NodeNameNonExistentError:  # not discovered yet
+                return False
+            return set(topics) <= have
+        self.spin_until(subscribed, timeout, f'{node} subscribing to {sorted(topics)}')
+
+    def _call(self, client, request, timeout: float = 30.0):
+        self.spin_until(client.service_is_ready, timeout, f'service {client.srv_name}')
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout, f'a reply from {client.srv_name}')
+        return future.result()
+
+    # --- driving the simulation -------------------------------------------------------------------------------
+    def set(self, node: str = '/rotor_sim', **values) -> None:
+        """Set parameters of a node; a refusal is a CampaignError naming the parameter and the reason."""
+        from rclpy.parameter import Parameter
+        from rcl_interfaces.srv import SetParameters
+        client = self.node.create_client(SetParameters, f'{node}/set_parameters')
+        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                    for k, v in values.items()])
+        reply = self._call(client, request)
+        self.node.destroy_client(client)
+        for (name, value), result in zip(values.items(), reply.results):
+            if not result.successful:
+                raise CampaignError(f'{node}: {name} = {value!r} refused: {result.reason}')
+
+    def reset(self) -> None:
+        from std_srvs.srv import Trigger
+        client = self.node.create_client(Trigger, '/rotor_sim/reset')
+        reply = self._call(client, Trigger.Request())
+        self.node.destroy_client(client)
+        if not reply.success:
+            raise CampaignFailure(f'reset refused: {reply.message}')
+
+    def run(self, seconds: float, timeout: float | None = None) -> float:
+        """Advance simulated time by ``seconds`` and wait until every consumer has processed it."""
+        target = self.t + seconds
+        seen = len(self.events)
+        self.set(run_until_s=round(target, 9))
+        budget = timeout or 60.0 + 20.0 * seconds
+        finished = lambda: any(e.type in (self.RigEvent.RUN_FINISHED, self.RigEvent.TOUCHDOWN)  # noqa: E731
+                               for e in self.events[seen:])
+        self.spin_until(finished, budget, f'simulated time {target:.3f} s')
+        touchdown = next((e for e in self.events[seen:] if e.type == self.RigEvent.TOUCHDOWN), None)
+        if touchdown is not None:
+            raise CampaignFailure(f'{touchdown.description} at {stamp_s(touchdown.header.stamp):.6f} s')
+        tolerance = 1e-6
+        self.spin_until(lambda: all(self.progress.get(n, (-1.0, 0))[0] >= target - tolerance for n in self.paced),
+                        budget, f'every consumer to reach {target:.3f} s')
+        self.t = target
+        return target
+
+    def hammer(self, peak_force_n=0.5, duration_s=1e-3, z_body_m=0.0, direction=(1.0, 0.0)) -> float:
+        from mb_interfaces.srv import FireHammer
+        client = self.node.create_client(FireHammer, '/rotor_sim/fire_hammer')
+        request = FireHammer.Request(peak_force_n=float(peak_force_n), duration_s=float(duration_s),
+                                     z_body_m=float(z_body_m))
+        request.direction.x, request.direction.y = (float(v) for v in direction)
+        reply = self._call(client, request)
+        self.node.destroy_client(client)
+        if not reply.accepted:
+            raise CampaignError(f'hammer refused: {reply.message}')
+        return stamp_s(reply.start_time)
+
+    def results_between(self, key: str, t_start: float, t_end: float) -> list:
+        """Analysis results of ``key`` stamped within [t_start, t_end] (with a sample's tolerance)."""
+        return [m for m in self.results[key] if t_start - 1e-4 <= stamp_s(m.header.stamp) <= t_end + 1e-4]
+
+
+class CampaignRunner:
+    """Runs a campaign file through the graph and gathers its points (see the module docstring)."""
+
+    def __init__(self, campaign: dict, run_dir: Path, preset: str, overrides: dict, quick: bool = False,
+                 env: dict | None = None, say=print):
+        self.campaign, self.run_dir, self.preset, self.overrides = campaign, run_dir, preset, overrides
+        self.quick, self.env, self.say = quick, env, say
+        self.points: list[PointResult] = []
+        self.sessions: list[dict] = []
+
+    def setting(self, point: dict, name: str, default=None):
+        """A point's setting: the point, else the campaign's defaults; ``quick`` values win in quick mode."""
+        for source in ((point.get('quick') or {}) if self.quick else {}, point,
+                       (self.campaign.get('quick') or {}) if self.quick else {}, self.campaign.get('defaults') or {}):
+            if name in source:
+                return source[name]
+        return default
+
+    def run(self) -> list[PointResult]:
+        from mb_sim.params import resolve_params
+        from mb_sim.model import STARTS
+        total = sum(len(r['points']) for r in self.campaign['runs'])
+        done = 0
+        for i, run in enumerate(self.campaign['runs']):
+            preset = run.get('preset') or self.preset
+            params = resolve_params(preset, {**(run.get('set') or {}), **self.overrides})
+            start = run.get('start', self.campaign.get('start', 'rest'))
+            if start not in STARTS:
+                raise CampaignError(f'start = {start!r}: one of {STARTS}')
+            label = run.get('label', f'{i}_{preset}').replace(' ', '_')
+            node_params = {'mode': 'fast', 'start': start, 'preset': preset,
+                           'speed_ramp_hz_per_s': 0.0}
+            config = {'campaign': self.campaign['name'], 'preset': preset, 'run': label, 'params': params,
+                      'versions': package_versions()}
+            self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')
+            with RigSession(self.run_dir, label, params, node_params, self.analysis_params(run), config,
+                            self.env, self.say) as session:
+                for point in run['points']:
+                    done += 1
+                    self.say(f'  [{done}/{total}] {point.get("label", point["procedure"])}')
+                    self.points.append(self.run_point(session, point, params, preset, label))
+                session.set(running=False)
+                dropped = session.dropped_samples
+            self.sessions.append({'label': label, 'preset': preset, 'params': params,
+                                  'recordings': session.recordings(), 'dropped_samples': dropped})
+        return self.points
+
+    def analysis_params(self, run: dict) -> dict:
+        c = lambda name, default: self.setting(run, name, default)  # noqa: E731
+        return {
+            'damping_estimator': {'record_s': float(c('record_s', 3.0))},
+            'runout_analyzer': {'settle_s': float(c('analyzer_settle_s', c('settle_s', 2.0))),
+                                'record_revolutions': int(c('record_revolutions', 30))},
+            'friction_analyzer': {'settle_s': float(c('settle_s', 2.0)), 'plateau_s': float(c('plateau_s', 1.0))},
+        }
+
+    def run_point(self, session: RigSession, point: dict, params: dict, preset: str, run_label: str) -> PointResult:
+        procedure = point['procedure']
+        settings = dict(point.get('set') or {})
+        label = point.get('label', procedure)
+        if settings:
+            session.set(**{k: float(v) for k, v in settings.items()})
+        t0 = session.t
+        settle = float(self.setting(point, 'settle_s', 2.0))
+        if procedure == 'impulse':
+            session.reset()
+            session.run(float(self.setting(point, 'pre_s', 0.2)))
+            hammer = self.setting(point, 'hammer', {}) or {}
+            t_hit = session.hammer(**hammer)
+            record = float(self.setting(point, 'record_s', 3.0))
+            session.run(record + 0.05)
+            found = session.results_between('damping', t_hit, session.t)
+            result = message_to_dict(found[-1]) if found else None
+            result = result and {**result, 'impulse_time_s': t_hit}
+            return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label, **hammer},
+                               t_hit, t_hit + record, result)
+        if procedure in ('runout', 'friction'):
+            session.reset()
+            session.run(settle)
+            speed = float(session.params.get('speed_hz', params['speed_hz']) if 'speed_hz' not in settings
+                          else settings['speed_hz'])
+            if procedure == 'runout':
+                revolutions = int(self.setting(point, 'record_revolutions', 30))
+                length = revolutions / max(speed, 1e-9)
+                session.run(length * 1.1 + 0.05)
+                found = [m for m in session.results_between('runout', t0 + settle, session.t) if m.status == 0]
+                result = message_to_dict(found[0]) if found else None
+                return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label},
+                                   t0 + settle, session.t, result)
+            plateau = float(self.setting(point, 'plateau_s', 1.0))
+            session.run(plateau + 0.05)
+            found = session.results_between('friction', t0 + settle, session.t)
+            result = message_to_dict(found[-1]) if found else None
+            return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label},
+                               t0 + settle, session.t, result)
+        # run-up: a speed ramp; every short record of the runout analyzer on the way is a point of the curve
+        from_hz, to_hz = float(self.setting(point, 'from_hz')), float(self.setting(point, 'to_hz'))
+        ramp = float(self.setting(point, 'ramp_hz_per_s'))
+        session.set(speed_hz=from_hz)
+        session.reset()
+        session.run(settle)
+        session.set(speed_ramp_hz_per_s=ramp)
+        session.set(speed_hz=to_hz)
+        t_ramp = session.t
+        session.run(abs(to_hz - from_hz) / ramp + 0.1)
+        session.set(speed_ramp_hz_per_s=0.0)
+        stream = [message_to_dict(m) for m in session.results_between('runout', t_ramp, session.t)
+                  if m.status == 0]
+        return PointResult(label, procedure, {**settings, 'from_hz': from_hz, 'to_hz': to_hz, 'ramp_hz_per_s': ramp,
+                                              'preset': preset, 'run': run_label}, t_ramp, session.t, None, stream)
+
+
+def package_versions() -> dict:
+    from importlib import metadata
+    out = {}
+    for dist in ('mb_sim', 'mb_sensors', 'mb_analysis', 'ros-rclpy', 'numpy', 'scipy', 'numba', 'mcap'):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
