@@ -22,6 +22,15 @@ rotor_sim:
     h_laser: 0.005  # [m] assumed: not given
     a_c: 0.0005  # [m] Chapter 2: "one third in diameter of the shaft" (3 mm shaft)
     b_v: 1.8755419601150432e-08  # [N m s] assumed: derived from Chapter 3 geometry
+    umf_2x: 0.0  # [N] off: Chapter 2 reports 2X RRO of the 4:4 slot/pole motor, no force value given
+    umf_3x: 0.0  # [N] off: Chapter 2 reports 3X RRO of the 4:4 slot/pole motor, no force value given
+    umf_2x_phase: 0.0  # [rad] assumed: not given
+    umf_3x_phase: 0.0  # [rad] assumed: not given
+    l_umf: 0.0  # [m] assumed: not given
+    axial_6x: 0.0  # [N] off (Chapter 6 fan motor only)
+    axial_12x: 0.0  # [N] off (Chapter 6 fan motor only)
+    axial_6x_phase: 0.0  # [rad] assumed: not given
+    axial_12x_phase: 0.0  # [rad] assumed: not given
     g: 9.8  # [m/s^2] MODEL.md
     ring_inner_id: 0.003  # [m] Chapter 2
     ring_inner_od: 0.006  # [m] Chapter 2

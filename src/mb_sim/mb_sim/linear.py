@@ -313,12 +313,20 @@ def periodic_forces(params, speed_hz):
     Returns
     -------
     dict of int to ndarray (complex, 4)
-        Order 1: the mass unbalance ``U Omega^2`` at ``l_e`` (MODEL.md 5).  Orders with zero force are left out.
+        Order 1: the mass unbalance ``U Omega^2`` at ``l_e`` (MODEL.md 5); orders 2 and 3: the radial unbalanced
+        magnetic force ``umf_2x``, ``umf_3x`` at ``l_umf`` (``mb_sim.model.magnetic_force``).  Orders with zero
+        force are left out (all of them at zero speed).  The axial ripple does not enter the lateral model.
     """
     omega = 2.0 * math.pi * speed_hz
     forces = {}
-    if params["U"] * omega != 0.0:
+    if omega == 0.0:
+        return forces
+    if params["U"] != 0.0:
         forces[1] = rotating_force_amplitude(params["U"] * omega**2, params["unbalance_phase"], params["l_e"])
+    for order in (2, 3):
+        if params[f"umf_{order}x"] != 0.0:
+            forces[order] = rotating_force_amplitude(params[f"umf_{order}x"], params[f"umf_{order}x_phase"],
+                                                     params["l_umf"])
     return forces
 
 

@@ -1,8 +1,8 @@
 """Compiled fixed-step RK4 integrator of the rotor (numba).
 
 The right-hand side ``_rhs`` inlines the element reference functions of ``bearing``, ``pivot``, ``unbalance``,
-``motor`` and ``hammer`` and the Newton-Euler equations of ``rotor`` as scalar code (a unit test holds it to
-``reference.reference_rhs``).  The state has a scenario axis: ``y[NY, NS]``, parameters ``P[NPK, NS]``; the
+``motor``, ``hammer`` and ``magnetic_force`` and the Newton-Euler equations of ``rotor`` as scalar code (a unit
+test holds it to ``reference.reference_rhs``).  The state has a scenario axis: ``y[NY, NS]``, parameters ``P[NPK, NS]``; the
 innermost loops run over scenarios so one call advances many scenarios together and a single run is the case
 ``NS = 1``.  RK4 with a fixed step as in the dissertation (eqs. 38-43); the quaternion is renormalised after
 every step.
@@ -21,14 +21,16 @@ from .rotor import NY
 KERNEL_PARAMS = (
     "m", "Ip", "It", "mu", "Fa", "k", "k_c", "c", "U", "l_up", "l_low", "l3", "r_f", "l_e", "h_laser", "a_c",
     "b_v", "g", "pivot_stiffness", "pivot_damping", "friction_v_reg", "speed_kp", "speed_ki", "torque_max",
-    "clearance",
+    "clearance", "umf_2x", "umf_3x", "l_umf", "axial_6x", "axial_12x",
     # derived / run-time rows
-    "unbalance_cos", "unbalance_sin", "commanded_rate", "hammer_start", "hammer_duration", "hammer_peak",
-    "hammer_dx", "hammer_dy", "hammer_z",
+    "unbalance_cos", "unbalance_sin", "umf_2x_cos", "umf_2x_sin", "umf_3x_cos", "umf_3x_sin", "axial_6x_cos",
+    "axial_6x_sin", "axial_12x_cos", "axial_12x_sin", "commanded_rate", "hammer_start", "hammer_duration",
+    "hammer_peak", "hammer_dx", "hammer_dy", "hammer_z",
 )
 (P_M, P_IP, P_IT, P_MU, P_FA, P_K, P_KC, P_C, P_U, P_LUP, P_LLOW, P_L3, P_RF, P_LE, P_HL, P_AC, P_BV, P_G,
- P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UCOS, P_USIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX, P_HDY,
- P_HZ) = range(len(KERNEL_PARAMS))
+ P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_UCOS, P_USIN,
+ P_U2COS, P_U2SIN, P_U3COS, P_U3SIN, P_A6COS, P_A6SIN, P_A12COS, P_A12SIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX,
+ P_HDY, P_HZ) = range(len(KERNEL_PARAMS))
 NPK = len(KERNEL_PARAMS)
 
 # Diagnostics rows written by _rhs when asked.
@@ -53,6 +55,10 @@ def pack_params(params, commanded_rate, pulse=None):
         column[i] = params[name]
     column[P_UCOS] = math.cos(params["unbalance_phase"])
     column[P_USIN] = math.sin(params["unbalance_phase"])
+    for row, name in ((P_U2COS, "umf_2x_phase"), (P_U3COS, "umf_3x_phase"), (P_A6COS, "axial_6x_phase"),
+                      (P_A12COS, "axial_12x_phase")):
+        column[row] = math.cos(params[name])
+        column[row + 1] = math.sin(params[name])
     column[P_CMD] = commanded_rate
     set_pulse(column, pulse)
     return column
@@ -161,6 +167,31 @@ def _rhs(y, P, s, hammer_mag, dy, diag, want_diag):
     tx += le * (ey * uz - ez * uy)
     ty += le * (ez * ux - ex * uz)
     tz += le * (ex * uy - ey * ux)
+    # unbalanced magnetic force (magnetic_force.magnetic_force): cos/sin of n psi as powers of the body x axis
+    # direction in the stator plane
+    horizontal = math.sqrt(r00 * r00 + r10 * r10)
+    c1 = r00 / horizontal
+    s1 = r10 / horizontal
+    c2 = c1 * c1 - s1 * s1
+    s2 = 2.0 * c1 * s1
+    c3 = c2 * c1 - s2 * s1
+    s3 = s2 * c1 + c2 * s1
+    a2 = P[P_UMF2, s]
+    a3 = P[P_UMF3, s]
+    mx = a2 * (c2 * P[P_U2COS, s] - s2 * P[P_U2SIN, s]) + a3 * (c3 * P[P_U3COS, s] - s3 * P[P_U3SIN, s])
+    my = a2 * (s2 * P[P_U2COS, s] + c2 * P[P_U2SIN, s]) + a3 * (s3 * P[P_U3COS, s] + c3 * P[P_U3SIN, s])
+    lu = P[P_LUMF, s]
+    fx += mx
+    fy += my
+    tx -= lu * ez * my
+    ty += lu * ez * mx
+    tz += lu * (ex * my - ey * mx)
+    c6 = c3 * c3 - s3 * s3
+    s6 = 2.0 * c3 * s3
+    c12 = c6 * c6 - s6 * s6
+    s12 = 2.0 * c6 * s6
+    fz -= P[P_AX6, s] * (c6 * P[P_A6COS, s] - s6 * P[P_A6SIN, s]) \
+        + P[P_AX12, s] * (c12 * P[P_A12COS, s] - s12 * P[P_A12SIN, s])
     # hammer (hammer.hammer_force)
     hm = hammer_mag[s]
     hx = hm * P[P_HDX, s]

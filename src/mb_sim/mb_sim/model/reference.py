@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .hammer import hammer_force
+from .magnetic_force import magnetic_force
 from .motor import motor_torque
 from .pivot import pivot_contact
 from .bearing import bearing_forces, bearing_plane_offsets
@@ -32,7 +33,8 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
     diagnostics : dict
         Element outputs (drive and loss torque, normal force, bearing force, hammer force).
     """
-    parts = [gravity_and_preload(params), unbalance_force(params, state), hammer_force(pulse, t, state)]
+    parts = [gravity_and_preload(params), unbalance_force(params, state), hammer_force(pulse, t, state),
+             magnetic_force(params, state)]
     bearing_f, bearing_t, radial = bearing_forces(params, state)
     pivot_f, pivot_t, normal = pivot_contact(params, state)
     motor_t, drive, loss, integral_rate = motor_torque(params, state, commanded_rate, normal)

@@ -1,0 +1,78 @@
+"""Unbalanced magnetic force of the motor: kernel against its reference element, 2X runout against the linear model."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mb_sim.linear import harmonic_response, rotating_force_amplitude
+from mb_sim.model import RotorSimulation, kernel, reference_rhs, simulate
+from mb_sim.model.magnetic_force import magnetic_force
+from mb_sim.model.rotor import NY, quaternion_from_tilt
+from mb_sim.model.steady import harmonic_amplitudes
+from mb_sim.params import resolve_params
+
+UMF = {"umf_2x": 0.01, "umf_3x": 0.004, "umf_2x_phase": 0.4, "umf_3x_phase": -1.2, "l_umf": 2e-3,
+       "axial_6x": 0.05, "axial_12x": 0.02, "axial_6x_phase": 0.3, "axial_12x_phase": 2.0}
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_kernel_magnetic_force_equals_the_reference_element(seed):
+    rng = np.random.default_rng(seed)
+    params = resolve_params(overrides={**UMF, "U": 0.0, "mu": 0.0})
+    state = np.zeros(NY)
+    state[0:2] = rng.normal(0, 1e-4, 2)
+    state[2] = params["l3"] + 1e-3  # lifted off the pivot: only gravity, preload, bearings and the magnetic force
+    state[6:10] = quaternion_from_tilt(*rng.normal(0, 5e-3, 2), rng.uniform(0, 6.3))
+    state[12] = rng.uniform(0, 400)
+    column = kernel.pack_params(params, 0.0)
+    dy, _ = kernel.rhs_columns(0.0, state.reshape(NY, 1).copy(), column.reshape(-1, 1))
+    expected, _ = reference_rhs(0.0, state, params, 0.0)
+    np.testing.assert_allclose(dy[:, 0], expected, rtol=1e-9, atol=1e-9 * float(np.max(np.abs(expected))))
+    # and the element itself: the axial ripple moves the vertical acceleration by its own amount
+    force, _ = magnetic_force(params, state)
+    off = magnetic_force(resolve_params(), state)[0]
+    assert np.all(off == 0.0) and abs(force[2]) <= UMF["axial_6x"] + UMF["axial_12x"]
+
+
+def test_2x_runout_matches_the_linear_response_to_a_2x_rotating_force():
+    # mu = 0: the pivot friction would mix the orders.  From "steady" (1X and 2X responses in place) the window
+    # 1-3 s is past the forward-mode transients (zeta 0.05-0.09 at 23 Hz: e^-13) in any case.
+    params = resolve_params(overrides={"mu": 0.0, "umf_2x": 0.05, "umf_2x_phase": 0.5, "l_umf": 2e-3})
+    sim = RotorSimulation(params, start="steady")
+    sim.advance(1000, 1000.0)
+    block = sim.advance(20_000, 10_000.0)
+    measured = harmonic_amplitudes(block["spin_angle"], block["laser_x"])
+    speed = params["speed_hz"]
+    q2 = harmonic_response(params, speed, 2, rotating_force_amplitude(params["umf_2x"], 0.5, params["l_umf"]))
+    predicted = abs(q2[0] + params["h_laser"] * q2[3])
+    np.testing.assert_allclose(measured[2], predicted, rtol=0.02)
+    assert measured[2] > 0.05 * measured[1]  # a visible 2X beside the 1X unbalance runout
+
+
+def test_2x_runout_from_a_centred_start_too():
+    # independent of the initial condition: the 2X amplitude is that of the forced response alone
+    params = resolve_params(overrides={"mu": 0.0, "U": 0.0, "umf_2x": 0.02})
+    result = simulate(params, duration_s=3.0, start="spinning")
+    q2 = harmonic_response(params, params["speed_hz"], 2, rotating_force_amplitude(0.02, 0.0, 0.0))
+    np.testing.assert_allclose(result.harmonics_x_m[2], abs(q2[0] + params["h_laser"] * q2[3]), rtol=0.02)
+
+
+def test_off_by_default_gives_no_2x_or_3x():
+    result = simulate(resolve_params(), duration_s=2.0, start="steady")
+    assert result.harmonics_x_m[2] < 1e-4 * result.harmonics_x_m[1]
+    assert result.harmonics_x_m[3] < 1e-4 * result.harmonics_x_m[1]
+
+
+def test_axial_ripple_shows_in_the_pivot_normal_force_at_6x_and_12x():
+    params = resolve_params(overrides={"U": 0.0, "mu": 0.0, "axial_6x": 0.05, "axial_12x": 0.02})
+    sim = RotorSimulation(params, start="spinning")
+    sim.advance(500, 1000.0)
+    block = sim.advance(10_000, 10_000.0)
+    amplitudes = harmonic_amplitudes(block["spin_angle"], block["pivot_normal_force"], orders=(6, 12))
+    # quasi-static below the axial contact mode (k_p / m: 600 Hz): the plate carries the ripple, amplified
+    # by 1 / (1 - (f / f_axial)^2)
+    f_axial = math.sqrt(params["pivot_stiffness"] / params["m"]) / (2 * math.pi)
+    for order, amplitude in ((6, 0.05), (12, 0.02)):
+        gain = 1.0 / abs(1.0 - (order * params["speed_hz"] / f_axial) ** 2)
+        np.testing.assert_allclose(amplitudes[order], amplitude * gain, rtol=0.05)
