@@ -28,7 +28,8 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 
-from mb_interfaces.msg import Progress, SampleBlock
+from mb_interfaces.msg import SampleBlock
+from mb_sim.progress import ProgressReporter
 
 from mb_sensors.models import (
     INSTRUMENTS,
@@ -43,10 +44,8 @@ from mb_sensors.models import (
 )
 
 TRUTH_TOPIC = "/rig/truth"
-PROGRESS_TOPIC = "/rig/progress"
 TRUTH_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
 SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
-PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=50)
 
 _CHANNEL_PARAMETERS = ("resolution", "noise_sigma", "range_max")
 
@@ -95,9 +94,8 @@ class InstrumentNode(Node):
         self._source_rows: list[int] = []
         self._template: SampleBlock | None = None
         self._template_chain: InstrumentChain | None = None
-        self._progress = Progress(node=self.get_fully_qualified_name())
         self.publisher = self.create_publisher(SampleBlock, f"/sensors/{instrument}", SENSOR_QOS)
-        self.progress_publisher = self.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS)
+        self.progress = ProgressReporter(self)
         if subscribe:
             self.create_subscription(SampleBlock, TRUTH_TOPIC, self.on_truth, TRUTH_QOS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -273,12 +271,8 @@ class InstrumentNode(Node):
         return self._template
 
     def _publish_progress(self, truth: SampleBlock, n: int) -> None:
-        progress = self._progress
         end_ns = _stamp_ns(truth.header.stamp) + (round(n * 1e9 / truth.sample_rate_hz) if n else 0)
-        _set_stamp(progress.header.stamp, end_ns)
-        progress.blocks_processed = self.blocks_processed
-        progress.dropped_samples = self.dropped_samples
-        self.progress_publisher.publish(progress)
+        self.progress.update(end_ns, self.blocks_processed, self.dropped_samples)
 
 
 def run(instruments: list[str], args: list[str] | None = None) -> int:
