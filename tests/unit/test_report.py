@@ -67,27 +67,40 @@ def decay(t, t0, fn, zeta, amplitude):
     return np.where(t >= t0, amplitude * np.exp(-zeta * wn * tau) * np.sin(wd * tau), 0.0)
 
 
+DAMPER_ZETA, DAMPER_FN = 0.12, 30.0   # the decay of the second run, recorded in its own bag at the same times
+
+
 @pytest.fixture
 def impulse_run(tmp_path):
+    """Two runs as the campaign runner writes them: each its own bag, windows naming their run."""
     t = np.arange(int(4.0 * FS)) / FS
     rng = np.random.default_rng(0)
     x = decay(t, IMPULSE_S, FN, ZETA, 2.0) + decay(t, 0.2, DISTRACTOR_HZ, 0.02, 5.0) * (t < 1.2)
     x += 1e-4 * rng.standard_normal(t.size)
-    y = 0.5 * x
-    bag = write_bag(tmp_path / "bag", {"/sensors/accelerometer": (FS, ["x", "y"], np.vstack([x, y]))})
+    bag = write_bag(tmp_path / "recording_wang2005",
+                    {"/sensors/accelerometer": (FS, ["x", "y"], np.vstack([x, 0.5 * x]))})
+    x2 = decay(t, IMPULSE_S, DAMPER_FN, DAMPER_ZETA, 2.0) + 1e-4 * rng.standard_normal(t.size)
+    bag2 = write_bag(tmp_path / "recording_damper",
+                     {"/sensors/accelerometer": (FS, ["x", "y"], np.vstack([x2, x2]))})
+    case = {"label": "sliding pivot (mu = 0)", "preset": "wang2005", "mu": 0.0, "zeta": 0.0612, "fn_hz": 23.1,
+            "fd_hz": 23.06, "delta": 0.385, "k_n_per_m": 1495.0, "c_ns_per_m": 1.26, "status": "ok",
+            "linear": {"pivot": "sliding", "fn_hz": 23.8, "zeta": 0.064}, "impulse_time_s": IMPULSE_S}
+    damper = {"label": "damper, sliding pivot (mu = 0)", "preset": "wang2005_damper", "mu": 0.0, "zeta": 0.02,
+              "fn_hz": 21.0, "status": "ok", "linear": {"pivot": "sliding", "fn_hz": 21.5, "zeta": 0.015},
+              "impulse_time_s": IMPULSE_S}
     results = {
         "campaign": "impulse", "preset": "wang2005", "presets": ["wang2005", "wang2005_damper"],
         "started": "2025-01-01T00:00:00", "wall_s": 1.0, "params": default_params(),
         "assumed": [name for name, spec in PARAMS.items() if spec.assumed],
-        "results": {"damping": {
-            "zeta": 0.0612, "fn_hz": 23.1, "k_n_per_m": 1495.0, "c_ns_per_m": 1.26,
-            "cases": [{"label": "sliding pivot (mu = 0)", "preset": "wang2005", "mu": 0.0, "zeta": 0.0612,
-                       "fn_hz": 23.1, "fd_hz": 23.06, "delta": 0.385, "k_n_per_m": 1495.0, "c_ns_per_m": 1.26,
-                       "status": "OK", "linear": {"pivot": "sliding", "fn_hz": 23.8, "zeta": 0.064},
-                       "impulse_time_s": IMPULSE_S, "recording": str(bag)}]}},
-        "recording": str(bag), "recordings": [str(bag)], "dropped_samples": 0,
-        "windows": [{"label": "sliding pivot (mu = 0)", "t_start_s": WINDOW[0], "t_end_s": WINDOW[1],
-                     "kind": "decay"}],
+        "results": {"damping": {"zeta": 0.0612, "fn_hz": 23.1, "k_n_per_m": 1495.0, "c_ns_per_m": 1.26,
+                                "cases": [case, damper]}},
+        "recording": str(bag), "recordings": [str(bag), str(bag2)], "dropped_samples": 0,
+        "runs": [{"label": "wang2005", "preset": "wang2005", "recordings": [str(bag)]},
+                 {"label": "wang2005_damper", "preset": "wang2005_damper", "recordings": [str(bag2)]}],
+        "windows": [{"label": case["label"], "t_start_s": WINDOW[0], "t_end_s": WINDOW[1], "kind": "impulse",
+                     "run": "wang2005"},
+                    {"label": damper["label"], "t_start_s": WINDOW[0], "t_end_s": WINDOW[1], "kind": "impulse",
+                     "run": "wang2005_damper"}],
     }
     (tmp_path / "results.json").write_text(json.dumps(results))
     return tmp_path
@@ -140,12 +153,15 @@ def test_impulse_report_figures_tables_and_peaks_from_the_window(impulse_run, mo
     path = build_report(impulse_run)
     html = path.read_text()
     names = figure_names(html)
-    for expected in ("impulse_1_decay.png", "impulse_1_spectrum.png", "campbell.png", "timeline.png"):
+    for expected in ("impulse_1_decay.png", "impulse_1_spectrum.png", "impulse_2_decay.png", "campbell.png",
+                     "timeline_1.png", "timeline_2.png"):
         assert expected in names
     assert_pngs(impulse_run, names)
 
-    # the decay drawn is the one inside the window (20 Hz, zeta 0.05), not the 45 Hz decay before it
-    (result, kwargs), = drawn
+    # the decay drawn is the one inside the window (20 Hz, zeta 0.05), not the 45 Hz decay before it,
+    # and the damper case is read from its own run's bag
+    (result, kwargs), (damper, _) = drawn
+    assert_allclose([damper.fn_hz, damper.zeta], [DAMPER_FN, DAMPER_ZETA], rtol=0.03)
     assert result.ok
     assert_allclose(result.fn_hz, FN, rtol=0.01)
     assert_allclose(result.zeta, ZETA, rtol=0.03)
@@ -157,7 +173,7 @@ def test_impulse_report_figures_tables_and_peaks_from_the_window(impulse_run, mo
     assert "peaks used by the log decrement are marked" in html
 
     # reported values: the dissertation's numbers; assumed parameters flagged
-    for number in ("23.5", "0.0655", "1548", "1305"):
+    for number in ("23.5", "0.0655", "1548", "1305", "0.1401", "0.117", "21.75", "19", "214"):
         assert f">{number}<" in html
     for name, spec in PARAMS.items():
         if spec.assumed:

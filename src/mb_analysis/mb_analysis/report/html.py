@@ -208,6 +208,18 @@ def _window_of(windows: list[dict], label: str | None, time_s: float | None, ind
     return candidates[index] if index < len(candidates) else None
 
 
+def _recording_of(data: dict, item: dict | None = None):
+    """The recording of a procedure step: its own, else its run's (the bag folder), else the campaign's first."""
+    item = item or {}
+    if item.get("recording"):
+        return item["recording"]
+    for run in data.get("runs") or []:
+        if isinstance(run, dict) and run.get("label") == item.get("run", run.get("label")) and run.get("recordings"):
+            files = run["recordings"]
+            return str(Path(files[0]).parent) if len(files) > 1 else files[0]
+    return data.get("recording")
+
+
 # -- campaign sections ---------------------------------------------------------------------------------------------
 
 def _impulse_section(report: _Report, recordings: _Recordings, data: dict, params: dict) -> None:
@@ -239,8 +251,7 @@ def _impulse_section(report: _Report, recordings: _Recordings, data: dict, param
         if window is None:
             report.note(f"{label}: no decay window and no impulse time in results.json; no decay figure")
             continue
-        accel = recordings.stream(case.get("recording") or data.get("recording"), ACCELEROMETER,
-                                  f"{label} decay")
+        accel = recordings.stream(_recording_of(data, {**window, **case}), ACCELEROMETER, f"{label} decay")
         if accel is None:
             continue
         t0, t1 = float(window["t_start_s"]), float(window["t_end_s"])
@@ -314,20 +325,43 @@ def _runout_results_table(report: _Report, runout: dict) -> None:
     report.raw(_table(["quantity", "value", "unit"], rows))
 
 
+def _runout_table(report: _Report, points: list[dict]) -> None:
+    headers = ["point", "speed [rpm]", "U [kg m]", "RRO [um pk-pk]", "RRO_x [um pk-pk]", "RRO_y [um pk-pk]",
+               "1X [um 0-pk]", "2X [um 0-pk]", "3X [um 0-pk]", "window [s]", "status"]
+    rows = [[p.get("label"), p.get("speed_rpm"), p.get("U_kg_m"), p.get("rro_um"), p.get("rro_x_um"),
+             p.get("rro_y_um"), *((p.get("harmonics_um") or {}).get(k) for k in ("1X", "2X", "3X")),
+             f"{p['t_start_s']:.3f}-{p['t_end_s']:.3f}" if _has_window(p) else None, p.get("status")]
+            for p in points]
+    report.raw(_table(headers, rows))
+
+
+def _runout_points(report: _Report, recordings: _Recordings, data: dict, params: dict, points: list[dict],
+                   tag: str) -> None:
+    """Runout figures of each point, in its own window of its own run's recording."""
+    windows = data.get("windows") or []
+    for i, point in enumerate(points):
+        label = str(point.get("label") or f"{point.get('speed_rpm', '?')} rpm, U = {point.get('U_kg_m', '?')} kg m")
+        window = _window_of(windows, point.get("label"), None, i, ("runout", "record", "steady"))
+        if _has_window(point):
+            window = {**(window or {}), **point}
+        if window is None:
+            report.note(f"runout point {label}: no window in results.json; no runout figures")
+            continue
+        speed = number_or_none(point.get("speed_rpm"))
+        _runout_at(report, recordings, _recording_of(data, window), window, label,
+                   tag if len(points) == 1 else f"{tag}_{i + 1}",
+                   speed / 60.0 if speed else params.get("speed_hz"))
+
+
 def _runout_section(report: _Report, recordings: _Recordings, data: dict, params: dict) -> None:
     report.section("Runout at the laser target")
     runout = (data.get("results") or {}).get("runout")
-    if isinstance(runout, dict):
-        _runout_results_table(report, runout)
-    else:
+    if not isinstance(runout, dict):
         report.note("results.json has no runout results")
-    windows = data.get("windows") or []
-    window = _window_of(windows, None, None, 0, ("runout", "record", "steady"))
-    if window is None:
-        report.note("no runout window in results.json; no runout figures")
-        return
-    _runout_at(report, recordings, data.get("recording"), window, str(window.get("label", "runout")), "runout",
-               params.get("speed_hz"))
+        runout = {}
+    points = [p for p in runout.get("points", []) or [] if isinstance(p, dict)] or [runout]
+    _runout_table(report, points)
+    _runout_points(report, recordings, data, params, points, "runout")
 
 
 def _sweep_section(report: _Report, recordings: _Recordings, data: dict, params: dict, swept: str) -> None:
@@ -341,12 +375,7 @@ def _sweep_section(report: _Report, recordings: _Recordings, data: dict, params:
     if not points:
         values = runout.get("speeds_rpm" if by_speed else "U_kg_m") or []
         points = [{swept: v, "rro_um": r} for v, r in zip(values, runout.get("rro_um") or [])]
-    headers = ["speed [rpm]", "U [kg m]", "RRO [um pk-pk]", "RRO_x [um pk-pk]", "RRO_y [um pk-pk]",
-               "1X [um 0-pk]", "2X [um 0-pk]", "3X [um 0-pk]", "window [s]"]
-    rows = [[p.get("speed_rpm"), p.get("U_kg_m"), p.get("rro_um"), p.get("rro_x_um"), p.get("rro_y_um"),
-             *((p.get("harmonics_um") or {}).get(k) for k in ("1X", "2X", "3X")),
-             f"{p['t_start_s']:.3f}-{p['t_end_s']:.3f}" if _has_window(p) else None] for p in points]
-    report.raw(_table(headers, rows))
+    _runout_table(report, points)
     plotted = [p for p in points
                if number_or_none(p.get(swept)) is not None and number_or_none(p.get("rro_um")) is not None]
     if plotted:
@@ -366,19 +395,7 @@ def _sweep_section(report: _Report, recordings: _Recordings, data: dict, params:
                 reference=RRO_BY_SPEED if by_speed else RRO_BY_UNBALANCE))
     else:
         report.note("no sweep point with both the swept value and an RRO; no sweep figure")
-    windows = data.get("windows") or []
-    for i, point in enumerate(points):
-        label = (f"{point.get('speed_rpm', '?')} rpm" if by_speed else f"U = {point.get('U_kg_m', '?')} kg m")
-        if _has_window(point):
-            window = point
-        else:
-            window = _window_of(windows, point.get("label"), None, i, ("runout", "record", "steady"))
-        if window is None:
-            report.note(f"sweep point {label}: no window; no runout figures")
-            continue
-        speed = number_or_none(point.get("speed_rpm"))
-        _runout_at(report, recordings, point.get("recording") or data.get("recording"), window, label,
-                   f"point_{i + 1}", speed / 60.0 if speed else params.get("speed_hz"))
+    _runout_points(report, recordings, data, params, points, "point")
 
 
 def _friction_section(report: _Report, data: dict) -> None:
@@ -423,9 +440,9 @@ def _run_up_section(report: _Report, recordings: _Recordings, data: dict, critic
                                                       reference_rpm=1305.0))
     else:
         report.note("the run-up results hold no 1X amplitude curve; no run-up figure")
-    recording = recordings.get(data.get("recording"))
-    laser = recording.streams.get(LASER) if recording else None
     window = _window_of(data.get("windows") or [], None, None, 0, ("run-up", "run_up", "ramp"))
+    recording = recordings.get(_recording_of(data, window))
+    laser = recording.streams.get(LASER) if recording else None
     if laser is not None:
         times, channels = laser.window(window["t_start_s"], window["t_end_s"]) if window else (
             laser.times_s, laser.channels)
@@ -460,24 +477,31 @@ def _campbell_section(report: _Report, params: dict) -> list:
 
 
 def _timeline_section(report: _Report, recordings: _Recordings, data: dict) -> None:
-    recording = recordings.get(data.get("recording"))
-    if recording is None or not recording.streams:
-        report.note("no instrument stream could be read from the recording; no timeline")
-        return
-    panels = []
-    for topic, ylabel, scale in ((ACCELEROMETER, "acceleration, instantaneous [m/s^2]", 1.0),
-                                 (LASER, "laser displacement, instantaneous [um]", 1e6),
-                                 (TACHOMETER, "speed [rpm]", 60.0), (TORQUE_METER, "drive torque [N m]", 1.0),
-                                 (HAMMER, "hammer force, instantaneous [N]", 1.0)):
-        stream = recording.streams.get(topic)
-        if stream is None:
+    """One overview figure per run of the campaign (each run has its own recording and time axis)."""
+    runs = [r for r in data.get("runs") or [] if isinstance(r, dict) and r.get("recordings")] or [{}]
+    for i, run in enumerate(runs):
+        name = run.get("label", "")
+        recording = recordings.get(_recording_of(data, {"run": name} if name else None))
+        if recording is None or not recording.streams:
+            report.note(f"run {name}: no instrument stream could be read from the recording; no overview")
             continue
-        channels = {k: v * scale for k, v in stream.channels.items() if not (topic == TACHOMETER and k != "speed")}
-        panels.append((ylabel, stream.times_s, channels))
-    windows = [w for w in data.get("windows") or [] if isinstance(w, dict) and _has_window(w)]
-    report.figure("timeline", "the whole record: instrument signals over simulated time (instantaneous values), "
-                  "the analysis windows shaded, rig events as vertical lines",
-                  lambda p: figures.timeline_figure(panels, windows, recording.events, p, title="record overview"))
+        panels = []
+        for topic, ylabel, scale in ((ACCELEROMETER, "acceleration, instantaneous [m/s^2]", 1.0),
+                                     (LASER, "laser displacement, instantaneous [um]", 1e6),
+                                     (TACHOMETER, "speed [rpm]", 60.0), (TORQUE_METER, "drive torque [N m]", 1.0),
+                                     (HAMMER, "hammer force, instantaneous [N]", 1.0)):
+            stream = recording.streams.get(topic)
+            if stream is not None:
+                channels = {k: v * scale for k, v in stream.channels.items()
+                            if not (topic == TACHOMETER and k != "speed")}
+                panels.append((ylabel, stream.times_s, channels))
+        windows = [w for w in data.get("windows") or []
+                   if isinstance(w, dict) and _has_window(w) and w.get("run", name) == name]
+        title = f"record overview, run {name}" if name else "record overview"
+        report.figure("timeline" if len(runs) == 1 else f"timeline_{i + 1}",
+                      f"{title}: instrument signals over simulated time (instantaneous values), the analysis "
+                      "windows shaded, rig events as vertical lines",
+                      lambda p: figures.timeline_figure(panels, windows, recording.events, p, title=title))
 
 
 # -- tables --------------------------------------------------------------------------------------------------------
