@@ -486,10 +486,10 @@ def _timeline_section(report: _Report, recordings: _Recordings, data: dict) -> N
             report.note(f"run {name}: no instrument stream could be read from the recording; no overview")
             continue
         panels = []
-        for topic, ylabel, scale in ((ACCELEROMETER, "acceleration, instantaneous [m/s^2]", 1.0),
-                                     (LASER, "laser displacement, instantaneous [um]", 1e6),
+        for topic, ylabel, scale in ((ACCELEROMETER, "acceleration, inst. [m/s^2]", 1.0),
+                                     (LASER, "laser, inst. [um]", 1e6),
                                      (TACHOMETER, "speed [rpm]", 60.0), (TORQUE_METER, "drive torque [N m]", 1.0),
-                                     (HAMMER, "hammer force, instantaneous [N]", 1.0)):
+                                     (HAMMER, "hammer, inst. [N]", 1.0)):
             stream = recording.streams.get(topic)
             if stream is not None:
                 channels = {k: v * scale for k, v in stream.channels.items()
