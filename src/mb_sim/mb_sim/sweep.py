@@ -12,14 +12,12 @@ Exit codes: 0 success, 2 bad input (message on stderr naming what was wrong), 1 
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import itertools
 import json
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
