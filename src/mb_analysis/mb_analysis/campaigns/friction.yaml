@@ -2,9 +2,9 @@
 # beside the ball-bearing motor's reference.
 name: friction
 description: friction torque against speed, 3000 to 6000 rpm, beside the ball-bearing motor
-start: spinning
+start: steady          # on the linear steady-state orbit: no start-up transient to wait out
 defaults:
-  settle_s: 3.0
+  settle_s: 1.0
   plateau_s: 1.0
 quick:
   settle_s: 1.0

@@ -119,6 +119,13 @@ class RigSession:
 
     # --- the graph --------------------------------------------------------------------------------------------
     def __enter__(self):
+        try:
+            return self._start_graph()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+
+    def _start_graph(self):
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -164,20 +171,21 @@ class RigSession:
         start('mb_sim', 'rotor_sim', params_file=params_file)
         self.wait_for_nodes(('rotor_sim',), 60)
         self.wait_for_subscriptions('recorder', ['/rig/events', '/rig/state'], 60)
-        self.set(running=True)
-        return self
+        return self  # paused at t = 0 until the first run()
 
     def __exit__(self, *exc):
         from std_srvs.srv import Trigger
         recorder = next((p for n, p in self.processes if n == 'recorder'), None)
         try:
-            if recorder is not None and recorder.poll() is None:
+            if recorder is not None and recorder.poll() is None and hasattr(self, 'node'):
                 client = self.node.create_client(Trigger, '/recorder/stop')
                 if client.wait_for_service(timeout_sec=5.0):
                     self._call(client, Trigger.Request(), 30)
         finally:
             for _, proc in reversed(self.processes):
                 stop(proc)
+            if not hasattr(self, 'executor'):
+                return
             self.executor.shutdown()
             self.node.destroy_node()
             self.context.try_shutdown()
@@ -253,7 +261,7 @@ class RigSession:
         """Advance simulated time by ``seconds`` and wait until every consumer has processed it."""
         target = self.t + seconds
         seen = len(self.events)
-        self.set(run_until_s=round(target, 9))
+        self.set(run_until_s=round(target, 9), running=True)
         budget = timeout or 60.0 + 20.0 * seconds
         finished = lambda: any(e.type in (self.RigEvent.RUN_FINISHED, self.RigEvent.TOUCHDOWN)  # noqa: E731
                                for e in self.events[seen:])
@@ -261,11 +269,12 @@ class RigSession:
         touchdown = next((e for e in self.events[seen:] if e.type == self.RigEvent.TOUCHDOWN), None)
         if touchdown is not None:
             raise CampaignFailure(f'{touchdown.description} at {stamp_s(touchdown.header.stamp):.6f} s')
-        tolerance = 1e-6
-        self.spin_until(lambda: all(self.progress.get(n, (-1.0, 0))[0] >= target - tolerance for n in self.paced),
-                        budget, f'every consumer to reach {target:.3f} s')
-        self.t = target
-        return target
+        # the simulation stops on the truth sample nearest the target: that is where time now is
+        reached = next(e.value for e in self.events[seen:] if e.type == self.RigEvent.RUN_FINISHED)
+        self.spin_until(lambda: all(self.progress.get(n, (-1.0, 0))[0] >= reached - 1e-9 for n in self.paced),
+                        budget, f'every consumer to reach {reached:.4f} s')
+        self.t = reached
+        return reached
 
     def hammer(self, peak_force_n=0.5, duration_s=1e-3, z_body_m=0.0, direction=(1.0, 0.0)) -> float:
         from mb_interfaces.srv import FireHammer

@@ -1,12 +1,12 @@
 # RRO at rated speed with its order spectrum (Fig. 2-12 and 2-14).
 name: runout
 description: RRO of the yoke bush at the preset's speed, with its spectrum
-start: spinning
+start: steady          # on the linear steady-state orbit: no start-up transient to wait out
 defaults:
-  settle_s: 6.0            # the free whirl excited by the centred start decays [s]
+  settle_s: 1.0            # what is left of the nonlinear transient decays [s]
   record_revolutions: 60
 quick:
-  settle_s: 2.0
+  settle_s: 0.5
   record_revolutions: 20
 runs:
   - label: rated

@@ -1,13 +1,13 @@
 # RRO at 3000, 4500 and 6000 rpm (Fig. 2-13): it falls with speed (gyroscopic effect).
 name: speed-sweep
 description: RRO against speed at 3000, 4500, 6000 rpm
-start: spinning
+start: steady          # on the linear steady-state orbit: no start-up transient to wait out
 sweep: speed
 defaults:
-  settle_s: 6.0
+  settle_s: 1.0
   record_revolutions: 60
 quick:
-  settle_s: 2.0
+  settle_s: 0.5
   record_revolutions: 20
 runs:
   - label: speeds

@@ -1,13 +1,13 @@
 # RRO for U = 0.1, 0.2, 0.3 e-5 kg m at 3000 rpm (Fig. 2-15): about proportional to U.
 name: unbalance-sweep
 description: RRO against mass unbalance at 3000 rpm
-start: spinning
+start: steady          # on the linear steady-state orbit: no start-up transient to wait out
 sweep: unbalance
 defaults:
-  settle_s: 6.0
+  settle_s: 1.0
   record_revolutions: 60
 quick:
-  settle_s: 2.0
+  settle_s: 0.5
   record_revolutions: 20
 runs:
   - label: unbalances
