@@ -25,6 +25,20 @@ EXECUTABLES = {
 }
 
 
+def slow_recording(folder: Path) -> Path:
+    """Two /clock messages 600 s of log time apart: a replay at the recorded rate runs until it is stopped."""
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from mb_analysis.recording.writer import McapRecordingWriter
+    with McapRecordingWriter(folder / 'slow') as writer:
+        writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock')
+        for t in (1, 601):
+            msg = Clock()
+            msg.clock.sec = t
+            writer.write('/clock', serialize_message(msg), t * 1_000_000_000, t * 1_000_000_000)
+    return folder / 'slow'
+
+
 def test_the_list_covers_every_installed_executable():
     installed = set()
     for package in ('mb_sim', 'mb_sensors', 'mb_analysis'):
@@ -39,8 +53,7 @@ def test_starts_and_stops_on_sigint(ros, package, name, tmp_path):
     if name == 'recorder':
         params['output'] = str(tmp_path / 'bag')
     if name == 'replay':
-        args = []
-        params['wait_for_file'] = True
+        params['recording'] = str(slow_recording(tmp_path))
     proc = ros.start(package, name, *args, params=params)
     wanted = set(EXECUTABLES[(package, name)])
     ros.spin_until(lambda: wanted <= set(ros.node.get_node_names()), 60, f'nodes {sorted(wanted)} on the graph')

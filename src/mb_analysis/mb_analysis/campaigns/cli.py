@@ -304,12 +304,13 @@ def analyze_command(argv: list[str]) -> int:
                                      'and print their results.')
     parser.add_argument('recording', type=Path, help='an .mcap file or a recording folder')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
+    parser.add_argument('--logs', type=Path, help='keep the nodes\' logs in this folder')
     args = parser.parse_args(argv)
     if not args.recording.exists():
         print(f'rig analyze: {args.recording}: no such file or folder', file=sys.stderr)
         return 2
     try:
-        doc = analyze_recording(args.recording, say=say)
+        doc = analyze_recording(args.recording, say=say, work_dir=args.logs)
     except CampaignFailure as error:
         print(f'rig analyze: {error}', file=sys.stderr)
         return 1

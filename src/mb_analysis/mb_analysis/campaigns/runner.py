@@ -103,37 +103,33 @@ def stamp_s(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-class RigSession:
-    """One ROS graph of the rig for one run of a campaign, driven from an in-process node."""
+class GraphDriver:
+    """A ROS graph of the rig's nodes as processes, driven from an in-process node that hears the rig's events,
+    every consumer's progress and the analysis results. Subclasses start the nodes in :meth:`start_nodes`."""
 
-    def __init__(self, run_dir: Path, label: str, params: dict, node_params: dict, analysis_params: dict,
-                 config: dict, env: dict | None = None, say=print):
-        self.run_dir, self.label, self.params, self.say = run_dir, label, params, say
-        self.node_params = node_params
-        self.analysis_params = analysis_params
-        self.config = config
+    def __init__(self, run_dir: Path, label: str, env: dict | None = None):
+        self.run_dir, self.label = run_dir, label
         self.env = dict(env or os.environ)
         self.processes: list = []
-        self.t = 0.0
-        self.recording_dir = run_dir / f'recording_{label}'
+        self.paced: list[str] = []
 
-    # --- the graph --------------------------------------------------------------------------------------------
     def __enter__(self):
         try:
-            return self._start_graph()
+            self._open()
+            self.start_nodes()
+            return self
         except BaseException:
             self.__exit__(None, None, None)
             raise
 
-    def _start_graph(self):
+    def _open(self) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics
         self.RigEvent = RigEvent
-        logs = self.run_dir / 'logs'
-        logs.mkdir(parents=True, exist_ok=True)
+        (self.run_dir / 'logs').mkdir(parents=True, exist_ok=True)
         self.context = Context()
         rclpy.init(context=self.context, domain_id=int(self.env.get('ROS_DOMAIN_ID', '0')))
         self.node = rclpy.create_node(f'campaign_runner_{os.getpid()}', context=self.context)
@@ -148,47 +144,33 @@ class RigSession:
         for key, cls in (('damping', DampingEstimate), ('runout', RunoutHarmonics), ('friction', FrictionCurve)):
             self.node.create_subscription(cls, f'/analysis/{key}', self.results[key].append, latched)
 
-        def start(package, name, **kwargs):
-            proc = launch(package, name, env=self.env, log_path=logs / f'{self.label}_{name}.log', **kwargs)
-            self.processes.append((name, proc))
-            return proc
-        sim_time = {'use_sim_time': True}
-        start('mb_sensors', 'instruments', params=sim_time)
+    def start(self, package: str, name: str, **kwargs):
+        proc = launch(package, name, env=self.env, log_path=self.run_dir / 'logs' / f'{self.label}_{name}.log',
+                      **kwargs)
+        self.processes.append((name, proc))
+        return proc
+
+    def start_analysis_nodes(self, analysis_params: dict) -> None:
         for name in ANALYSES:
-            start('mb_analysis', name, params={**sim_time, **self.analysis_params.get(name, {})})
-        self.wait_for_nodes(INSTRUMENTS + ANALYSES, 60)
-        recorder_file = self.run_dir / f'recorder_{self.label}.yaml'  # a JSON string is not a -p value
-        recorder_file.write_text(yaml.safe_dump({'recorder': {'ros__parameters': {
-            **sim_time, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
-            'config_json': json.dumps(self.config)}}}))
-        start('mb_analysis', 'recorder', params_file=recorder_file)
-        self.wait_for_subscriptions('recorder', [f'/sensors/{n}' for n in INSTRUMENTS], 60)
-        self.paced = [f'/{n}' for n in INSTRUMENTS + ANALYSES + ('recorder',)]
-        params_file = self.run_dir / f'params_{self.label}.yaml'
-        params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': {
-            **{k: float(v) for k, v in self.params.items()}, **self.node_params,
-            'pace_with': self.paced, 'running': False}}}, sort_keys=False))
-        start('mb_sim', 'rotor_sim', params_file=params_file)
-        self.wait_for_nodes(('rotor_sim',), 60)
-        self.wait_for_subscriptions('recorder', ['/rig/events', '/rig/state'], 60)
-        return self  # paused at t = 0 until the first run()
+            self.start('mb_analysis', name, params={'use_sim_time': True, **analysis_params.get(name, {})})
+
+    def start_nodes(self) -> None:
+        raise NotImplementedError
+
+    def before_stop(self) -> None:
+        """Called before the processes are stopped (the recorder closes its file here)."""
 
     def __exit__(self, *exc):
-        from std_srvs.srv import Trigger
-        recorder = next((p for n, p in self.processes if n == 'recorder'), None)
         try:
-            if recorder is not None and recorder.poll() is None and hasattr(self, 'node'):
-                client = self.node.create_client(Trigger, '/recorder/stop')
-                if client.wait_for_service(timeout_sec=5.0):
-                    self._call(client, Trigger.Request(), 30)
+            if hasattr(self, 'node'):
+                self.before_stop()
         finally:
             for _, proc in reversed(self.processes):
                 stop(proc)
-            if not hasattr(self, 'executor'):
-                return
-            self.executor.shutdown()
-            self.node.destroy_node()
-            self.context.try_shutdown()
+            if hasattr(self, 'executor'):
+                self.executor.shutdown()
+                self.node.destroy_node()
+                self.context.try_shutdown()
 
     def _on_progress(self, msg) -> None:
         self.progress[msg.node] = (stamp_s(msg.header.stamp), msg.dropped_samples)
@@ -196,9 +178,6 @@ class RigSession:
     @property
     def dropped_samples(self) -> int:
         return int(sum(dropped for _, dropped in self.progress.values()))
-
-    def recordings(self) -> list[str]:
-        return sorted(str(p) for p in self.recording_dir.glob('*.mcap'))
 
     # --- waiting ----------------------------------------------------------------------------------------------
     def spin_until(self, predicate, timeout: float, what: str) -> None:
@@ -234,6 +213,49 @@ class RigSession:
         future = client.call_async(request)
         self.spin_until(future.done, timeout, f'a reply from {client.srv_name}')
         return future.result()
+
+class RigSession(GraphDriver):
+    """One ROS graph of the rig for one run of a campaign: rotor_sim, instruments, analyses and recorder."""
+
+    def __init__(self, run_dir: Path, label: str, params: dict, node_params: dict, analysis_params: dict,
+                 config: dict, env: dict | None = None):
+        super().__init__(run_dir, label, env)
+        self.params, self.node_params = params, node_params
+        self.analysis_params, self.config = analysis_params, config
+        self.t = 0.0
+        self.recording_dir = run_dir / f'recording_{label}'
+
+    def start_nodes(self) -> None:
+        sim_time = {'use_sim_time': True}
+        self.start('mb_sensors', 'instruments', params=sim_time)
+        self.start_analysis_nodes(self.analysis_params)
+        self.wait_for_nodes(INSTRUMENTS + ANALYSES, 60)
+        recorder_file = self.run_dir / f'recorder_{self.label}.yaml'  # a JSON string is not a -p value
+        recorder_file.write_text(yaml.safe_dump({'recorder': {'ros__parameters': {
+            **sim_time, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
+            'config_json': json.dumps(self.config)}}}))
+        self.start('mb_analysis', 'recorder', params_file=recorder_file)
+        self.wait_for_subscriptions('recorder', [f'/sensors/{n}' for n in INSTRUMENTS], 60)
+        self.paced = [f'/{n}' for n in INSTRUMENTS + ANALYSES + ('recorder',)]
+        params_file = self.run_dir / f'params_{self.label}.yaml'
+        params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': {
+            **{k: float(v) for k, v in self.params.items()}, **self.node_params,
+            'pace_with': self.paced, 'running': False}}}, sort_keys=False))
+        self.start('mb_sim', 'rotor_sim', params_file=params_file)
+        self.wait_for_nodes(('rotor_sim',), 60)
+        self.wait_for_subscriptions('recorder', ['/rig/events', '/rig/state'], 60)
+        # paused at t = 0 until the first run()
+
+    def before_stop(self) -> None:
+        from std_srvs.srv import Trigger
+        recorder = next((p for n, p in self.processes if n == 'recorder'), None)
+        if recorder is not None and recorder.poll() is None:
+            client = self.node.create_client(Trigger, '/recorder/stop')
+            if client.wait_for_service(timeout_sec=5.0):
+                self._call(client, Trigger.Request(), 30)
+
+    def recordings(self) -> list[str]:
+        return sorted(str(p) for p in self.recording_dir.glob('*.mcap'))
 
     # --- driving the simulation -------------------------------------------------------------------------------
     def set(self, node: str = '/rotor_sim', **values) -> None:
@@ -293,6 +315,7 @@ class RigSession:
         return [m for m in self.results[key] if t_start - 1e-4 <= stamp_s(m.header.stamp) <= t_end + 1e-4]
 
 
+
 class CampaignRunner:
     """Runs a campaign file through the graph and gathers its points (see the module docstring)."""
 
@@ -326,10 +349,10 @@ class CampaignRunner:
             node_params = {'mode': 'fast', 'start': start, 'preset': preset,
                            'speed_ramp_hz_per_s': 0.0}
             config = {'campaign': self.campaign['name'], 'preset': preset, 'run': label, 'params': params,
-                      'versions': package_versions()}
+                      'analysis_params': self.analysis_params(run), 'versions': package_versions()}
             self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')
             with RigSession(self.run_dir, label, params, node_params, self.analysis_params(run), config,
-                            self.env, self.say) as session:
+                            self.env) as session:
                 for point in run['points']:
                     done += 1
                     self.say(f'  [{done}/{total}] {point.get("label", point["procedure"])}')

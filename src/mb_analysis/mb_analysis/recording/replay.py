@@ -11,6 +11,7 @@ Run: ``python -m mb_analysis.recording.replay --ros-args -p recording:=BAG -p ra
 
 from __future__ import annotations
 
+import re
 import signal
 import sys
 import threading
@@ -33,6 +34,8 @@ __all__ = ["Replay", "ReplayResult", "RecordingDamage", "read_recording", "main"
 
 #: Publisher history depth: deep enough that a reliable subscriber keeps up within a pacing window.
 PUBLISH_DEPTH = 1000
+# recorded topics not replayed by default (the past progress of the consumers, graph chatter)
+DEFAULT_EXCLUDE = r"^/(rig/progress|parameter_events|rosout)$"
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
@@ -81,6 +84,9 @@ class Replay(Node):
         Longest wait for matches, for the first progress of each paced consumer and for it to catch up [s].
     publish_clock : bool
         Publish ``/clock`` (rosgraph_msgs/Clock) from the log times (default true).
+    exclude : string
+        Regular expression of topics not to replay. By default the recorded ``/rig/progress`` (replaying it would
+        pace the replay on the past), ``/parameter_events`` and ``/rosout``.
     """
 
     def __init__(self, **kwargs):
@@ -92,7 +98,12 @@ class Replay(Node):
         self.declare_parameter("wait_for_matched", -1)
         self.declare_parameter("match_timeout", 10.0)
         self.declare_parameter("publish_clock", True)
+        self.declare_parameter("exclude", DEFAULT_EXCLUDE)
         get = self.get_parameter
+        try:
+            self.exclude = re.compile(get("exclude").value) if get("exclude").value else None
+        except re.error as error:
+            raise ValueError(f"exclude={get('exclude').value!r} is not a regular expression: {error}") from None
         self.recording = get("recording").value
         if not self.recording:
             raise ValueError("recording is empty: name a .mcap file or a bag folder")
@@ -135,8 +146,11 @@ class Replay(Node):
                 continue
             for channel in summary.channels.values():
                 schema = summary.schemas.get(channel.schema_id)
-                if schema is not None:
+                if schema is not None and not self.excluded(channel.topic):
                     self._publisher(channel.topic, schema.name, dict(channel.metadata))
+
+    def excluded(self, topic: str) -> bool:
+        return self.exclude is not None and self.exclude.search(topic) is not None
 
     def _publisher(self, topic: str, schema_name: str, channel_metadata: dict[str, str]):
         if topic not in self.publishers_by_topic:
@@ -157,7 +171,10 @@ class Replay(Node):
             time.sleep(0.002)
 
     def _matched(self) -> bool:
-        return all(p.get_subscription_count() >= self.wait_for_matched for p in self.publishers_by_topic.values())
+        """Every replayed topic has ``wait_for_matched`` subscriptions matched, and every subscription the graph
+        knows of on it (a message sent before a reader matches reaches it late, or not at all)."""
+        return all(p.get_subscription_count() >= max(self.wait_for_matched, self.count_subscribers(topic))
+                   for topic, p in self.publishers_by_topic.items())
 
     def _paced_until(self) -> int:
         return min(self.progress.get(n, 0) for n in self.pace_with)
@@ -167,15 +184,14 @@ class Replay(Node):
         result = ReplayResult(damage=self.reader.damage)
         if self.wait_for_matched:
             self._wait(self._matched, f"{self.wait_for_matched} subscription(s) on every replayed topic")
-        if self.pace_with:
-            self._wait(lambda: all(n in self.progress for n in self.pace_with),
-                       f"the first /rig/progress of {', '.join(self.pace_with)}")
         wall_start = time.monotonic()
         first_log = None
         last_block_end: dict[str, int] = {}
         for message in self.reader:
             if self.stopping:
                 break
+            if self.excluded(message.topic):
+                continue
             publisher = self.publishers_by_topic.get(message.topic)
             if publisher is None:
                 topic_info = self.reader.channels.get(message.topic, (message.schema_name, {}))
@@ -190,10 +206,14 @@ class Replay(Node):
                 pace_ns = block_end_ns(deserialize_message(message.data, self.block_class))
                 last_block_end[message.topic] = pace_ns
             if self.rate > 0:
-                delay = wall_start + (message.log_time - first_log) * 1e-9 / self.rate - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-            elif self.pace_with:
+                due = wall_start + (message.log_time - first_log) * 1e-9 / self.rate
+                while not self.stopping and time.monotonic() < due:  # short sleeps: SIGINT stops at once
+                    time.sleep(min(0.05, max(0.0, due - time.monotonic())))
+                if self.stopping:
+                    break
+            elif self.pace_with and message.schema_name == SAMPLE_BLOCK_TYPE:
+                # only data is paced: an event may be recorded before the last blocks of its time, and holding it
+                # back until the consumers pass its time would wait for blocks that come after it in the file
                 floor = first_log
                 self._wait(lambda: pace_ns <= max(self._paced_until(), floor) + self.window_ns,
                            f"{', '.join(self.pace_with)} to reach {pace_ns * 1e-9:.6f} s")

@@ -1,0 +1,159 @@
+"""``./rig analyze``: replay a recording into fresh analysis nodes and compare with what the live nodes published.
+
+The analysis nodes are started with the settings stored in the recording (its ``mb_rig`` metadata), the replay
+node publishes the instrument topics and the rig's events with ``/clock`` in lock-step with them, and the results
+they publish are set beside the live results recorded on ``/analysis/*``: the two must be equal.
+"""
+from __future__ import annotations
+
+import json
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from mb_analysis.campaigns.runner import ANALYSES, CampaignFailure, GraphDriver, message_to_dict, stamp_s
+
+# What the analysis nodes consume; the rest of a recording is not replayed (the replay's own /clock is).
+CONSUMED = ('/sensors/accelerometer', '/sensors/hammer_force', '/sensors/laser_displacement',
+            '/sensors/tachometer', '/sensors/torque_meter', '/rig/events')
+RESULT_TYPES = {'damping': 'mb_interfaces/msg/DampingEstimate', 'runout': 'mb_interfaces/msg/RunoutHarmonics',
+                'friction': 'mb_interfaces/msg/FrictionCurve'}
+
+
+def recorded_results(path: Path):
+    """The live results recorded on /analysis/*, the rig configuration and the damage report of a recording."""
+    import importlib
+    from rclpy.serialization import deserialize_message
+    from mb_analysis.recording.reader import read_recording
+    classes = {}
+    for key, type_name in RESULT_TYPES.items():
+        pkg, _, name = type_name.split('/')
+        classes[f'/analysis/{key}'] = (key, getattr(importlib.import_module(f'{pkg}.msg'), name))
+    reader = read_recording(path)
+    live = {key: [] for key in RESULT_TYPES}
+    topics = set()
+    for message in reader:
+        topics.add(message.topic)
+        if message.topic in classes:
+            key, cls = classes[message.topic]
+            live[key].append(deserialize_message(message.data, cls))
+    config = {k: json.loads(v) for k, v in reader.metadata.get('mb_rig', {}).items()}
+    return live, config, reader.damage, topics
+
+
+class ReplaySession(GraphDriver):
+    """The three analysis nodes fed by a replay of a recording."""
+
+    def __init__(self, run_dir: Path, recording: Path, analysis_params: dict, replayed: list[str],
+                 env: dict | None = None):
+        super().__init__(run_dir, 'analyze', env)
+        self.recording, self.analysis_params, self.replayed = recording, analysis_params, replayed
+
+    def start_nodes(self) -> None:
+        self.start_analysis_nodes(self.analysis_params)
+        self.wait_for_nodes(ANALYSES, 60)
+        for name in ANALYSES:  # every input subscribed before a message is replayed
+            self.spin_until(lambda n=name: bool(self._subscriptions_of(n)), 60, f'{name} subscriptions')
+        self.paced = [f'/{n}' for n in ANALYSES]
+        params_file = self.run_dir / 'replay.yaml'
+        exclude = '^(?!(' + '|'.join(t.replace('/', r'\/') for t in self.replayed) + ')$)'
+        params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
+            'recording': str(self.recording), 'rate': 0.0, 'pace_with': self.paced, 'exclude': exclude,
+            'wait_for_matched': 1, 'match_timeout': 60.0}}}))
+        self.replay = self.start('mb_analysis', 'replay', params_file=params_file)
+
+    def _subscriptions_of(self, name: str):
+        from rclpy.node import NodeNameNonExistentError
+        try:
+            return self.node.get_subscriber_names_and_types_by_node(name, '/')
+        except NodeNameNonExistentError:
+            return []
+
+    def wait_for_replay(self, timeout: float) -> float:
+        """Spin until the replay ends (it waits for the analyses to process its last block); its wall time."""
+        started = time.monotonic()
+        deadline = started + timeout
+        while self.replay.poll() is None:
+            if time.monotonic() > deadline:
+                raise CampaignFailure(f'the replay did not finish within {timeout:g} s')
+            self.executor.spin_once(timeout_sec=0.02)
+        if self.replay.returncode != 0:
+            log = (self.run_dir / 'logs' / 'analyze_replay.log').read_text(errors='replace')[-2000:]
+            raise CampaignFailure(f'the replay failed (exit {self.replay.returncode}):\n{log}')
+        wall = time.monotonic() - started
+        # results are published before the progress that let the replay end; take what is still in flight
+        final = {n: t for n, (t, _) in self.progress.items()}
+        self.spin_until(lambda: all(self.progress.get(n, (-1.0, 0))[0] >= final.get(n, 0.0) for n in self.paced),
+                        30, 'the last progress of the analyses')
+        for _ in range(50):  # the callbacks already delivered
+            self.executor.spin_once(timeout_sec=0.01)
+        return wall
+
+
+def comparable(msg) -> dict:
+    """A result without the fields that name where it came from."""
+    d = message_to_dict(msg)
+    d.pop('source_topic', None)
+    return d
+
+
+def same(a, b, rel: float = 1e-9) -> bool:
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k], rel) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(same(x, y, rel) for x, y in zip(a, b))
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=rel, abs_tol=1e-15)
+    return a == b
+
+
+def summarise(messages: dict) -> dict:
+    """The results as the CLI's keys: the first OK damping estimate and runout record, the last friction curve."""
+    from mb_analysis.campaigns.cli import runout_entry
+    out = {}
+    damping = [message_to_dict(m) for m in messages['damping']]
+    ok = [d for d in damping if d['status'] == 0]
+    if damping:
+        first = ok[0] if ok else damping[0]
+        out['damping'] = {k: first.get(k) for k in ('zeta', 'fn_hz', 'k_n_per_m', 'c_ns_per_m', 'status_text')}
+        out['damping']['estimates'] = damping
+    runout = [message_to_dict(m) for m in messages['runout']]
+    ok = [r for r in runout if r['status'] == 0]
+    if runout:
+        out['runout'] = {**(runout_entry(ok[0]) if ok else {'rro_um': None}), 'records': len(runout),
+                         'records_ok': len(ok), 'all': [runout_entry(r) for r in ok]}
+    friction = [message_to_dict(m) for m in messages['friction']]
+    if friction:
+        last = friction[-1]
+        out['friction'] = {'speeds_rpm': last['speeds_rpm'], 'torques_nm': last['torques_nm'],
+                           'slope_nm_per_rpm': last['slope_nm_per_rpm'] if last['status'] == 0 else None,
+                           'intercept_nm': last['intercept_nm'] if last['status'] == 0 else None,
+                           'status': last['status_text']}
+    return out
+
+
+def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: Path | None = None) -> dict:
+    """Replay ``path`` into the analysis nodes; their results beside the live ones, and whether they are equal.
+
+    The nodes' logs go to ``work_dir/logs`` (a temporary folder, removed afterwards, when not given).
+    """
+    live, config, damage, topics = recorded_results(path)
+    say(f'{path}: {damage.summary()}; campaign {config.get("campaign", "?")}, run {config.get("run", "?")}')
+    replayed = [t for t in CONSUMED if t in topics]
+    if not any(t.startswith('/sensors/') for t in replayed):
+        raise CampaignFailure(f'{path} holds none of the instrument topics {CONSUMED[:-1]}')
+    with tempfile.TemporaryDirectory(prefix='rig_analyze_') as tmp:
+        with ReplaySession(Path(work_dir or tmp), path, config.get('analysis_params', {}), replayed, env) as session:
+            wall = session.wait_for_replay(600.0)
+            replay_msgs = session.results
+            dropped = session.dropped_samples
+            span = max((stamp_s(m.header.stamp) for ms in replay_msgs.values() for m in ms), default=0.0)
+    equal = {key: same([comparable(m) for m in replay_msgs[key]], [comparable(m) for m in live[key]])
+             for key in RESULT_TYPES}
+    return {'recording': str(path), 'config': {k: v for k, v in config.items() if k != 'params'},
+            'params': config.get('params'), 'results': summarise(replay_msgs), 'live': summarise(live),
+            'replay_equals_live': equal, 'dropped_samples': dropped, 'damage': damage.to_dict(),
+            'wall_s': wall, 'replay_rtf': span / wall if wall > 0 else None}
