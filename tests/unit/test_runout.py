@@ -153,3 +153,19 @@ def test_plots(tmp_path):
         ax.figure.savefig(tmp_path / f"{name}.png")
         assert (tmp_path / f"{name}.png").stat().st_size > 0
     res.x_spectrum.plot_spectrum(scale=1e6, unit="[um]")
+
+
+def test_rro_is_the_peak_to_peak_of_the_synchronous_average():
+    """Sensor noise inflates the raw peak-to-peak (TIR); the repeatable part is the revolution average's."""
+    fs, speed, revs = 10_000.0, 60.5, 40
+    t = np.arange(int(fs * revs / speed) + 1) / fs
+    theta = 2 * np.pi * speed * t
+    rng = np.random.default_rng(7)
+    x = 17e-6 * np.cos(theta) + 2e-6 * np.cos(2 * theta + 0.3)
+    y = 17e-6 * np.sin(theta)
+    clean = runout_figures(x, y, fs, shaft_angle=theta)
+    noisy = runout_figures(x + rng.normal(0, 0.3e-6, t.size), y + rng.normal(0, 0.3e-6, t.size), fs,
+                           shaft_angle=theta)
+    assert_allclose(clean.rro_x_pkpk, np.ptp(x[: int(fs * 40 / speed)]), rtol=1e-3)
+    assert_allclose(noisy.rro_pkpk, clean.rro_pkpk, rtol=0.005)
+    assert noisy.tir_x_pkpk > clean.rro_x_pkpk + 1.0e-6  # about +-3 sigma of noise on the raw record

@@ -10,7 +10,10 @@ reported when present and not invented when absent). With a constant speed and u
 to the DFT bins of the whole-revolution record.
 
 RRO follows the dissertation (section 2.4): ``RRO_x`` and ``RRO_y`` peak-to-peak over the whole revolutions and
-``RRO = sqrt(RRO_x^2 + RRO_y^2)``.
+``RRO = sqrt(RRO_x^2 + RRO_y^2)``. Repeatable runout is what repeats every revolution, so the peak-to-peak is
+taken of the synchronous average (the record averaged over its revolutions in bins of shaft angle, as a bench's
+analyser does); the peak-to-peak of the raw record, which also holds the non-repeatable part and the sensor noise,
+is kept as ``tir_x_pkpk``/``tir_y_pkpk`` (total indicated runout).
 """
 
 from __future__ import annotations
@@ -240,6 +243,8 @@ class RunoutResult:
     rro_x_pkpk: float = 0.0
     rro_y_pkpk: float = 0.0
     rro_pkpk: float = 0.0
+    tir_x_pkpk: float = 0.0
+    tir_y_pkpk: float = 0.0
     speed_hz: float = 0.0
     revolutions: int = 0
     x_spectrum: OrderSpectrum | None = None
@@ -270,6 +275,8 @@ class RunoutResult:
             "status_text": self.status_text,
             "rro_um": finite_or_none(self.rro_pkpk * um) if ok else None,
             "rro_x_um": finite_or_none(self.rro_x_pkpk * um) if ok else None,
+            "tir_x_um": finite_or_none(self.tir_x_pkpk * um) if ok else None,
+            "tir_y_um": finite_or_none(self.tir_y_pkpk * um) if ok else None,
             "rro_y_um": finite_or_none(self.rro_y_pkpk * um) if ok else None,
             "harmonics_um": per_order(self.radial_amplitudes),
             "harmonics_x_um": per_order(self.x_spectrum.amplitudes) if self.x_spectrum else {},
@@ -329,6 +336,17 @@ class RunoutResult:
         return ax
 
 
+def synchronous_average(signal: np.ndarray, theta: np.ndarray, sample_rate: float, speed_hz: float) -> np.ndarray:
+    """The record averaged over its revolutions: the mean of the samples in each of ``floor(samples per
+    revolution)`` equal bins of shaft angle (a bin narrower than a sample step would be left empty)."""
+    bins = max(4, int(sample_rate / speed_hz)) if speed_hz > 0 else 4
+    phase = np.mod(theta - theta[0], 2.0 * math.pi)
+    index = np.minimum((phase * (bins / (2.0 * math.pi))).astype(int), bins - 1)
+    counts = np.bincount(index, minlength=bins)
+    sums = np.bincount(index, weights=signal, minlength=bins)
+    return sums[counts > 0] / counts[counts > 0]
+
+
 def runout_figures(x, y, sample_rate: float, speed_hz: float | None = None, shaft_angle=None,
                    orders=DEFAULT_ORDERS, *, significance: float = 5.0, min_amplitude: float = 0.0,
                    gaps: int = 0) -> RunoutResult:
@@ -364,10 +382,11 @@ def runout_figures(x, y, sample_rate: float, speed_hz: float | None = None, shaf
         backward[k] = abs(zc + 1j * zs) / 2.0
         radial[k] = forward[k] + backward[k]
     significant = tuple(k for k in orders if k in xs.significant or k in ys.significant)
-    rro_x = float(np.ptp(xa[:n]))
-    rro_y = float(np.ptp(ya[:n]))
+    rro_x = float(np.ptp(synchronous_average(xa[:n], theta[:n], fs, xs.speed_hz)))
+    rro_y = float(np.ptp(synchronous_average(ya[:n], theta[:n], fs, xs.speed_hz)))
     return RunoutResult(status=RunoutStatus.OK, status_text="ok", rro_x_pkpk=rro_x, rro_y_pkpk=rro_y,
-                        rro_pkpk=math.hypot(rro_x, rro_y), speed_hz=xs.speed_hz, revolutions=revs,
+                        rro_pkpk=math.hypot(rro_x, rro_y), tir_x_pkpk=float(np.ptp(xa[:n])),
+                        tir_y_pkpk=float(np.ptp(ya[:n])), speed_hz=xs.speed_hz, revolutions=revs,
                         x_spectrum=xs, y_spectrum=ys, radial_amplitudes=radial, forward_amplitudes=forward,
                         backward_amplitudes=backward, significant=significant, sample_rate_hz=fs,
                         x=xa[:n], y=ya[:n])
