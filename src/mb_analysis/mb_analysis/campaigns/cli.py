@@ -91,6 +91,13 @@ def assemble(campaign: dict, runner: CampaignRunner) -> dict:
         results['damping'] = {k: main.get(k) for k in ('zeta', 'fn_hz', 'k_n_per_m', 'c_ns_per_m')}
         results['damping']['case'] = main['label']
         results['damping']['cases'] = cases
+        from mb_sim.model.magnets import stiffness_from_geometry
+        geometry = stiffness_from_geometry(params_by_run[impulses[0].settings['run']], compare=False)
+        # the dissertation's first item of future work: the stiffness its rings give, beside the identified one
+        results['damping']['k_geometry_n_per_m'] = geometry.k_radial_rotor_n_per_m
+        results['damping']['k_geometry_note'] = (
+            'two bearing units from the ring geometry (rigid, uniform magnetisation at Br); the identified k = m wn^2 '
+            'is the translational mode of the whole rotor, which also carries the pivot and the motor magnet')
     runouts = [p for p in points if p.procedure == 'runout']
     if runouts:
         entries = []
@@ -207,6 +214,9 @@ def summary_rows(doc: dict) -> list[tuple[str, str]]:
                      f"zeta {case['zeta']:.4f} (linear {lin.get('pivot')} {lin.get('zeta', float('nan')):.4f}), "
                      f"fn {case['fn_hz']:.2f} Hz (linear {lin.get('fn_hz', float('nan')):.2f}), "
                      f"k {case['k_n_per_m']:.0f} N/m, c {case['c_ns_per_m']:.3f} N s/m"))
+    if r.get('damping', {}).get('k_geometry_n_per_m') is not None:
+        rows.append(('radial stiffness from the ring geometry', f"{r['damping']['k_geometry_n_per_m']:.0f} N/m "
+                     '(two bearing units; the dissertation identifies 1548 N/m)'))
     ro = r.get('runout')
     if ro:
         for p in ro.get('points', [ro]):

@@ -89,6 +89,11 @@ def _damping_rows(damping: dict) -> list[dict]:
             "the pivot free to slide (mu = 0)")
     rows = [_row("fn_hz", source.get("fn_hz"), cond), _row("zeta", source.get("zeta"), cond),
             _row("k_n_per_m", source.get("k_n_per_m"), cond)]
+    geometry = damping.get("k_geometry_n_per_m")
+    if geometry is not None:
+        rows.append(_row("k_n_per_m", geometry, "rig: two bearing units from the ring geometry (equivalent-charge "
+                         "model, ideal rigid magnetisation); it differs from the identified value, see the note "
+                         "on the stiffness", quantity="radial stiffness from magnet geometry (rotor)"))
     damper = next((c for c in cases if _is_damper(c)), None)
     if damper is None:
         return rows

@@ -1,0 +1,150 @@
+"""Every campaign through the ROS graph with short durations (`./rig campaign NAME --quick`), as a user runs it:
+the results' keys and values against the linearised model and the pure physics, the report's figures, no sample
+lost; and `./rig analyze` of a recording gives the live results again."""
+import json
+import math
+import os
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from harness import ROOT, next_domain_id
+from mb_sim.linear import critical_speeds
+from mb_sim.model import simulate
+from mb_sim.params import resolve_params
+
+_runs: dict = {}
+
+
+def rig_json(*args, timeout=600):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
+    out = subprocess.run([str(ROOT / 'rig'), *args, '--json'], capture_output=True, text=True, env=env,
+                         timeout=timeout)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout)
+
+
+def campaign(name, tmp_path_factory):
+    """Each campaign runs once per test session; the tests below read its results."""
+    if name not in _runs:
+        out = tmp_path_factory.mktemp(name)
+        _runs[name] = rig_json('campaign', name, '--quick', '--out', str(out))
+    return _runs[name]
+
+
+def check_common(doc, campaign_name):
+    assert doc['campaign'] == campaign_name
+    assert doc['dropped_samples'] == 0
+    for key in ('results', 'recording', 'report', 'params', 'assumed', 'reported_values'):
+        assert key in doc, key
+    assert Path(doc['recording']).is_file()
+    report = Path(doc['report'])
+    html = report.read_text()
+    figures = re.findall(r'src="(figures/[^"]+\.png)"', html)
+    assert 'figures/campbell.png' in figures
+    for fig in figures:
+        png = report.parent / fig
+        assert png.is_file() and png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n', fig
+    assert 'l3' in doc['assumed'] and 'ASSUMED' in html  # assumed parameters are flagged
+    return html, figures
+
+
+def test_impulse(tmp_path_factory):
+    doc = campaign('impulse', tmp_path_factory)
+    html, figures = check_common(doc, 'impulse')
+    damping = doc['results']['damping']
+    for key in ('zeta', 'fn_hz', 'k_n_per_m', 'c_ns_per_m'):
+        assert damping[key] is not None and damping[key] > 0, key
+    cases = {c['label']: c for c in damping['cases']}
+    sliding = cases['sliding pivot (mu = 0)']
+    # the dissertation's identification, valid with the pivot free to slide: the linear 'sliding' model
+    assert sliding['linear']['pivot'] == 'sliding'
+    assert sliding['zeta'] == pytest.approx(sliding['linear']['zeta'], rel=0.05)
+    assert sliding['fn_hz'] == pytest.approx(sliding['linear']['fn_hz'], rel=0.01)
+    # k = m wn^2 and c = 2 zeta m wn with the rotor mass, as the dissertation does
+    m = doc['params']['m']
+    wn = 2 * math.pi * sliding['fn_hz']
+    assert sliding['k_n_per_m'] == pytest.approx(m * wn ** 2, rel=1e-6)
+    assert sliding['c_ns_per_m'] == pytest.approx(2 * sliding['zeta'] * m * wn, rel=1e-6)
+    damper = cases['damper, sliding pivot (mu = 0)']
+    assert damper['preset'] == 'wang2005_damper'
+    assert damper['zeta'] == pytest.approx(damper['linear']['zeta'], rel=0.05)
+    # with pivot friction the rotor rocks about the pivot: a different, lower mode than the sliding one
+    friction = cases['pivot friction (mu = 0.01, Table 2-1)']
+    assert friction['fn_hz'] < 0.75 * sliding['fn_hz']
+    assert any('impulse' in f and 'decay' in f for f in figures)
+    rows = {r['quantity']: r for r in doc['reported_values']}
+    assert any(r['dissertation'] == 23.5 for r in rows.values())
+
+
+def steady_rro_um(params):
+    return simulate(params, duration_s=1.0, start='steady').to_dict()['rro_um']
+
+
+def test_runout_matches_the_physics_alone(tmp_path_factory):
+    doc = campaign('runout', tmp_path_factory)
+    check_common(doc, 'runout')
+    runout = doc['results']['runout']
+    for key in ('rro_um', 'rro_x_um', 'rro_y_um'):
+        assert runout[key] > 0
+    assert set(runout['harmonics_um']) >= {'1X', '2X', '3X'}
+    # through sensors (0.5 um resolution, noise, filter) and analysis, the RRO of the model alone within 3 %
+    assert runout['rro_um'] == pytest.approx(steady_rro_um(doc['params']), rel=0.03)
+    assert runout['harmonics_um']['2X'] < 0.01 * runout['harmonics_um']['1X']  # no 2X source in the model
+
+
+def test_speed_sweep_rro_falls_with_speed(tmp_path_factory):
+    doc = campaign('speed-sweep', tmp_path_factory)
+    check_common(doc, 'speed-sweep')
+    runout = doc['results']['runout']
+    assert runout['speeds_rpm'] == pytest.approx([3000, 4500, 6000])
+    rro = runout['rro_um']
+    assert rro[0] > rro[1] > rro[2]
+    for speed, value in zip(runout['speeds_rpm'], rro):
+        params = resolve_params('wang2005', {'speed_hz': speed / 60.0})
+        assert value == pytest.approx(steady_rro_um(params), rel=0.03)
+
+
+def test_unbalance_sweep_rro_grows_with_unbalance(tmp_path_factory):
+    doc = campaign('unbalance-sweep', tmp_path_factory)
+    check_common(doc, 'unbalance-sweep')
+    runout = doc['results']['runout']
+    assert runout['U_kg_m'] == pytest.approx([1e-6, 2e-6, 3e-6])
+    rro = runout['rro_um']
+    assert rro[0] < rro[1] < rro[2]
+    per_unbalance = [r / u for r, u in zip(rro, runout['U_kg_m'])]
+    assert max(per_unbalance) / min(per_unbalance) < 1.1  # about proportional (a linear response)
+
+
+def test_friction_curve_is_the_model_loss(tmp_path_factory):
+    doc = campaign('friction', tmp_path_factory)
+    check_common(doc, 'friction')
+    friction = doc['results']['friction']
+    p = doc['params']
+    normal = p['m'] * p['g'] + p['Fa']
+    for rpm, torque in zip(friction['speeds_rpm'], friction['torques_nm']):
+        loss = 2.0 / 3.0 * p['mu'] * normal * p['a_c'] + p['b_v'] * 2 * math.pi * rpm / 60.0
+        assert torque == pytest.approx(loss, rel=0.05), rpm  # 1e-5 N m meter noise over 500 samples: ~2 %
+    assert friction['slope_nm_per_rpm'] == pytest.approx(p['b_v'] * 2 * math.pi / 60.0, rel=0.3)
+    assert friction['ratio_to_reference'] < 1.0  # below the ball-bearing motor, as Fig. 2-16 shows
+
+
+def test_run_up_peaks_near_the_critical_speed(tmp_path_factory):
+    doc = campaign('run-up', tmp_path_factory)
+    check_common(doc, 'run-up')
+    run_up = doc['results']['run_up']
+    critical = critical_speeds(doc['params'], max_speed_hz=100.0)[0] * 60.0
+    assert run_up['linear_critical_speeds_rpm'][0] == pytest.approx(critical)
+    # a ramp passes the resonance before the response has built up: the peak comes late, never early
+    assert critical * 0.98 < run_up['peak_speed_rpm'] < critical * 1.3
+
+
+def test_analyze_replays_to_the_live_results(tmp_path_factory):
+    doc = campaign('impulse', tmp_path_factory)
+    replayed = rig_json('analyze', doc['recordings'][0])
+    assert replayed['replay_equals_live'] == {'damping': True, 'runout': True, 'friction': True}
+    assert replayed['dropped_samples'] == 0
+    live = doc['results']['damping']['cases'][0]
+    assert replayed['results']['damping']['zeta'] == live['zeta']
