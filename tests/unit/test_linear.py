@@ -13,19 +13,23 @@ from mb_sim.params import resolve_params
 
 
 def nonlinear_rate(params, speed_hz, z):
-    """[q', q''] of the kernel for q = [X, Y, tilt_x, tilt_y] near the upright state spinning at speed_hz."""
+    """[q', q''] of the kernel for q = [X, Y, tilt_x, tilt_y] (and [X_a, Y_a] of the bias magnet when z has 12
+    entries) near the upright state spinning at speed_hz."""
     start = "spinning" if speed_hz > 0 else "rest"
     state, rate = initial_state({**params, "speed_hz": speed_hz}, start)
     omega = 2 * math.pi * speed_hz
-    x, y, tilt_x, tilt_y, vx, vy, rate_x, rate_y = z
+    n = len(z) // 2
+    (x, y, tilt_x, tilt_y), (vx, vy, rate_x, rate_y) = z[:4], z[n:n + 4]
     state[0], state[1], state[3], state[4] = x, y, vx, vy
     state[6:10] = quaternion_from_tilt(tilt_x, tilt_y, 0.0)
     state[10], state[11] = rate_x, rate_y  # body rates at spin angle 0, to first order
+    if n > 4:
+        state[15:17], state[17:19] = z[4:n], z[n + 4:]
     column = kernel.pack_params({**params, "speed_hz": speed_hz}, rate)
     dy, _ = kernel.rhs_columns(0.0, state.reshape(-1, 1).copy(), column.reshape(-1, 1))
     angular = quaternion_matrix(state[6:10]) @ dy[10:13, 0]  # inertial angular acceleration
-    return np.array([vx, vy, rate_x, rate_y, dy[3, 0], dy[4, 0], angular[0] - omega * rate_y,
-                     angular[1] + omega * rate_x])
+    return np.concatenate([[vx, vy, rate_x, rate_y], z[n + 4:], [dy[3, 0], dy[4, 0], angular[0] - omega * rate_y,
+                           angular[1] + omega * rate_x], dy[17:19, 0][:n - 4]])
 
 
 @pytest.mark.parametrize("speed_hz, k_c", [(0.0, 0.0), (60.5, 0.0), (100.0, 120.0)])
@@ -36,6 +40,21 @@ def test_state_matrix_equals_numerical_jacobian_of_the_kernel(speed_hz, k_c):
         (nonlinear_rate(params, speed_hz, h * e) - nonlinear_rate(params, speed_hz, -h * e)) / (2 * h)
         for h, e in zip(steps, np.eye(8))])
     expected = state_matrix(params, speed_hz, "sliding")
+    scale = np.abs(expected).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(jacobian / scale, expected / scale, atol=1e-6)
+
+
+@pytest.mark.parametrize("speed_hz", [0.0, 62.0])
+def test_state_matrix_with_the_bias_magnet_absorber_equals_numerical_jacobian(speed_hz):
+    params = resolve_params(overrides={"mu": 0.0, "U": 0.0, "absorber_mass": 0.038, "absorber_stiffness": 5700.0,
+                                       "absorber_damping": 0.6, "absorber_coupling": 50.0, "absorber_height": 7e-3,
+                                       "bias_force": 0.539})
+    steps = np.array([1e-7, 1e-7, 1e-6, 1e-6, 1e-7, 1e-7, 1e-5, 1e-5, 1e-4, 1e-4, 1e-5, 1e-5])
+    jacobian = np.column_stack([
+        (nonlinear_rate(params, speed_hz, h * e) - nonlinear_rate(params, speed_hz, -h * e)) / (2 * h)
+        for h, e in zip(steps, np.eye(12))])
+    expected = state_matrix(params, speed_hz, "sliding")
+    assert expected.shape == (12, 12)
     scale = np.abs(expected).max(axis=1, keepdims=True)
     np.testing.assert_allclose(jacobian / scale, expected / scale, atol=1e-6)
 

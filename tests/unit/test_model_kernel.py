@@ -18,14 +18,21 @@ def random_state(rng, params):
     state[12] = rng.uniform(-50, 500)
     state[13] = rng.uniform(0, 100)
     state[14] = rng.normal(0, 0.1)
+    state[15:17] = rng.normal(0, 1e-4, 2)  # bias magnet position and velocity
+    state[17:19] = rng.normal(0, 1e-2, 2)
     return state
+
+
+ABSORBER = {"absorber_mass": 0.038, "absorber_stiffness": 5700.0, "absorber_damping": 0.6,
+            "absorber_coupling": 50.0, "absorber_height": 7e-3, "bias_force": 0.539}
 
 
 @pytest.mark.parametrize("seed", range(6))
 def test_kernel_rhs_equals_reference_elements(seed):
     rng = np.random.default_rng(seed)
+    # seeds 3-5 with the bias-magnet absorber and its pull, seeds 0-2 without (its states then stay idle)
     params = resolve_params(overrides={"k_c": 50.0, "l_e": 2e-3, "unbalance_phase": 0.7, "U": 1e-5,
-                                       "speed_kp": 1.0 if seed % 2 else 1e-3})
+                                       "speed_kp": 1.0 if seed % 2 else 1e-3, **(ABSORBER if seed >= 3 else {})})
     pulse = make_pulse(peak_force_n=0.8, duration_s=2e-3, start_s=0.0, z_body_m=4e-3, direction=(0.6, -0.8))
     commanded = 2 * np.pi * 60.5
     t = 0.7e-3

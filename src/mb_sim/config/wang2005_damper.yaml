@@ -31,6 +31,12 @@ rotor_sim:
     axial_12x: 0.0  # [N] off (Chapter 6 fan motor only)
     axial_6x_phase: 0.0  # [rad] assumed: not given
     axial_12x_phase: 0.0  # [rad] assumed: not given
+    absorber_mass: 0.0  # [kg] off (Chapter 4 bias magnet only)
+    absorber_stiffness: 0.0  # [N/m] off (Chapter 4 bias magnet only)
+    absorber_damping: 0.0  # [N s/m] off (Chapter 4 bias magnet only)
+    absorber_coupling: 0.0  # [N/m] off (Chapter 4 bias magnet only)
+    absorber_height: 0.0  # [m] off (Chapter 4 bias magnet only)
+    bias_force: 0.0  # [N] off (Chapter 4 bias magnet only)
     g: 9.8  # [m/s^2] MODEL.md
     ring_inner_id: 0.003  # [m] Chapter 2
     ring_inner_od: 0.006  # [m] Chapter 2

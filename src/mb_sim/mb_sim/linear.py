@@ -13,7 +13,12 @@ position and the small tilts about inertial X and Y; the rotor axis then points 
 - pivot normal force ``N = m g + Fa`` at the contact below the sphere centre ``l3 - r_f`` under the CM: a
   negative tilt stiffness ``-N (l3 - r_f)`` on both tilts;
 - gyroscopics from the polar angular momentum ``Ip Omega`` along the tilted axis:
-  ``It tilt_x'' + Ip Omega tilt_y' = T_X``, ``It tilt_y'' - Ip Omega tilt_x' = T_Y``.
+  ``It tilt_x'' + Ip Omega tilt_y' = T_X``, ``It tilt_y'' - Ip Omega tilt_x' = T_Y``;
+- bias magnet (``mb_sim.model.absorber``): its pull ``bias_force`` lowers the pivot load to ``N = m g + Fa -
+  bias_force`` and, acting upward at the shaft top ``z_a = absorber_height``, adds ``+bias_force z_a`` to both
+  tilt stiffnesses; with ``absorber_mass > 0`` the magnet position ``X_a, Y_a`` joins the coordinates
+  (``[X, Y, tilt_x, tilt_y, X_a, Y_a]``), with the mount spring and damper to the base and the coupling spring
+  ``absorber_coupling`` on ``(X_a, Y_a) - B_a q``, ``B_a`` the shaft-top point.
 
 Pivot conditions: "sliding" (no lateral force at the pivot, i.e. mu = 0: the conditions of the dissertation's
 identification) and "stuck" (the material point of contact, body point ``-l3``, pinned: ``X = l3 tilt_y``,
@@ -29,10 +34,31 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .params import ParameterError, check_params
+from .params import ParameterError, absorber_active, check_params, pivot_load
 
 PIVOTS = ("sliding", "stuck")
 COORDINATES = ("X", "Y", "tilt_x", "tilt_y")
+ABSORBER_COORDINATES = ("X_a", "Y_a")
+
+
+def coordinate_names(params):
+    """Names of the linear coordinates: the rotor's four, then the bias magnet's two when it has mass."""
+    return COORDINATES + ABSORBER_COORDINATES if absorber_active(params) else COORDINATES
+
+
+def _padded(matrix_or_vector, n):
+    """Zero-pad the rotor-coordinate columns (last axis, length 4) of ``matrix_or_vector`` to ``n``."""
+    array = np.asarray(matrix_or_vector)
+    width = [(0, 0)] * (array.ndim - 1) + [(0, n - array.shape[-1])]
+    return np.pad(array, width)
+
+
+def _full_shape(shape, params, pivot):
+    """Displacement shape in ``coordinate_names(params)`` order (stuck: X, Y from the pin)."""
+    if pivot != "stuck":
+        return shape
+    l3 = params["l3"]
+    return np.concatenate([[l3 * shape[1], -l3 * shape[0], shape[0], shape[1]], shape[2:]])
 
 
 def linear_matrices(params, speed_hz, pivot="sliding"):
@@ -49,7 +75,7 @@ def linear_matrices(params, speed_hz, pivot="sliding"):
     -------
     M, D, K : ndarray
         ``D = C + Omega G`` includes the gyroscopic matrix at the spin rate.  Coordinates ``[X, Y, tilt_x,
-        tilt_y]`` (sliding) or ``[tilt_x, tilt_y]`` (stuck).
+        tilt_y]`` (sliding) or ``[tilt_x, tilt_y]`` (stuck), followed by ``[X_a, Y_a]`` with an absorber.
     """
     if pivot not in PIVOTS:
         raise ParameterError(f"pivot {pivot!r}: allowed values are {', '.join(PIVOTS)}")
@@ -63,18 +89,42 @@ def linear_matrices(params, speed_hz, pivot="sliding"):
         b = np.array([[1.0, 0.0, 0.0, z], [0.0, 1.0, -z, 0.0]])
         stiffness += b.T @ bearing_stiffness @ b
         damping += c * b.T @ b
-    normal = params["m"] * params["g"] + params["Fa"]
-    stiffness[2, 2] -= normal * (params["l3"] - params["r_f"])
-    stiffness[3, 3] -= normal * (params["l3"] - params["r_f"])
+    tilt_stiffness = params["bias_force"] * params["absorber_height"] \
+        - pivot_load(params) * (params["l3"] - params["r_f"])
+    stiffness[2, 2] += tilt_stiffness
+    stiffness[3, 3] += tilt_stiffness
     omega = 2.0 * math.pi * speed_hz
     gyroscopic = np.zeros((4, 4))
     gyroscopic[2, 3] = ip
     gyroscopic[3, 2] = -ip
     damping = damping + omega * gyroscopic
+    l3 = params["l3"]
+    to_rotor = np.array([[0.0, l3], [-l3, 0.0], [1.0, 0.0], [0.0, 1.0]]) if pivot == "stuck" else np.eye(4)
+    if absorber_active(params):
+        mass, damping, stiffness = _with_absorber(params, mass, damping, stiffness)
+        to_rotor = np.block([[to_rotor, np.zeros((4, 2))], [np.zeros((2, to_rotor.shape[1])), np.eye(2)]])
     if pivot == "stuck":
-        l3 = params["l3"]
-        t = np.array([[0.0, l3], [-l3, 0.0], [1.0, 0.0], [0.0, 1.0]])
+        t = to_rotor
         return t.T @ mass @ t, t.T @ damping @ t, t.T @ stiffness @ t
+    return mass, damping, stiffness
+
+
+def _with_absorber(params, mass, damping, stiffness):
+    """Append the bias magnet's coordinates ``X_a, Y_a`` to the rotor matrices (``mb_sim.model.absorber``)."""
+    z = params["absorber_height"]
+    shaft_top = np.array([[1.0, 0.0, 0.0, z], [0.0, 1.0, -z, 0.0]])
+    relative = np.hstack([-shaft_top, np.eye(2)])  # (X_a, Y_a) - shaft-top point
+    magnet = np.hstack([np.zeros((2, 4)), np.eye(2)])
+
+    def extended(matrix):
+        out = np.zeros((6, 6))
+        out[:4, :4] = matrix
+        return out
+
+    mass = extended(mass) + params["absorber_mass"] * magnet.T @ magnet
+    damping = extended(damping) + params["absorber_damping"] * magnet.T @ magnet
+    stiffness = extended(stiffness) + params["absorber_stiffness"] * magnet.T @ magnet \
+        + params["absorber_coupling"] * relative.T @ relative
     return mass, damping, stiffness
 
 
@@ -100,7 +150,8 @@ class Mode:
         "forward", "backward" or "none" (no spin and no cross-coupling: planar, degenerate pairs).
     eigenvalue : complex
     shape : ndarray (complex)
-        Displacement part of the eigenvector, in ``[X, Y, tilt_x, tilt_y]`` (stuck: X, Y from the pin).
+        Displacement part of the eigenvector, in ``[X, Y, tilt_x, tilt_y]`` (stuck: X, Y from the pin), then
+        ``[X_a, Y_a]`` with an absorber.
     """
 
     frequency_hz: float
@@ -118,7 +169,8 @@ class Mode:
         """JSON-ready form."""
         return {"frequency_hz": self.frequency_hz, "zeta": self.zeta, "whirl": self.whirl,
                 "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
-                "shape": {name: [v.real, v.imag] for name, v in zip(COORDINATES, self.shape)}}
+                "shape": {name: [v.real, v.imag]
+                          for name, v in zip(COORDINATES + ABSORBER_COORDINATES, self.shape)}}
 
 
 @dataclass
@@ -154,7 +206,7 @@ class ModalResult:
 def _whirl(shape, speed_hz, params, radius):
     if speed_hz == 0.0 and params["k_c"] == 0.0:
         return "none"
-    x, y, tilt_x, tilt_y = shape
+    x, y, tilt_x, tilt_y = shape[:4]
     # translation and axis direction (tilt_y, -tilt_x) as complex whirl amplitudes, weighted by inertia
     forward = abs(x + 1j * y) ** 2 + radius**2 * abs(tilt_y - 1j * tilt_x) ** 2
     backward = abs(x - 1j * y) ** 2 + radius**2 * abs(tilt_y + 1j * tilt_x) ** 2
@@ -191,11 +243,10 @@ def modal(params, speed_hz=None, pivot="sliding") -> ModalResult:
     for value, vector in zip(eigenvalues, vectors.T):
         if value.imag <= 0.0:
             continue
-        shape = vector[:n]
-        if pivot == "stuck":
-            l3 = params["l3"]
-            shape = np.array([l3 * shape[1], -l3 * shape[0], shape[0], shape[1]])
-        shape = shape / shape[np.argmax(np.abs(shape) * np.array([1.0, 1.0, radius, radius]))]
+        shape = _full_shape(vector[:n], params, pivot)
+        weights = np.ones(len(shape))
+        weights[2:4] = radius
+        shape = shape / shape[np.argmax(np.abs(shape) * weights)]
         modes.append(Mode(float(value.imag / (2.0 * math.pi)), float(-value.real / abs(value)),
                           _whirl(shape, speed_hz, params, radius), complex(value), shape))
     modes.sort(key=lambda mode: mode.frequency_hz)
@@ -247,10 +298,7 @@ def modal_frequencies(params, speed_hz, pivot="sliding"):
     items = []
     for value, vector in zip(eigenvalues, vectors.T):
         if value.imag > 0.0:
-            shape = vector[:n]
-            if pivot == "stuck":
-                l3 = params["l3"]
-                shape = np.array([l3 * shape[1], -l3 * shape[0], shape[0], shape[1]])
+            shape = _full_shape(vector[:n], params, pivot)
             items.append((value.imag / (2.0 * math.pi), _whirl(shape, speed_hz, params, radius)))
     items.sort()
     return np.array([f for f, _ in items]), [w for _, w in items]
@@ -316,17 +364,20 @@ def periodic_forces(params, speed_hz):
         Order 1: the mass unbalance ``U Omega^2`` at ``l_e`` (MODEL.md 5); orders 2 and 3: the radial unbalanced
         magnetic force ``umf_2x``, ``umf_3x`` at ``l_umf`` (``mb_sim.model.magnetic_force``).  Orders with zero
         force are left out (all of them at zero speed).  The axial ripple does not enter the lateral model.
+        With an absorber the vectors are padded with zeros for ``X_a, Y_a`` (no force acts on the magnet).
     """
     omega = 2.0 * math.pi * speed_hz
     forces = {}
     if omega == 0.0:
         return forces
+    n = len(coordinate_names(params))
     if params["U"] != 0.0:
-        forces[1] = rotating_force_amplitude(params["U"] * omega**2, params["unbalance_phase"], params["l_e"])
+        forces[1] = _padded(rotating_force_amplitude(params["U"] * omega**2, params["unbalance_phase"],
+                                                     params["l_e"]), n)
     for order in (2, 3):
         if params[f"umf_{order}x"] != 0.0:
-            forces[order] = rotating_force_amplitude(params[f"umf_{order}x"], params[f"umf_{order}x_phase"],
-                                                     params["l_umf"])
+            forces[order] = _padded(rotating_force_amplitude(params[f"umf_{order}x"],
+                                                             params[f"umf_{order}x_phase"], params["l_umf"]), n)
     return forces
 
 
@@ -334,20 +385,22 @@ def _contact_matrices(params):
     """Contact point of the pivot in the linear coordinates: ``v_contact = B_c q' + Omega r_f S q``.
 
     ``B_c`` maps ``q`` to the horizontal position of the material point at the contact (body point ``-l3``);
-    spin adds ``Omega r_f`` times the tilt (the contact lies ``r_f tilt`` off the spin axis).
+    spin adds ``Omega r_f`` times the tilt (the contact lies ``r_f tilt`` off the spin axis).  Zero columns for
+    the absorber coordinates.
     """
     l3 = params["l3"]
+    n = len(coordinate_names(params))
     contact = np.array([[1.0, 0.0, 0.0, -l3], [0.0, 1.0, l3, 0.0]])
     tilt = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-    return contact, tilt
+    return _padded(contact, n), _padded(tilt, n)
 
 
 @dataclass
 class SteadyResponse:
     """Steady periodic response of the linearised rotor (sliding pivot) to the forces locked to the spin angle.
 
-    The displacement is ``q(t) = Re(sum_n q_n e^(i n Omega t))`` in ``[X, Y, tilt_x, tilt_y]``, spin angle
-    ``Omega t``.  Pivot friction (``mu > 0``) enters as the viscous damper at the contact point that dissipates
+    The displacement is ``q(t) = Re(sum_n q_n e^(i n Omega t))`` in ``[X, Y, tilt_x, tilt_y]`` (and ``X_a, Y_a``
+    of the bias magnet with an absorber), spin angle ``Omega t``.  Pivot friction (``mu > 0``) enters as the viscous damper at the contact point that dissipates
     what the regularised Coulomb force ``mu N v / sqrt(v^2 + v_reg^2)`` dissipates: for the circular whirl of one
     order (an isotropic rotor under a rotating force) the contact speed is constant and that damper gives
     exactly the Coulomb force, so the response is the nonlinear model's periodic solution; with several orders
@@ -373,8 +426,9 @@ class SteadyResponse:
     def state(self, t=0.0):
         """Real displacement and velocity ``q, q'`` at time ``t`` [s] (spin angle ``2 pi speed_hz t``)."""
         omega = 2.0 * math.pi * self.speed_hz
-        q = np.zeros(4)
-        rate = np.zeros(4)
+        n = max((len(a) for a in self.amplitudes.values()), default=4)
+        q = np.zeros(n)
+        rate = np.zeros(n)
         for order, amplitude in self.amplitudes.items():
             phasor = amplitude * np.exp(1j * order * omega * t)
             q += phasor.real
@@ -383,7 +437,7 @@ class SteadyResponse:
 
     def body_point_amplitude(self, z_body, order=1):
         """Complex X and Y amplitudes [m] (0-pk magnitude) at the body point on the axis ``z_body`` above the CM."""
-        x, y, tilt_x, tilt_y = self.amplitudes.get(order, np.zeros(4, dtype=complex))
+        x, y, tilt_x, tilt_y = self.amplitudes.get(order, np.zeros(4, dtype=complex))[:4]
         return complex(x + z_body * tilt_y), complex(y - z_body * tilt_x)
 
     def runout(self, z_body):
@@ -407,7 +461,8 @@ class SteadyResponse:
     def to_dict(self) -> dict:
         """JSON-ready form (amplitudes as [re, im] per coordinate)."""
         return {"speed_hz": self.speed_hz,
-                "amplitudes": {f"{n}X": {name: [v.real, v.imag] for name, v in zip(COORDINATES, q)}
+                "amplitudes": {f"{n}X": {name: [v.real, v.imag]
+                                         for name, v in zip(COORDINATES + ABSORBER_COORDINATES, q)}
                                for n, q in self.amplitudes.items()},
                 "friction_damping_ns_per_m": self.friction_damping_ns_per_m,
                 "contact_speed_m_per_s": self.contact_speed_m_per_s, "status": self.status}
@@ -417,12 +472,14 @@ def harmonic_response(params, speed_hz, order, force, friction_damping=0.0):
     """Complex amplitude ``q_n`` of the response to ``Re(force e^(i n Omega t))`` (sliding pivot).
 
     Solves ``(K + c_f Omega r_f B_c^T S - (n Omega)^2 M + i n Omega (D + c_f B_c^T B_c)) q_n = force``, ``D``
-    holding the gyroscopics at the spin speed and ``c_f`` the friction damping at the contact.
+    holding the gyroscopics at the spin speed and ``c_f`` the friction damping at the contact.  A rotor force
+    of four entries is padded with zeros for the absorber coordinates.
     """
     mass, damping, stiffness = linear_matrices(params, speed_hz)
     contact, tilt = _contact_matrices(params)
     omega = 2.0 * math.pi * speed_hz
     frequency = order * omega
+    force = _padded(force, mass.shape[0])
     damping = damping + friction_damping * contact.T @ contact
     stiffness = stiffness + friction_damping * omega * params["r_f"] * contact.T @ tilt
     return np.linalg.solve(stiffness - frequency**2 * mass + 1j * frequency * damping, force)
@@ -463,7 +520,7 @@ def steady_response(params, speed_hz=None) -> SteadyResponse:
     def solve(friction_damping):
         return {n: harmonic_response(params, speed_hz, n, f, friction_damping) for n, f in forces.items()}
 
-    friction_force = params["mu"] * (params["m"] * params["g"] + params["Fa"])
+    friction_force = params["mu"] * pivot_load(params)
     v_reg = params["friction_v_reg"]
     if friction_force == 0.0 or not forces:
         amplitudes = solve(0.0)

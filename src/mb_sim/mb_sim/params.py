@@ -25,6 +25,8 @@ __all__ = [
     "parse_set_args",
     "default_params",
     "check_params",
+    "pivot_load",
+    "absorber_active",
 ]
 
 
@@ -150,6 +152,23 @@ _TABLE = [
      "phase of the 6X axial ripple: axial_6x cos(6 psi + axial_6x_phase)", "assumed: not given", True),
     ("axial_12x_phase", "rad", 0.0, -2.0 * math.pi, 2.0 * math.pi, True, True,
      "phase of the 12X axial ripple: axial_12x cos(12 psi + axial_12x_phase)", "assumed: not given", True),
+    ("absorber_mass", "kg", 0.0, 0.0, 10.0, True, True,
+     "mass of the bias magnet above the shaft top on its xy-table mount, a tuned vibration absorber "
+     "(0: no absorber, its coupling is not applied)", "Chapter 4: bias magnet; off by default", True),
+    ("absorber_stiffness", "N/m", 0.0, 0.0, 1e8, True, True,
+     "radial stiffness of the bias magnet's mount (xy table and micrometer) to the base, each direction",
+     "Chapter 4: not given; off by default", True),
+    ("absorber_damping", "N s/m", 0.0, 0.0, 1e5, True, True,
+     "radial damping of the bias magnet's mount, each direction", "Chapter 4: not given; off by default", True),
+    ("absorber_coupling", "N/m", 0.0, 0.0, 1e8, True, True,
+     "radial magnetic coupling stiffness between the bias magnet and the shaft-top point, each direction",
+     "Chapter 4: not given; off by default", True),
+    ("absorber_height", "m", 0.0, -1.0, 1.0, True, True,
+     "axial position above the CM of the shaft-top point where the bias magnet couples and pulls",
+     "Chapter 4: not given; off by default", True),
+    ("bias_force", "N", 0.0, 0.0, 1000.0, True, True,
+     "upward axial pull of the bias magnet on the shaft top (net pivot load m g + Fa - bias_force)",
+     "Chapter 4: 0.539 N at the vibration minimum; off by default", True),
     ("g", "m/s^2", 9.8, 0.0, 100.0, True, True, "gravitational acceleration", "MODEL.md", False),
     ("ring_inner_id", "m", 3e-3, 0.0, 1.0, True, True, "inner diameter of the rotating bearing ring",
      "Chapter 2", False),
@@ -191,6 +210,16 @@ PARAMS: dict[str, ParamSpec] = {row[0]: ParamSpec(*row) for row in _TABLE}
 def default_params() -> dict[str, float]:
     """Return a fresh dict of every parameter at its default value."""
     return {name: spec.default for name, spec in PARAMS.items()}
+
+
+def pivot_load(params) -> float:
+    """Static axial load of the rotor on the pivot [N]: weight and preload less the bias magnet's pull."""
+    return params["m"] * params["g"] + params["Fa"] - params["bias_force"]
+
+
+def absorber_active(params) -> bool:
+    """True when the bias magnet has mass: its two radial degrees of freedom and its coupling act."""
+    return params["absorber_mass"] > 0.0
 
 
 def _unknown(name: str) -> ParameterError:
@@ -249,6 +278,9 @@ def _cross_check(p: dict[str, float]) -> None:
          f"ring_inner_od = {p['ring_inner_od']:g} m must be below ring_outer_id = {p['ring_outer_id']:g} m"),
         ("ring_outer_od", p["ring_outer_id"] < p["ring_outer_od"],
          f"ring_outer_id = {p['ring_outer_id']:g} m must be below ring_outer_od = {p['ring_outer_od']:g} m"),
+        ("bias_force", p["bias_force"] == 0.0 or p["bias_force"] < p["m"] * p["g"] + p["Fa"],
+         f"bias_force = {p['bias_force']:g} N must stay below m g + Fa = {p['m'] * p['g'] + p['Fa']:g} N "
+         "(the rotor would lift off the pivot)"),
     ]
     for name, ok, message in checks:
         if not ok:

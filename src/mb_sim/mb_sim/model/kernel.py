@@ -1,7 +1,7 @@
 """Compiled fixed-step RK4 integrator of the rotor (numba).
 
 The right-hand side ``_rhs`` inlines the element reference functions of ``bearing``, ``pivot``, ``unbalance``,
-``motor``, ``hammer`` and ``magnetic_force`` and the Newton-Euler equations of ``rotor`` as scalar code (a unit
+``motor``, ``hammer``, ``magnetic_force`` and ``absorber`` and the Newton-Euler equations of ``rotor`` as scalar code (a unit
 test holds it to ``reference.reference_rhs``).  The state has a scenario axis: ``y[NY, NS]``, parameters ``P[NPK, NS]``; the
 innermost loops run over scenarios so one call advances many scenarios together and a single run is the case
 ``NS = 1``.  RK4 with a fixed step as in the dissertation (eqs. 38-43); the quaternion is renormalised after
@@ -21,14 +21,16 @@ from .rotor import NY
 KERNEL_PARAMS = (
     "m", "Ip", "It", "mu", "Fa", "k", "k_c", "c", "U", "l_up", "l_low", "l3", "r_f", "l_e", "h_laser", "a_c",
     "b_v", "g", "pivot_stiffness", "pivot_damping", "friction_v_reg", "speed_kp", "speed_ki", "torque_max",
-    "clearance", "umf_2x", "umf_3x", "l_umf", "axial_6x", "axial_12x",
+    "clearance", "umf_2x", "umf_3x", "l_umf", "axial_6x", "axial_12x", "absorber_mass", "absorber_stiffness",
+    "absorber_damping", "absorber_coupling", "absorber_height", "bias_force",
     # derived / run-time rows
     "unbalance_cos", "unbalance_sin", "umf_2x_cos", "umf_2x_sin", "umf_3x_cos", "umf_3x_sin", "axial_6x_cos",
     "axial_6x_sin", "axial_12x_cos", "axial_12x_sin", "commanded_rate", "hammer_start", "hammer_duration",
     "hammer_peak", "hammer_dx", "hammer_dy", "hammer_z",
 )
 (P_M, P_IP, P_IT, P_MU, P_FA, P_K, P_KC, P_C, P_U, P_LUP, P_LLOW, P_L3, P_RF, P_LE, P_HL, P_AC, P_BV, P_G,
- P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_UCOS, P_USIN,
+ P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_MA, P_KA, P_CA, P_KAB, P_LA,
+ P_FBIAS, P_UCOS, P_USIN,
  P_U2COS, P_U2SIN, P_U3COS, P_U3SIN, P_A6COS, P_A6SIN, P_A12COS, P_A12SIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX,
  P_HDY, P_HZ) = range(len(KERNEL_PARAMS))
 NPK = len(KERNEL_PARAMS)
@@ -192,6 +194,34 @@ def _rhs(y, P, s, hammer_mag, dy, diag, want_diag):
     s12 = 2.0 * c6 * s6
     fz -= P[P_AX6, s] * (c6 * P[P_A6COS, s] - s6 * P[P_A6SIN, s]) \
         + P[P_AX12, s] * (c12 * P[P_A12COS, s] - s12 * P[P_A12SIN, s])
+    # bias magnet (absorber.absorber_forces): upward pull at the shaft top, radial coupling when it has mass
+    ma = P[P_MA, s]
+    fb = P[P_FBIAS, s]
+    dy[15, s] = 0.0
+    dy[16, s] = 0.0
+    dy[17, s] = 0.0
+    dy[18, s] = 0.0
+    if ma > 0.0 or fb != 0.0:
+        la = P[P_LA, s]
+        tlx = la * ex
+        tly = la * ey
+        tlz = la * ez
+        afx = 0.0
+        afy = 0.0
+        if ma > 0.0:
+            kab = P[P_KAB, s]
+            afx = kab * (y[15, s] - (y[0, s] + tlx))
+            afy = kab * (y[16, s] - (y[1, s] + tly))
+            dy[15, s] = y[17, s]
+            dy[16, s] = y[18, s]
+            dy[17, s] = (-P[P_KA, s] * y[15, s] - P[P_CA, s] * y[17, s] - afx) / ma
+            dy[18, s] = (-P[P_KA, s] * y[16, s] - P[P_CA, s] * y[18, s] - afy) / ma
+        fx += afx
+        fy += afy
+        fz += fb
+        tx += tly * fb - tlz * afy
+        ty += tlz * afx - tlx * fb
+        tz += tlx * afy - tly * afx
     # hammer (hammer.hammer_force)
     hm = hammer_mag[s]
     hx = hm * P[P_HDX, s]

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..params import pivot_load
 from .rotor import OMEGA, POS, QUAT, VEL, quaternion_matrix
 
 
@@ -51,5 +52,5 @@ def pivot_contact(params, state):
 
 
 def static_penetration(params):
-    """Penetration of the pivot at rest in static equilibrium [m]: ``(m g + Fa) / k_p``."""
-    return (params["m"] * params["g"] + params["Fa"]) / params["pivot_stiffness"]
+    """Penetration of the pivot at rest in static equilibrium [m]: ``(m g + Fa - bias_force) / k_p``."""
+    return pivot_load(params) / params["pivot_stiffness"]

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .absorber import absorber_energy, absorber_forces
 from .hammer import hammer_force
 from .magnetic_force import magnetic_force
 from .motor import motor_torque
 from .pivot import pivot_contact
 from .bearing import bearing_forces, bearing_plane_offsets
-from .rotor import (OMEGA, POS, QUAT, SPEED_INTEGRAL, VEL, body_point, gravity_and_preload, quaternion_matrix,
+from .rotor import (ABSORBER_POS, OMEGA, POS, QUAT, SPEED_INTEGRAL, VEL, body_point, gravity_and_preload, quaternion_matrix,
                     rigid_body_rhs)
 from .unbalance import unbalance_force
 
@@ -38,10 +39,12 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
     bearing_f, bearing_t, radial = bearing_forces(params, state)
     pivot_f, pivot_t, normal = pivot_contact(params, state)
     motor_t, drive, loss, integral_rate = motor_torque(params, state, commanded_rate, normal)
-    force = bearing_f + pivot_f + sum(p[0] for p in parts)
-    torque = bearing_t + pivot_t + motor_t + sum(p[1] for p in parts)
+    absorber_f, absorber_t, absorber_rates = absorber_forces(params, state)
+    force = bearing_f + pivot_f + absorber_f + sum(p[0] for p in parts)
+    torque = bearing_t + pivot_t + motor_t + absorber_t + sum(p[1] for p in parts)
     derivative = rigid_body_rhs(state, force, torque, params)
     derivative[SPEED_INTEGRAL] = integral_rate
+    derivative[ABSORBER_POS.start:ABSORBER_POS.start + 4] = absorber_rates
     diagnostics = {
         "drive_torque": drive,
         "friction_torque": loss,
@@ -54,7 +57,8 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
 
 
 def mechanical_energy(params, state):
-    """Kinetic plus potential energy [J]: gravity and preload, bearing springs (k_c = 0), pivot penalty spring.
+    """Kinetic plus potential energy [J]: gravity and preload, bearing springs (k_c = 0), pivot penalty spring,
+    the bias magnet (``absorber.absorber_energy``).
 
     Conserved by the model when c = 0, mu = 0, b_v = 0, pivot_damping = 0, no drive, no unbalance, no hammer.
     """
@@ -70,4 +74,4 @@ def mechanical_energy(params, state):
     penetration = params["r_f"] - centre_z
     if penetration > 0.0:
         potential += 0.5 * params["pivot_stiffness"] * penetration**2
-    return kinetic + potential
+    return kinetic + potential + absorber_energy(params, state)

@@ -13,6 +13,8 @@ State vector (``NY`` entries)::
     10-12 body angular velocity wx, wy, wz [rad/s]
     13    integral of the spin rate wz [rad] (keeps the reported spin angle unwrapped)
     14    speed-loop integral of the speed error [rad]
+    15-16 bias magnet (vibration absorber) position X, Y [m] (inertial; 0 and idle without an absorber)
+    17-18 bias magnet velocity [m/s]
 """
 
 from __future__ import annotations
@@ -21,13 +23,15 @@ import math
 
 import numpy as np
 
-NY = 15
+NY = 19
 POS = slice(0, 3)
 VEL = slice(3, 6)
 QUAT = slice(6, 10)
 OMEGA = slice(10, 13)
 SPIN_INTEGRAL = 13
 SPEED_INTEGRAL = 14
+ABSORBER_POS = slice(15, 17)
+ABSORBER_VEL = slice(17, 19)
 
 
 def quaternion_matrix(q):
@@ -115,7 +119,8 @@ def rigid_body_rhs(state, force_inertial, torque_inertial, params):
     Returns
     -------
     ndarray (NY,)
-        Derivative; entry 14 (speed-loop integral) is left 0 for the motor to fill.
+        Derivative; entry 14 (speed-loop integral) and the absorber entries 15-18 are left 0 for the motor and
+        the absorber to fill.
     """
     derivative = np.zeros(NY)
     derivative[POS] = state[VEL]

@@ -8,13 +8,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..linear import steady_response
-from ..params import ParameterError, check_params, validate_value
+from ..params import ParameterError, check_params, pivot_load, validate_value
 from . import kernel
 from .clearance import PLANES, Touchdown
 from .hammer import make_pulse
 from .motor import balancing_integral
 from .pivot import static_penetration
-from .rotor import NY, quaternion_from_tilt, quaternion_matrix, tilt_angles, twist_angle
+from .rotor import ABSORBER_POS, ABSORBER_VEL, NY, quaternion_from_tilt, quaternion_matrix, tilt_angles, twist_angle
 
 TRUTH_CHANNELS = kernel.TRUTH_CHANNELS
 """Truth output channels (name, unit).  ``laser_*`` and ``accel_*``: the laser target, a body point on the axis
@@ -29,12 +29,17 @@ STARTS = ("rest", "spinning", "steady")
 def place_linear(state, params, q, rate, spin_rate):
     """Write linear coordinates ``q = [X, Y, tilt_x, tilt_y]`` and their rates into ``state`` (spin angle 0).
 
+    With a bias-magnet absorber ``q`` may carry the magnet position ``[..., X_a, Y_a]`` too.
+
     The attitude is ``Rx(tilt_x) Ry(tilt_y)``; its angular velocity ``tilt_x' X + tilt_y' Rx(tilt_x) Y +
     psi' axis`` with ``psi'`` chosen so that the body spin rate is exactly ``Omega``.  The pivot sphere keeps
     its static penetration.
     """
-    x, y, tilt_x, tilt_y = (float(v) for v in q)
-    vx, vy, rate_x, rate_y = (float(v) for v in rate)
+    x, y, tilt_x, tilt_y = (float(v) for v in q[:4])
+    vx, vy, rate_x, rate_y = (float(v) for v in rate[:4])
+    if len(q) > 4:
+        state[ABSORBER_POS] = q[4:6]
+        state[ABSORBER_VEL] = rate[4:6]
     state[6:10] = quaternion_from_tilt(tilt_x, tilt_y)
     rot = quaternion_matrix(state[6:10])
     axis = rot[:, 2]
@@ -68,7 +73,7 @@ def initial_state(params, start):
     if start in ("spinning", "steady"):
         commanded_rate = 2.0 * math.pi * params["speed_hz"]
         state[12] = commanded_rate
-        normal = params["m"] * params["g"] + params["Fa"]
+        normal = pivot_load(params)
         state[14] = balancing_integral(params, commanded_rate, normal)
     return state, commanded_rate
 
