@@ -20,6 +20,7 @@ EXECUTABLES = {
     ('mb_analysis', 'damping_estimator'): ['damping_estimator'],
     ('mb_analysis', 'runout_analyzer'): ['runout_analyzer'],
     ('mb_analysis', 'friction_analyzer'): ['friction_analyzer'],
+    ('mb_analysis', 'analyses'): ['damping_estimator', 'runout_analyzer', 'friction_analyzer'],
     ('mb_analysis', 'recorder'): ['recorder'],
     ('mb_analysis', 'replay'): ['replay'],
 }

@@ -34,7 +34,7 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
@@ -752,25 +752,33 @@ NODES = {'damping_estimator': DampingEstimator, 'runout_analyzer': RunoutAnalyze
 
 
 def main(args: list[str] | None = None) -> int:
-    """``python -m mb_analysis.nodes <damping_estimator|runout_analyzer|friction_analyzer> [--ros-args ...]``."""
+    """``python -m mb_analysis.nodes <damping_estimator|runout_analyzer|friction_analyzer|all> [--ros-args ...]``.
+
+    ``all`` runs the three nodes in one process (one executor): give per-node settings in a parameters file
+    keyed by node name, since a ``-p`` applies to every node of the process.
+    """
     argv = sys.argv if args is None else args
     names = remove_ros_args(argv)[1:]
-    if len(names) != 1 or names[0] not in NODES:
-        print(f'usage: python -m mb_analysis.nodes <node> [--ros-args ...], node one of {sorted(NODES)}',
+    if len(names) != 1 or names[0] not in (*NODES, 'all'):
+        print(f'usage: python -m mb_analysis.nodes <node> [--ros-args ...], node one of {sorted(NODES)} or all',
               file=sys.stderr)
         return 2
+    wanted = list(NODES) if names[0] == 'all' else names
     rclpy.init(args=argv)
-    node = None
+    nodes = []
     try:
-        node = NODES[names[0]]()
-        rclpy.spin(node)
+        nodes = [NODES[name]() for name in wanted]
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
     except (AnalysisParameterError, InvalidParameterValueException, InvalidParameterTypeException) as error:
         print(f'{names[0]}: {error}', file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

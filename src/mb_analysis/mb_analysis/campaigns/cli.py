@@ -21,8 +21,11 @@ DEMO_CAMPAIGNS = ('impulse', 'runout', 'speed-sweep', 'friction')
 UM = 1e6
 
 
+_T0 = time.monotonic()
+
+
 def say(text: str) -> None:
-    print(f'[rig] {text}', file=sys.stderr, flush=True)
+    print(f'[rig {time.monotonic() - _T0:6.1f} s] {text}', file=sys.stderr, flush=True)
 
 
 def new_run_dir(out: Path, name: str) -> Path:
@@ -184,6 +187,7 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
     (run_dir / 'results.json').write_text(json.dumps(finite(doc), indent=1))
     try:
         from mb_analysis.report import build_report
+        say('writing the report')
         build_report(run_dir)
     except ImportError:
         doc['report'] = None

@@ -54,3 +54,22 @@ def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
         except ProcessLookupError:
             pass
     return proc.returncode
+
+
+def stop_all(procs, timeout: float = 10.0) -> list[int]:
+    """:func:`stop` for many processes at once: SIGINT to all, then wait for all (SIGKILL past ``timeout``)."""
+    import time
+    for proc in procs:
+        if proc.poll() is None:
+            try:
+                proc.send_signal(signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + timeout
+    for proc in procs:
+        try:
+            proc.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return [proc.returncode for proc in procs]

@@ -6,7 +6,7 @@ description: hammer test at rest, log-decrement damping (Chapter 2; Chapter 3 on
 start: rest
 defaults:
   pre_s: 0.2          # quiet record before the hit [s]
-  record_s: 3.0       # free decay recorded after the hit [s]
+  record_s: 2.0       # free decay recorded after the hit: > 5 time constants of the slowest decay [s]
   # a hit at the CM height, along X: the cylindrical mode (near 23.8 Hz on wang2005) dominates the response
   hammer: {peak_force_n: 0.5, duration_s: 0.001, z_body_m: 0.0, direction: [1.0, 0.0]}
 quick:

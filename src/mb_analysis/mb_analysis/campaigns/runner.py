@@ -31,7 +31,7 @@ from pathlib import Path
 
 import yaml
 
-from mb_analysis.campaigns.graph import launch, stop
+from mb_analysis.campaigns.graph import launch, stop_all
 
 CAMPAIGN_DIR = Path(__file__).resolve().parent
 INSTRUMENTS = ('accelerometer', 'laser_displacement', 'torque_meter', 'load_cell', 'tachometer', 'hammer_force')
@@ -151,8 +151,11 @@ class GraphDriver:
         return proc
 
     def start_analysis_nodes(self, analysis_params: dict) -> None:
-        for name in ANALYSES:
-            self.start('mb_analysis', name, params={'use_sim_time': True, **analysis_params.get(name, {})})
+        """The three analysis nodes in one process, each with its settings from a parameters file."""
+        params_file = self.run_dir / f'analyses_{self.label}.yaml'
+        params_file.write_text(yaml.safe_dump({name: {'ros__parameters': {
+            'use_sim_time': True, **analysis_params.get(name, {})}} for name in ANALYSES}))
+        self.start('mb_analysis', 'analyses', params_file=params_file)
 
     def start_nodes(self) -> None:
         raise NotImplementedError
@@ -165,8 +168,7 @@ class GraphDriver:
             if hasattr(self, 'node'):
                 self.before_stop()
         finally:
-            for _, proc in reversed(self.processes):
-                stop(proc)
+            stop_all([proc for _, proc in self.processes])
             if hasattr(self, 'executor'):
                 self.executor.shutdown()
                 self.node.destroy_node()
@@ -226,25 +228,25 @@ class RigSession(GraphDriver):
         self.recording_dir = run_dir / f'recording_{label}'
 
     def start_nodes(self) -> None:
+        """Every process at once (the simulation starts paused), then wait until the recorder hears them all."""
         sim_time = {'use_sim_time': True}
         self.start('mb_sensors', 'instruments', params=sim_time)
         self.start_analysis_nodes(self.analysis_params)
-        self.wait_for_nodes(INSTRUMENTS + ANALYSES, 60)
         recorder_file = self.run_dir / f'recorder_{self.label}.yaml'  # a JSON string is not a -p value
         recorder_file.write_text(yaml.safe_dump({'recorder': {'ros__parameters': {
             **sim_time, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
             'config_json': json.dumps(self.config)}}}))
         self.start('mb_analysis', 'recorder', params_file=recorder_file)
-        self.wait_for_subscriptions('recorder', [f'/sensors/{n}' for n in INSTRUMENTS], 60)
         self.paced = [f'/{n}' for n in INSTRUMENTS + ANALYSES + ('recorder',)]
         params_file = self.run_dir / f'params_{self.label}.yaml'
         params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': {
             **{k: float(v) for k, v in self.params.items()}, **self.node_params,
             'pace_with': self.paced, 'running': False}}}, sort_keys=False))
         self.start('mb_sim', 'rotor_sim', params_file=params_file)
-        self.wait_for_nodes(('rotor_sim',), 60)
-        self.wait_for_subscriptions('recorder', ['/rig/events', '/rig/state'], 60)
-        # paused at t = 0 until the first run()
+        self.wait_for_nodes(INSTRUMENTS + ANALYSES + ('recorder', 'rotor_sim'), 90)
+        # the recorder finds topics as they appear: every one of the run must be in the file from its start
+        self.wait_for_subscriptions('recorder', [f'/sensors/{n}' for n in INSTRUMENTS] + ['/rig/events', '/rig/state'],
+                                    60)
 
     def before_stop(self) -> None:
         from std_srvs.srv import Trigger
@@ -353,12 +355,14 @@ class CampaignRunner:
             self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')
             with RigSession(self.run_dir, label, params, node_params, self.analysis_params(run), config,
                             self.env) as session:
+                self.say('  graph up')
                 for point in run['points']:
                     done += 1
                     self.say(f'  [{done}/{total}] {point.get("label", point["procedure"])}')
                     self.points.append(self.run_point(session, point, params, preset, label))
                 session.set(running=False)
                 dropped = session.dropped_samples
+                self.say('  stopping the graph')
             self.sessions.append({'label': label, 'preset': preset, 'params': params,
                                   'recordings': session.recordings(), 'dropped_samples': dropped})
         return self.points

@@ -1,7 +1,8 @@
 """Instrument streams of a recording on the simulation's time axis, for the report's figures.
 
-Messages are decoded with the ``ros2msg`` schema stored in the file (mcap_ros2's dynamic decoder, pure Python);
-when a damaged file has lost its summary, the installed interface definitions are used instead. Sample blocks of
+Sample blocks are read by :func:`mb_analysis.recording.cdr.read_sample_block` (one numpy view per block); other
+messages with the ``ros2msg`` schema stored in the file (mcap_ros2's dynamic decoder, pure Python), and when a
+damaged file has lost its summary, with the installed interface definitions. Sample blocks of
 one topic are joined with :class:`mb_analysis.blocks.BlockAssembler`; a block whose ``first_index`` falls back
 while its stamp moves on is an instrument reset and starts a new segment. Sample times are the block's
 ``header.stamp`` (simulated time of its first sample) plus the index step over the sample rate.
@@ -18,6 +19,7 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from mb_analysis.blocks import BlockAssembler
+from mb_analysis.recording.cdr import read_sample_block
 from mb_analysis.recording.reader import read_recording
 from mb_analysis.recording.schema import InterfaceNotFoundError, message_definition
 
@@ -151,7 +153,7 @@ def load_recording(path: str | Path, topics: set[str] | None = None) -> Recordin
             message.schema_name == SAMPLE_BLOCK and (topics is None or message.topic in topics))
         if not wanted:
             continue
-        decode = decoder_for(message.schema_name)
+        decode = read_sample_block if message.schema_name == SAMPLE_BLOCK else decoder_for(message.schema_name)
         if decode is None:
             continue
         try:
