@@ -76,3 +76,22 @@ def test_axial_ripple_shows_in_the_pivot_normal_force_at_6x_and_12x():
     for order, amplitude in ((6, 0.05), (12, 0.02)):
         gain = 1.0 / abs(1.0 - (order * params["speed_hz"] / f_axial) ** 2)
         np.testing.assert_allclose(amplitudes[order], amplitude * gain, rtol=0.05)
+
+
+def test_fan_ch6_pivot_normal_force_shows_6x_and_12x_through_the_axial_contact_mode():
+    # Chapter 6 fan motor: 1.66 mN at 6X and 0.12 mN at 12X on a 2.5 g rotor; the axial contact mode sqrt(k_p /
+    # m) / 2 pi = 3.2 kHz lies 5 and 2.5 times above 6X and 12X, so the plate sees the ripple amplified by the
+    # damped 1-DOF transmissibility |k_p + i w c_p| / |k_p - m w^2 + i w c_p|
+    params = resolve_params("fan_ch6")
+    sim = RotorSimulation(params, start="spinning")
+    sim.advance(250, 1000.0)  # past the start transient of the axial mode (zeta 0.04 at 3.2 kHz)
+    block = sim.advance(5_000, 10_000.0)
+    amplitudes = harmonic_amplitudes(block["spin_angle"], block["pivot_normal_force"], orders=(1, 6, 12))
+    k_p, c_p, m = params["pivot_stiffness"], params["pivot_damping"], params["m"]
+    for order in (6, 12):
+        w = 2 * math.pi * order * params["speed_hz"]
+        gain = abs(k_p + 1j * w * c_p) / abs(k_p - m * w**2 + 1j * w * c_p)
+        np.testing.assert_allclose(amplitudes[order], params[f"axial_{order}x"] * gain, rtol=0.02)
+    assert gain > 1.15  # the 12X amplitude is visibly past the quasi-static value
+    np.testing.assert_allclose(np.mean(block["pivot_normal_force"]), params["m"] * params["g"] + params["Fa"],
+                               rtol=1e-3)
