@@ -252,6 +252,18 @@ def print_table(title: str, rows) -> None:
         print(f'  {a:<{width}}  {b}')
 
 
+def choose_domain(requested: int | None) -> int:
+    """The ROS domain of the run: ``--domain``, else ROS_DOMAIN_ID, else a random one in 100-199, so that two
+    runs on one machine never drive each other's nodes. It is set for every process the run starts."""
+    import random
+    if requested is None:
+        requested = int(os.environ['ROS_DOMAIN_ID']) if os.environ.get('ROS_DOMAIN_ID') else random.randint(100, 199)
+    if not 0 <= requested <= 232:
+        raise CampaignError(f'--domain = {requested}: a ROS domain id from 0 to 232')
+    os.environ['ROS_DOMAIN_ID'] = str(requested)
+    return requested
+
+
 def common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--preset', help='preset name or parameters file (default: the campaign\'s, else wang2005)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
@@ -259,6 +271,8 @@ def common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--out', type=Path, default=Path('runs'), help='folder for the run folders (default runs/)')
     parser.add_argument('--quick', action='store_true', help='short durations (the campaign file\'s quick values)')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
+    parser.add_argument('--domain', type=int, help='ROS domain id of the run (default ROS_DOMAIN_ID if set, else a '
+                        'free random one, printed)')
 
 
 def parse_overrides(items) -> dict:
@@ -291,6 +305,7 @@ def execute(names: list[str], args) -> int:
     started = time.monotonic()
     try:
         overrides = parse_overrides(args.set)
+        say(f'ROS domain {choose_domain(args.domain)} (watch it with ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]})')
         for name in names:
             doc, run_dir = run_campaign(name, args.preset, overrides, args.out, args.quick)
             docs.append(doc)
@@ -319,12 +334,17 @@ def analyze_command(argv: list[str]) -> int:
     parser.add_argument('recording', type=Path, help='an .mcap file or a recording folder')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     parser.add_argument('--logs', type=Path, help='keep the nodes\' logs in this folder')
+    parser.add_argument('--domain', type=int, help='ROS domain id (default ROS_DOMAIN_ID if set, else a random one)')
     args = parser.parse_args(argv)
     if not args.recording.exists():
         print(f'rig analyze: {args.recording}: no such file or folder', file=sys.stderr)
         return 2
     try:
+        choose_domain(args.domain)
         doc = analyze_recording(args.recording, say=say, work_dir=args.logs)
+    except CampaignError as error:
+        print(f'rig analyze: {error}', file=sys.stderr)
+        return 2
     except CampaignFailure as error:
         print(f'rig analyze: {error}', file=sys.stderr)
         return 1
