@@ -113,3 +113,13 @@ def test_cli_json_and_bad_input(capsys):
     assert out["fz_n"] < 0
     assert magnets_command(["--set", "ring_outer_id=5e-3", "--no-table"]) == 2
     assert "ring_outer_id" in capsys.readouterr().err
+
+
+def test_preset_option_takes_k_from_the_geometry():
+    """k_from_geometry = 1 replaces k by one bearing unit's stiffness; a charge model's force goes as Br^2."""
+    from mb_sim.params import resolve_params
+    p = resolve_params("wang2005_geometry")
+    assert p["k"] == pytest.approx(stiffness_from_geometry(p, compare=False).k_radial_n_per_m, rel=1e-12)
+    weaker = resolve_params("wang2005_geometry", {"Br": 1.2})
+    assert weaker["k"] / p["k"] == pytest.approx((1.2 / 1.32) ** 2, rel=1e-9)
+    assert resolve_params("wang2005", {"Br": 1.2})["k"] == 774.0  # off by default: k as given

@@ -8,6 +8,7 @@ descriptors, ``--set NAME=VALUE`` validation, presets, reports and error message
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import os
 from dataclasses import dataclass
@@ -102,6 +103,10 @@ _TABLE = [
      "Table 2-1", False),
     ("k_c", "N/m", 0.0, -1e7, 1e7, True, True, "cross-coupled stiffness of each bearing plane",
      "MODEL.md: dissertation's future work", False),
+    ("k_from_geometry", "-", 0.0, 0.0, 1.0, True, True,
+     "1: the radial stiffness k of each plane is that of one bearing unit computed from the ring geometry "
+     "(ring_*, Br, Dz; mb_sim.model.magnets), replacing the k given; 0: k as given",
+     "MODEL.md: the dissertation's first item of future work", False),
     ("k", "N/m", 774.0, 0.0, 1e7, True, True,
      "radial stiffness of each bearing plane (Table 2-1 gives 1548 N/m for the rotor, shared by two planes)",
      "Table 2-1", False),
@@ -382,7 +387,19 @@ def resolve_params(preset: str | None = None, overrides: dict | None = None) -> 
     for name, value in (overrides or {}).items():
         values[name] = validate_value(name, value)
     _cross_check(values)
+    if values["k_from_geometry"] >= 0.5:
+        values["k"] = geometry_stiffness(*(values[n] for n in _RING_GEOMETRY))
     return values
+
+
+_RING_GEOMETRY = ("ring_inner_id", "ring_inner_od", "ring_outer_id", "ring_outer_od", "ring_height", "Br", "Dz")
+
+
+@functools.lru_cache(maxsize=64)
+def geometry_stiffness(*geometry: float) -> float:
+    """Radial stiffness of one bearing unit [N/m] from the ring geometry (names of ``_RING_GEOMETRY``)."""
+    from mb_sim.model.magnets import stiffness_from_geometry  # the magnet model imports this table
+    return stiffness_from_geometry(dict(zip(_RING_GEOMETRY, geometry)), compare=False).k_radial_n_per_m
 
 
 def check_params(params: dict) -> dict[str, float]:
