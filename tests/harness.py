@@ -97,7 +97,7 @@ class RosHarness:
         """Subscribe to SampleBlocks and report progress on /rig/progress, so a fast-mode simulation paced with
         this harness (``self.name``) never outruns the test."""
         from mb_interfaces.msg import SampleBlock
-        from mb_sim.progress import ProgressReporter
+        from mb_sim.progress import BLOCK_QOS, ProgressReporter
         if self._reporter is None:
             self._reporter = ProgressReporter(self.node)
         received: list = []
@@ -109,7 +109,7 @@ class RosHarness:
                 msg.samples_per_channel * 1e9 / msg.sample_rate_hz)
             # the slowest of the topics followed is how far the harness has got
             self._reporter.update(min(self._block_ends.values()), len(received), 0)
-        self.node.create_subscription(SampleBlock, topic, on_block, RELIABLE_DEEP)
+        self._reporter.watch(self.node.create_subscription(SampleBlock, topic, on_block, BLOCK_QOS))
         return received
 
     def collect(self, msg_type, topic: str, count: int, timeout: float, qos: QoSProfile = RELIABLE_DEEP) -> list:

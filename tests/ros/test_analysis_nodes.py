@@ -25,7 +25,7 @@ RESULT_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-BLOCK_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+from mb_sim.progress import BLOCK_QOS  # noqa: E402 (the rig's block QoS)
 
 
 def to_stamp(header, seconds: float) -> None:

@@ -60,7 +60,7 @@ def end_time(block):
 
 def test_clock_advances_and_truth_is_continuous_in_realtime(ros):
     clocks = ros.subscribe(Clock, '/clock', CLOCK_QOS)
-    truth = ros.subscribe(SampleBlock, '/rig/truth')
+    truth = ros.subscribe_blocks('/rig/truth')  # its ready report lets the run start
     start_sim(ros, fast=False, pace_instruments=None, start='spinning')
     ros.spin_until(lambda: len(truth) >= 60, 60, '60 truth blocks')
     assert truth[0].first_index == 0

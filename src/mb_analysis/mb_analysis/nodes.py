@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 
 from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
 from mb_sim.params import PARAMS
-from mb_sim.progress import ProgressReporter
+from mb_sim.progress import BLOCK_QOS, ProgressReporter
 
 from mb_analysis.blocks import BlockAssembler
 from mb_analysis.damping import DampingStatus, log_decrement
@@ -51,7 +51,7 @@ from mb_analysis.frf import h1_estimate, half_power_damping
 from mb_analysis.runout import RunoutStatus, runout_figures
 
 # Blocks must never be lost: reliable, and deep enough for the simulation's pacing window.
-INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
+INPUT_QOS = BLOCK_QOS
 # A late subscriber (a procedure runner, a recorder) still gets the latest results.
 RESULT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -263,9 +263,11 @@ class AnalysisNode(Node):
     # --- inputs -----------------------------------------------------------------------------------------------
     def _subscribe(self, key: str, topic: str, channels, keep_s: float, required: bool = True) -> None:
         self.streams[key] = InputStream(topic, channels, keep_s)
+        subscription = self.create_subscription(SampleBlock, topic, lambda msg, k=key: self._block_callback(k, msg),
+                                                INPUT_QOS)
         if required:
             self.required.add(key)
-        self.create_subscription(SampleBlock, topic, lambda msg, k=key: self._block_callback(k, msg), INPUT_QOS)
+            self.progress.watch(subscription)
 
     def _block_callback(self, key: str, block: SampleBlock) -> None:
         stream = self.streams[key]

@@ -25,11 +25,10 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 
 from mb_interfaces.msg import SampleBlock
-from mb_sim.progress import ProgressReporter
+from mb_sim.progress import BLOCK_QOS, ProgressReporter
 
 from mb_sensors.models import (
     INSTRUMENTS,
@@ -44,8 +43,7 @@ from mb_sensors.models import (
 )
 
 TRUTH_TOPIC = "/rig/truth"
-TRUTH_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
-SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
+TRUTH_QOS = SENSOR_QOS = BLOCK_QOS
 
 _CHANNEL_PARAMETERS = ("resolution", "noise_sigma", "range_max")
 
@@ -96,8 +94,9 @@ class InstrumentNode(Node):
         self._template_chain: InstrumentChain | None = None
         self.publisher = self.create_publisher(SampleBlock, f"/sensors/{instrument}", SENSOR_QOS)
         self.progress = ProgressReporter(self)
+        self.progress.watch_output(self.publisher)
         if subscribe:
-            self.create_subscription(SampleBlock, TRUTH_TOPIC, self.on_truth, TRUTH_QOS)
+            self.progress.watch(self.create_subscription(SampleBlock, TRUTH_TOPIC, self.on_truth, TRUTH_QOS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"{instrument}: {self.settings.sample_rate_hz:g} Hz, location {self.settings.location!r}, "
@@ -294,7 +293,9 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
             def fan_out(truth: SampleBlock) -> None:
                 for node in nodes:
                     node.on_truth(truth)
-            nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
+            shared = nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
+            for node in nodes:
+                node.progress.watch(shared)
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)

@@ -35,7 +35,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node, NodeNameNonExistentError
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -45,10 +45,8 @@ from mb_interfaces.msg import Progress, RigEvent, RotorState, SampleBlock
 from mb_interfaces.srv import FireHammer
 from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
 from mb_sim.params import PARAMS, ParameterError, check_params
+from mb_sim.progress import BLOCK_QOS, PROGRESS_QOS, PROGRESS_TOPIC
 
-# Blocks and progress must never be lost: reliable, and deep enough for the pacing window.
-BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200)
-PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=50)
 # Late joiners (a recorder, a runner) still get the run's events.
 EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -104,7 +102,7 @@ class RotorSimNode(Node):
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
         self.state_pub = self.create_publisher(RotorState, '/rig/state', STATE_QOS)
         self.event_pub = self.create_publisher(RigEvent, '/rig/events', EVENT_QOS)
-        self.create_subscription(Progress, '/rig/progress', self._on_progress, PROGRESS_QOS)
+        self.create_subscription(Progress, PROGRESS_TOPIC, self._on_progress, PROGRESS_QOS)
         self.create_service(FireHammer, '~/fire_hammer', self._on_fire_hammer)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -237,20 +235,17 @@ class RotorSimNode(Node):
         return [n for n in self._param('pace_with') if n]
 
     def _pacing_ready(self) -> bool:
-        """Fast mode starts once every paced node is on the graph with its subscriptions, so none misses a block."""
+        """The run starts once every paced node has reported (its ready report: inputs matched) and every
+        subscriber of /rig/truth the graph knows of is matched, so none misses the first blocks."""
         if self.paced_ready:
             return True
-        present = {(ns.rstrip('/') + '/' + name) for name, ns in self.get_node_names_and_namespaces()}
-        for fqn in self._paced_nodes():
-            if fqn not in present:
-                return False
-            ns, _, name = fqn.rpartition('/')
-            try:
-                if not self.get_subscriber_names_and_types_by_node(name, ns or '/'):
-                    return False
-            except NodeNameNonExistentError:  # seen by name, its details not discovered yet
-                return False
-        if self.truth_pub.get_subscription_count() == 0 and self._paced_nodes():
+        silent = [n for n in self._paced_nodes() if n not in self.progress]
+        if silent:
+            self.get_logger().info(f'waiting for the ready report of {", ".join(silent)} on /rig/progress',
+                                   throttle_duration_sec=5.0)
+            return False
+        if self.truth_pub.get_subscription_count() < self.count_subscribers('/rig/truth'):
+            self.get_logger().info('waiting for every subscriber of /rig/truth to match', throttle_duration_sec=5.0)
             return False
         self.paced_ready = True
         return True
@@ -287,6 +282,10 @@ class RotorSimNode(Node):
             if until > 0:
                 n = min(n, max(1, int(round((until - self.sim_time) * self.truth_rate_hz))))
             if self.sim_time + n / self.truth_rate_hz > self._allowed_until() + 1e-12:
+                if self._param('mode') == 'fast' and self.paced_ready:
+                    slowest = min(self._paced_nodes(), key=lambda name: self.progress.get(name, 0.0))
+                    self.get_logger().info(f'at {self.sim_time:.3f} s, waiting for {slowest} (at '
+                                           f'{self.progress.get(slowest, 0.0):.3f} s)', throttle_duration_sec=5.0)
                 return
             if self.blocks_published == 0:
                 self._event(RigEvent.RUN_STARTED, f"run started in {self._param('mode')} mode", 0.0, 's')

@@ -5,15 +5,26 @@ simulation never runs more than its pacing window ahead of the slowest. Reportin
 thousands of messages per wall second in fast mode, so a :class:`ProgressReporter` publishes at most every
 ``min_interval_s`` of wall time, and a steady-clock timer sends the latest state when it has not been sent yet, so
 the last block of a run is always reported within ``min_interval_s``.
+
+Before its first block a consumer says it is ready: a report at time 0, repeated every ``READY_PERIOD_S`` (a
+node that starts later must hear it too) from when every input it was told to :meth:`~ProgressReporter.watch` has
+matched a publisher. The simulation starts only when every node it paces with
+has said so, so that no consumer misses the first blocks while its subscriptions are still being discovered.
 """
 from __future__ import annotations
 
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 PROGRESS_TOPIC = '/rig/progress'
+# Sample blocks (/rig/truth, /sensors/*), on both ends: reliable, and transient-local with a history deeper than
+# any pacing window, so that a consumer whose reader the publisher matches only after the first blocks were sent
+# (discovery is not symmetric) still receives them: lock-step never waits on a block that was lost.
+BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+READY_PERIOD_S = 0.2
 PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100)
 
 
@@ -36,16 +47,36 @@ class ProgressReporter:
         self._interval = min_interval_s
         self._last_wall = 0.0
         self._state = None  # (stamp_ns, blocks, dropped) not yet published
+        self._watched: list = []
+        self._outputs: list = []
+        self._started = False  # True from the first update()
         node.create_timer(min_interval_s, self.flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def watch(self, subscription) -> None:
+        """An input that must have matched a publisher before this consumer says it is ready."""
+        self._watched.append(subscription)
+
+    def watch_output(self, publisher) -> None:
+        """An output that must have matched every subscriber the graph knows of before this node says it is
+        ready (a reader that sees the writer before the writer sees it would miss the first blocks)."""
+        self._outputs.append(publisher)
+
+    def _ready(self) -> bool:
+        return all(s.get_publisher_count() > 0 for s in self._watched) and all(
+            p.get_subscription_count() >= self._node.count_subscribers(p.topic_name) for p in self._outputs)
 
     def update(self, stamp_ns: int, blocks_processed: int, dropped_samples: int) -> None:
         """Record that inputs up to ``stamp_ns`` (simulated time) are processed; publish if it is time to."""
+        self._started = True
         self._state = (int(stamp_ns), int(blocks_processed), int(dropped_samples))
         if time.monotonic() - self._last_wall >= self._interval:
             self.flush()
 
     def flush(self) -> None:
-        """Publish the latest state now, if it has not been published."""
+        """Publish the latest state now, if it has not been published (or the ready report, once due)."""
+        if not self._started and self._watched and time.monotonic() - self._last_wall >= READY_PERIOD_S and \
+                self._ready():
+            self._state = (0, 0, 0)
         if self._state is None:
             return
         stamp_ns, blocks, dropped = self._state

@@ -182,6 +182,8 @@ class Recorder(Node):
             self.block_topics[topic] = _BlockTopic()
         self.subscriptions_by_topic[topic] = self.create_subscription(
             msg_class, topic, lambda data, topic=topic: self.on_message(topic, data), qos, raw=True)
+        if type_name == SAMPLE_BLOCK_TYPE:
+            self.reporter.watch(self.subscriptions_by_topic[topic])
         self.get_logger().info(f"recording {topic} ({type_name}, {qos.reliability.name.lower()})")
 
     # -- recording -------------------------------------------------------------------------------------------------
@@ -223,7 +225,8 @@ class Recorder(Node):
 
     def publish_progress(self) -> None:
         """Publish how far the recording has got (``mb_interfaces/msg/Progress``)."""
-        self.reporter.update(self.progress_stamp_ns(), self.blocks_processed, self.dropped_samples())
+        if self.blocks_processed:  # before the first block, the reporter's ready report speaks for the recorder
+            self.reporter.update(self.progress_stamp_ns(), self.blocks_processed, self.dropped_samples())
 
     def finish(self) -> list[Path]:
         """Stop recording and close the bag cleanly (summary, metadata records, ``metadata.yaml``)."""

@@ -22,7 +22,7 @@ import rclpy
 import rclpy.executors
 import yaml
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
@@ -158,6 +158,10 @@ class Replay(Node):
             if schema_name == SAMPLE_BLOCK_TYPE:
                 self.block_class = msg_class
             qos = from_bag_qos(_recorded_qos(channel_metadata), PUBLISH_DEPTH)
+            if schema_name == SAMPLE_BLOCK_TYPE:
+                # offered transient-local whatever was recorded: it matches volatile readers and the rig's own
+                # transient-local ones (mb_sim.progress.BLOCK_QOS) alike
+                qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
             self.publishers_by_topic[topic] = self.create_publisher(msg_class, topic, qos)
         return self.publishers_by_topic[topic]
 
