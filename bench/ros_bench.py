@@ -55,6 +55,7 @@ class SensorConsumer:
     def __init__(self, ros, topics, instrument_nodes=()):
         from mb_interfaces.msg import Progress, SampleBlock
         from mb_sensors.models import TruthStreamTracker
+        from mb_sim.progress import BLOCK_QOS, ProgressReporter
         from harness import RELIABLE_DEEP
         self.ros = ros
         self.trackers = {topic: TruthStreamTracker() for topic in topics}
@@ -64,11 +65,10 @@ class SensorConsumer:
         self.first_arrival = None  # (steady s, simulated start s of that block)
         self.reported_dropped: dict[str, int] = {n: 0 for n in instrument_nodes}
         self.reported_end_s: dict[str, float] = {}
-        self._reported_ns = -1
-        self._progress = Progress
-        self._progress_pub = ros.node.create_publisher(Progress, '/rig/progress', RELIABLE_DEEP)
+        self.reporter = ProgressReporter(ros.node)
         for topic in topics:
-            ros.node.create_subscription(SampleBlock, topic, lambda m, t=topic: self._on_block(t, m), RELIABLE_DEEP)
+            self.reporter.watch(ros.node.create_subscription(SampleBlock, topic,
+                                                             lambda m, t=topic: self._on_block(t, m), BLOCK_QOS))
         ros.node.create_subscription(Progress, '/rig/progress', self._on_progress, RELIABLE_DEEP)
 
     def _on_block(self, topic: str, msg) -> None:
@@ -83,11 +83,7 @@ class SensorConsumer:
         self.blocks[topic] += 1
         self.end_s[topic] = start_s + msg.samples_per_channel / msg.sample_rate_hz
         reached_ns = round(min(e for e in self.end_s.values() if e is not None) * 1e9)
-        if reached_ns > self._reported_ns:  # only news: each report costs every paced node a callback
-            self._reported_ns = reached_ns
-            progress = self._progress(node=self.ros.name, blocks_processed=sum(self.blocks.values()))
-            progress.header.stamp.sec, progress.header.stamp.nanosec = divmod(reached_ns, 1_000_000_000)
-            self._progress_pub.publish(progress)
+        self.reporter.update(reached_ns, sum(self.blocks.values()), sum(self.missing.values()))
 
     def _on_progress(self, msg) -> None:
         self.reported_end_s[msg.node] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -134,7 +130,7 @@ def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 1e4, block_s: f
     return blocks * block / truth_rate_hz / (time.perf_counter() - wall)
 
 
-def fast_figures(rotor_s: float = 20.0, block_s: float = 0.05, window_s: float = 0.2,
+def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 1.0,
                  timeout_s: float | None = None) -> list[dict]:
     """``ros_fast_rtf`` and ``ros_fast_dropped_samples`` over ``rotor_s`` of rotor time in fast mode, in truth
     blocks of ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer."""

@@ -60,10 +60,10 @@ def bench_command(argv: list[str]) -> int:
                         help='wall time of the realtime run [s] (default 60)')
     parser.add_argument('--fast-s', type=_positive, default=20.0,
                         help='rotor time of the fast-mode run [s] (default 20)')
-    parser.add_argument('--fast-block-s', type=_positive, default=0.05,
-                        help='rotor_sim block_duration_s in the fast-mode run [s] (default 0.05)')
-    parser.add_argument('--fast-window-s', type=_positive, default=0.2,
-                        help='rotor_sim pace_window_s in the fast-mode run [s] (default 0.2)')
+    parser.add_argument('--fast-block-s', type=_positive, default=0.2,
+                        help='rotor_sim block_duration_s in the fast-mode run [s] (default 0.2)')
+    parser.add_argument('--fast-window-s', type=_positive, default=1.0,
+                        help='rotor_sim pace_window_s in the fast-mode run [s] (default 1.0)')
     parser.add_argument('--model-s', type=_positive, default=6.0,
                         help='rotor time of each model_rtf run [s] (default 6)')
     options = parser.parse_args(argv)
