@@ -398,24 +398,27 @@ class CampaignRunner:
             return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label, **hammer},
                                t_hit, t_hit + record, result)
         if procedure in ('runout', 'friction'):
+            seen = len(session.events)
             session.reset()
             session.run(settle)
-            speed = float(session.params.get('speed_hz', params['speed_hz']) if 'speed_hz' not in settings
-                          else settings['speed_hz'])
+            # the analyzers start their record settle_s after the last RESET / SPEED_REACHED, which comes at the
+            # end of the first block after the reset: count from there, not from the reset
+            restarts = [stamp_s(e.header.stamp) for e in session.events[seen:]
+                        if e.type in (session.RigEvent.RESET, session.RigEvent.SPEED_REACHED)]
+            record_start = max(restarts, default=t0) + settle
+            margin = 0.05 + session.node_params.get('block_duration_s', 0.01)
             if procedure == 'runout':
-                revolutions = int(self.setting(point, 'record_revolutions', 30))
-                length = revolutions / max(speed, 1e-9)
-                session.run(length * 1.1 + 0.05)
-                found = [m for m in session.results_between('runout', t0 + settle, session.t) if m.status == 0]
-                result = message_to_dict(found[0]) if found else None
-                return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label},
-                                   t0 + settle, session.t, result)
-            plateau = float(self.setting(point, 'plateau_s', 1.0))
-            session.run(plateau + 0.05)
-            found = session.results_between('friction', t0 + settle, session.t)
-            result = message_to_dict(found[-1]) if found else None
+                speed = float(settings.get('speed_hz', params['speed_hz']))
+                length = int(self.setting(point, 'record_revolutions', 30)) / max(speed, 1e-9)
+                session.run(record_start + length * 1.02 + margin - session.t)
+                found = [m for m in session.results_between('runout', record_start, session.t) if m.status == 0]
+            else:
+                plateau = float(self.setting(point, 'plateau_s', 1.0))
+                session.run(record_start + plateau + margin - session.t)
+                found = session.results_between('friction', record_start, session.t)[-1:]
+            result = message_to_dict(found[0]) if found else None
             return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label},
-                               t0 + settle, session.t, result)
+                               record_start, session.t, result)
         # run-up: a speed ramp; every short record of the runout analyzer on the way is a point of the curve
         from_hz, to_hz = float(self.setting(point, 'from_hz')), float(self.setting(point, 'to_hz'))
         ramp = float(self.setting(point, 'ramp_hz_per_s'))
