@@ -348,9 +348,10 @@ class CampaignRunner:
             if start not in STARTS:
                 raise CampaignError(f'start = {start!r}: one of {STARTS}')
             label = run.get('label', f'{i}_{preset}').replace(' ', '_')
-            # as fast as the slowest consumer takes it, in blocks of 0.1 s: the cost of a run is per message
+            # as fast as the slowest consumer takes it, in blocks of 0.05 s: the cost of a run is per message (blocks
+            # of 0.1 s run faster still, but a replay of their recording into the analysis nodes stalls: not yet known why)
             node_params = {'mode': 'fast', 'start': start, 'preset': preset, 'speed_ramp_hz_per_s': 0.0,
-                           'block_duration_s': 0.1, 'pace_window_s': 0.5}
+                           'block_duration_s': 0.05, 'pace_window_s': 0.5}
             config = {'campaign': self.campaign['name'], 'preset': preset, 'run': label, 'params': params,
                       'analysis_params': self.analysis_params(run), 'versions': package_versions()}
             self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')

@@ -205,10 +205,12 @@ class Replay(Node):
                                f"a subscription on {message.topic}")
             if first_log is None:
                 first_log = result.first_log_ns = message.log_time
-            pace_ns = message.log_time
+            # Paced on the frontier of what is already out: the earliest, over the block topics, of the end of the
+            # last block published. The consumers can always reach it, whatever the block length and however the
+            # recorder interleaved the topics in the file, so the replay never waits for a block it holds itself.
+            frontier_ns = min(last_block_end.values()) if last_block_end else 0
             if message.schema_name == SAMPLE_BLOCK_TYPE:
-                pace_ns = block_end_ns(deserialize_message(message.data, self.block_class))
-                last_block_end[message.topic] = pace_ns
+                block = deserialize_message(message.data, self.block_class)
             if self.rate > 0:
                 due = wall_start + (message.log_time - first_log) * 1e-9 / self.rate
                 while not self.stopping and time.monotonic() < due:  # short sleeps: SIGINT stops at once
@@ -218,14 +220,15 @@ class Replay(Node):
             elif self.pace_with and message.schema_name == SAMPLE_BLOCK_TYPE:
                 # only data is paced: an event may be recorded before the last blocks of its time, and holding it
                 # back until the consumers pass its time would wait for blocks that come after it in the file
-                floor = first_log
-                self._wait(lambda: pace_ns <= max(self._paced_until(), floor) + self.window_ns,
-                           f"{', '.join(self.pace_with)} to reach {pace_ns * 1e-9:.6f} s")
+                self._wait(lambda: frontier_ns <= self._paced_until() + self.window_ns,
+                           f"{', '.join(self.pace_with)} to reach {frontier_ns * 1e-9:.6f} s")
             if self.clock_publisher is not None and message.log_time > result.last_log_ns:
                 clock = self.clock_class()
                 clock.clock.sec, clock.clock.nanosec = divmod(message.log_time, 1_000_000_000)
                 self.clock_publisher.publish(clock)
             publisher.publish(message.data)
+            if message.schema_name == SAMPLE_BLOCK_TYPE:
+                last_block_end[message.topic] = block_end_ns(block)
             result.published[message.topic] = result.published.get(message.topic, 0) + 1
             result.last_log_ns = max(result.last_log_ns, message.log_time)
         if self.pace_with and last_block_end and not self.stopping:
