@@ -225,6 +225,7 @@ class RigSession(GraphDriver):
         self.params, self.node_params = params, node_params
         self.analysis_params, self.config = analysis_params, config
         self.t = 0.0
+        self.friction_started = False
         self.recording_dir = run_dir / f'recording_{label}'
 
     def start_nodes(self) -> None:
@@ -272,6 +273,13 @@ class RigSession(GraphDriver):
         for (name, value), result in zip(values.items(), reply.results):
             if not result.successful:
                 raise CampaignError(f'{node}: {name} = {value!r} refused: {result.reason}')
+
+    def clear(self, node: str) -> None:
+        """Make an analysis node forget what it holds (its ``~/clear`` service)."""
+        from std_srvs.srv import Trigger
+        client = self.node.create_client(Trigger, f'{node}/clear')
+        self._call(client, Trigger.Request())
+        self.node.destroy_client(client)
 
     def reset(self) -> None:
         from std_srvs.srv import Trigger
@@ -399,6 +407,10 @@ class CampaignRunner:
             return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label, **hammer},
                                t_hit, t_hit + record, result)
         if procedure in ('runout', 'friction'):
+            if procedure == 'friction' and not session.friction_started:
+                # the curve is of this campaign's friction points only, not of plateaus met on other procedures
+                session.clear('/friction_analyzer')
+                session.friction_started = True
             seen = len(session.events)
             session.reset()
             session.run(settle)
