@@ -34,7 +34,6 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
@@ -43,6 +42,7 @@ from std_srvs.srv import Trigger
 from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
 from mb_sim.params import PARAMS
 from mb_sim.progress import BLOCK_QOS, ProgressReporter
+from mb_sim.spin import spin_nodes
 
 from mb_analysis.blocks import BlockAssembler
 from mb_analysis.damping import DampingStatus, log_decrement
@@ -769,21 +769,20 @@ def main(args: list[str] | None = None) -> int:
     rclpy.init(args=argv)
     nodes = []
     try:
-        nodes = [NODES[name]() for name in wanted]
-        executor = SingleThreadedExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
+        for name in wanted:
+            nodes.append(NODES[name]())
     except (AnalysisParameterError, InvalidParameterValueException, InvalidParameterTypeException) as error:
         print(f'{names[0]}: {error}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C while starting up
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        return 0
+    return spin_nodes(nodes)
 
 
 if __name__ == '__main__':

@@ -23,12 +23,12 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from mb_interfaces.msg import SampleBlock
 from mb_sim.progress import BLOCK_QOS, ProgressReporter
+from mb_sim.spin import spin_nodes
 
 from mb_sensors.models import (
     INSTRUMENTS,
@@ -284,29 +284,27 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     nodes: list[InstrumentNode] = []
     try:
-        try:
-            nodes = [InstrumentNode(name, subscribe=len(instruments) == 1) for name in instruments]
-        except (InstrumentParameterError, ParameterException) as error:
-            print(f"mb_sensors: {error}", file=sys.stderr)
-            return 2
-        if len(nodes) > 1:
-            def fan_out(truth: SampleBlock) -> None:
-                for node in nodes:
-                    node.on_truth(truth)
-            shared = nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
-            for node in nodes:
-                node.progress.watch(shared)
-        executor = SingleThreadedExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
+        for name in instruments:
+            nodes.append(InstrumentNode(name, subscribe=len(instruments) == 1))
+    except (InstrumentParameterError, ParameterException) as error:
+        print(f"mb_sensors: {error}", file=sys.stderr)
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C while starting up
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        return 0
+    if len(nodes) > 1:
+        def fan_out(truth: SampleBlock) -> None:
+            for node in nodes:
+                node.on_truth(truth)
+        shared = nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
+        for node in nodes:
+            node.progress.watch(shared)
+    return spin_nodes(nodes)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -34,7 +34,6 @@ from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -46,6 +45,7 @@ from mb_interfaces.srv import FireHammer
 from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
 from mb_sim.params import PARAMS, ParameterError, check_params
 from mb_sim.progress import BLOCK_QOS, PROGRESS_QOS, PROGRESS_TOPIC
+from mb_sim.spin import spin_nodes
 
 # Late joiners (a recorder, a runner) still get the run's events.
 EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -379,20 +379,16 @@ class RotorSimNode(Node):
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mb_sim rotor_sim [--ros-args ...]``."""
     rclpy.init(args=sys.argv if args is None else args)
-    node = None
     try:
         node = RotorSimNode()
-        rclpy.spin(node)
     except (ParameterError, InvalidParameterValueException, InvalidParameterTypeException) as error:
         print(f'rotor_sim: refused to start: {error}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C while starting up
+        rclpy.try_shutdown()
+        return 0
+    return spin_nodes([node])
 
 
 if __name__ == '__main__':

@@ -1,0 +1,22 @@
+"""The end of every node executable of the rig: spin its nodes until Ctrl-C or shutdown, then clean up."""
+from __future__ import annotations
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+
+def spin_nodes(nodes) -> int:
+    """Spin ``nodes`` in one single-threaded executor (their work is Python under one lock: more threads would not
+    help) until SIGINT or shutdown; destroy them and shut rclpy down. Returns the exit status, 0."""
+    try:
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
