@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
 from mb_sim.params import PARAMS
 from mb_sim.progress import BLOCK_QOS, ProgressReporter
-from mb_sim.spin import spin_nodes
+from mb_sim.spin import shut_down, spin_nodes
 
 from mb_analysis.blocks import BlockAssembler
 from mb_analysis.damping import DampingStatus, log_decrement
@@ -773,14 +773,10 @@ def main(args: list[str] | None = None) -> int:
             nodes.append(NODES[name]())
     except (AnalysisParameterError, InvalidParameterValueException, InvalidParameterTypeException) as error:
         print(f'{names[0]}: {error}', file=sys.stderr)
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shut_down(nodes)
         return 2
     except KeyboardInterrupt:  # Ctrl-C while starting up
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shut_down(nodes)
         return 0
     return spin_nodes(nodes)
 

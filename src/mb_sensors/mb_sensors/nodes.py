@@ -28,7 +28,7 @@ from rclpy.utilities import remove_ros_args
 
 from mb_interfaces.msg import SampleBlock
 from mb_sim.progress import BLOCK_QOS, ProgressReporter
-from mb_sim.spin import spin_nodes
+from mb_sim.spin import shut_down, spin_nodes
 
 from mb_sensors.models import (
     INSTRUMENTS,
@@ -288,14 +288,10 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
             nodes.append(InstrumentNode(name, subscribe=len(instruments) == 1))
     except (InstrumentParameterError, ParameterException) as error:
         print(f"mb_sensors: {error}", file=sys.stderr)
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shut_down(nodes)
         return 2
     except KeyboardInterrupt:  # Ctrl-C while starting up
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shut_down(nodes)
         return 0
     if len(nodes) > 1:
         def fan_out(truth: SampleBlock) -> None:

@@ -16,7 +16,12 @@ def spin_nodes(nodes) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shut_down(nodes)
     return 0
+
+
+def shut_down(nodes) -> None:
+    """Destroy the nodes made so far and shut rclpy down (also when start-up failed half way)."""
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
