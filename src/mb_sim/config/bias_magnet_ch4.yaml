@@ -25,6 +25,7 @@ rotor_sim:
     h_laser: 0.005  # [m] wang2005 value (assumed: not given)
     a_c: 0.0005  # [m] assumed: not given in Chapter 4, wang2005 value (Chapter 2: "one third in diameter of the shaft" (3 mm shaft))
     b_v: 1.8755419601150432e-08  # [N m s] wang2005 value (assumed: derived from Chapter 3 geometry)
+    rolling_torque: 0.0  # [N m] magnetic bearings: no rolling-element running torque
     umf_2x: 0.0  # [N] off: MODEL.md: Chapter 2 reports 2X RRO of the 4:4 slot/pole motor, no value given
     umf_3x: 0.0  # [N] off: MODEL.md: Chapter 2 reports 3X RRO of the 4:4 slot/pole motor, no value given
     umf_2x_phase: 0.0  # [rad] off: assumed: not given

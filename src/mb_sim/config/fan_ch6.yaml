@@ -26,6 +26,7 @@ rotor_sim:
     h_laser: 0.002  # [m] assumed: not given; laser target on the hub 2e-3 m above the CM
     a_c: 0.000133  # [m] assumed: contact one third of the 0.8 mm shaft diameter (the Chapter 2 rule), as a radius
     b_v: 1.8449333772632236e-10  # [N m s] assumed: Couette drag 2 pi mu_air R^3 L / gap of the rotor (R 4.6e-3 m, L 5e-3 m) over the 3e-4 m axial air gap (Chapter 6); blade aerodynamics not modelled
+    rolling_torque: 0.0  # [N m] magnetic bearings: no rolling-element running torque
     umf_2x: 0.0  # [N] off: wang2005 value (MODEL.md: Chapter 2 reports 2X RRO of the 4:4 slot/pole motor, no value given)
     umf_3x: 0.0  # [N] off: wang2005 value (MODEL.md: Chapter 2 reports 3X RRO of the 4:4 slot/pole motor, no value given)
     umf_2x_phase: 0.0  # [rad] off: wang2005 value (assumed: not given)

@@ -29,6 +29,7 @@ rotor_sim:
     r_f: 2.5e-04  # [m] assumed: shaft end radius
     h_laser: 2.0e-03  # [m] assumed
     b_v: 0.0  # [N m s] assumed: no air-drag estimate for this rotor
+    rolling_torque: 0.0  # [N m] magnetic bearings: no rolling-element running torque
     torque_max: 5.0e-04  # [N m] assumed: above the 1.93e-4 N m peak dragging torque of Chapter 5
     speed_kp: 7.2e-07  # [N m s/rad] assumed: wang2005 loop scaled by Ip (kp / Ip = 48 1/s)
     speed_ki: 7.2e-06  # [N m/rad] assumed: wang2005 loop scaled by Ip (ki / Ip = 478 1/s^2)

@@ -132,6 +132,10 @@ _TABLE = [
      "spin torque loss per rad/s: Couette air drag of the 41 mm rotor yoke over the 13.4 mm magnet length in the "
      "0.7 mm motor air gap, b_v = 2 pi mu_air R^3 L / gap with mu_air = 1.81e-5 Pa s",
      "assumed: derived from Chapter 3 geometry", True),
+    ("rolling_torque", "N m", 0.0, 0.0, 1.0, True, True,
+     "load-independent running torque of rolling-element bearings (a ball-bearing motor; 0 for magnetic "
+     "bearings), added to the spin loss with the sign of the spin rate",
+     "Chapter 5: micro ball-bearing motor; 0 by default", False),
     ("umf_2x", "N", 0.0, 0.0, 100.0, True, True,
      "amplitude (0-pk) of the 2X rotating radial unbalanced magnetic force of the motor (0: off)",
      "MODEL.md: Chapter 2 reports 2X RRO of the 4:4 slot/pole motor, no value given", True),

@@ -22,7 +22,7 @@ KERNEL_PARAMS = (
     "m", "Ip", "It", "mu", "Fa", "k", "k_c", "c", "U", "l_up", "l_low", "l3", "r_f", "l_e", "h_laser", "a_c",
     "b_v", "g", "pivot_stiffness", "pivot_damping", "friction_v_reg", "speed_kp", "speed_ki", "torque_max",
     "clearance", "umf_2x", "umf_3x", "l_umf", "axial_6x", "axial_12x", "absorber_mass", "absorber_stiffness",
-    "absorber_damping", "absorber_coupling", "absorber_height", "bias_force",
+    "absorber_damping", "absorber_coupling", "absorber_height", "bias_force", "rolling_torque",
     # derived / run-time rows
     "unbalance_cos", "unbalance_sin", "umf_2x_cos", "umf_2x_sin", "umf_3x_cos", "umf_3x_sin", "axial_6x_cos",
     "axial_6x_sin", "axial_12x_cos", "axial_12x_sin", "commanded_rate", "hammer_start", "hammer_duration",
@@ -30,7 +30,7 @@ KERNEL_PARAMS = (
 )
 (P_M, P_IP, P_IT, P_MU, P_FA, P_K, P_KC, P_C, P_U, P_LUP, P_LLOW, P_L3, P_RF, P_LE, P_HL, P_AC, P_BV, P_G,
  P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_MA, P_KA, P_CA, P_KAB, P_LA,
- P_FBIAS, P_UCOS, P_USIN,
+ P_FBIAS, P_ROLL, P_UCOS, P_USIN,
  P_U2COS, P_U2SIN, P_U3COS, P_U3SIN, P_A6COS, P_A6SIN, P_A12COS, P_A12SIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX,
  P_HDY, P_HZ) = range(len(KERNEL_PARAMS))
 NPK = len(KERNEL_PARAMS)
@@ -239,7 +239,7 @@ def _rhs(y, P, s, hammer_mag, dy, diag, want_diag):
     drive = min(max(raw, -limit), limit)
     winding_up = (raw > limit and error > 0.0) or (raw < -limit and error < 0.0)
     rim = wz * P[P_AC, s]
-    loss = (2.0 / 3.0) * P[P_MU, s] * normal * P[P_AC, s] * rim / math.sqrt(rim * rim + vreg * vreg) \
+    loss = ((2.0 / 3.0) * P[P_MU, s] * normal * P[P_AC, s] + P[P_ROLL, s]) * rim / math.sqrt(rim * rim + vreg * vreg) \
         + P[P_BV, s] * wz
     # rigid body (rotor.rigid_body_rhs): torque to body frame, Euler's equations with gyroscopic term
     tbx = r00 * tx + r10 * ty + r20 * tz

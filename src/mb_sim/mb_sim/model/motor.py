@@ -4,7 +4,8 @@ A PI speed loop on the body spin rate ``wz`` gives the drive torque about the bo
 ``torque_max`` with conditional integration (the integrator holds while the output saturates and the error
 would push it further).  The loss torque it works against is the pivot spin friction ``(2/3) mu N a_c``
 (smoothed through zero speed with the contact-rim velocity ``wz a_c`` against ``friction_v_reg``) plus the
-linear loss ``b_v wz``.
+linear loss ``b_v wz`` and, for a ball-bearing motor, the constant running torque ``rolling_torque`` of its
+rolling bearings (with the same smoothed sign).
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ def friction_torque(params, spin_rate, normal):
     """Spin loss torque [N m], positive when it opposes a positive spin rate."""
     rim_velocity = spin_rate * params["a_c"]
     sign = rim_velocity / math.sqrt(rim_velocity * rim_velocity + params["friction_v_reg"] ** 2)
-    return (2.0 / 3.0) * params["mu"] * normal * params["a_c"] * sign + params["b_v"] * spin_rate
+    return ((2.0 / 3.0) * params["mu"] * normal * params["a_c"] + params["rolling_torque"]) * sign \
+        + params["b_v"] * spin_rate
 
 
 def drive_torque(params, spin_rate, speed_integral, commanded_rate):
