@@ -169,16 +169,17 @@ def test_unwritable_output_is_a_clear_error(ros, tmp_path):
     assert str(blocker / "bag") in err and "cannot write recording" in err
 
 
-def write_blocks(folder: Path, blocks: int, chunk_size: int = 20_000) -> dict:
-    """A recording of SampleBlocks on two topics and a String topic, written directly; returns counts."""
+def write_blocks(folder: Path, blocks: int, chunk_size: int = 20_000, samples: int = 100) -> dict:
+    """A recording of SampleBlocks (``samples`` at 10 kHz each) on two topics and a String topic, written
+    directly; returns counts."""
     from std_msgs.msg import String
     with McapRecordingWriter(folder, chunk_size=chunk_size) as writer:
         for topic in ("/sensors/laser", "/sensors/accel"):
             writer.add_topic(topic, "mb_interfaces/msg/SampleBlock", [QosProfile()])
         writer.add_topic("/notes", "std_msgs/msg/String", [QosProfile()])
         for k in range(blocks):
-            block = sample_block(k)
-            stamp = k * 100 * 100_000
+            block = sample_block(k, samples)
+            stamp = k * samples * 100_000
             for topic in ("/sensors/laser", "/sensors/accel"):
                 writer.write(topic, serialize_message(block), stamp, stamp)
             if k % 10 == 0:
@@ -224,3 +225,30 @@ def test_lock_step_replay_publishes_every_message(ros, nodes, tmp_path):
     copied = [m.data for m in read_recording(tmp_path / "copy") if m.topic == "/sensors/laser"]
     original = [m.data for m in read_recording(tmp_path / "source") if m.topic == "/sensors/laser"]
     assert copied == original  # bytes untouched through replay and recording
+
+
+def test_lock_step_replay_of_blocks_longer_than_the_window(ros, nodes, tmp_path):
+    """Blocks of 0.1 s, a window of 0.02 s and two consumers that take one block topic each (the recorder the
+    laser, the harness the accelerometer), as the analysis nodes do: the replay must not wait for a consumer to
+    reach the end of a block of a topic it does not take before the topic it does take has started."""
+    expected = write_blocks(tmp_path / "source", 30, samples=1000)
+    recorder = nodes(Recorder, output=str(tmp_path / "copy"), topics=["/sensors/laser", "/notes"])
+    accel = ros.subscribe_blocks("/sensors/accel")
+    replay = nodes(Replay, recording=str(tmp_path / "source"), rate=0.0, pace_with=["/recorder", ros.name],
+                   window=0.02, match_timeout=15.0)
+    outcome = {}
+
+    def run():
+        try:
+            outcome["result"] = replay.run()
+        except Exception as error:  # noqa: BLE001 (reported by the assertion below)
+            outcome["error"] = error
+    worker = threading.Thread(target=run, daemon=True)
+    worker.start()
+    ros.spin_until(lambda: not worker.is_alive(), 40, "the replay to finish")
+    assert "error" not in outcome, outcome.get("error")
+    assert outcome["result"].published == expected
+    ros.spin_until(lambda: len(accel) == 30, 10, f"30 accelerometer blocks (have {len(accel)})")
+    assert [b.first_index for b in accel] == [k * 1000 for k in range(30)]
+    ros.spin_until(lambda: recorder.blocks_processed == 30, 10, "30 laser blocks recorded")
+    assert recorder.dropped_samples() == 0

@@ -3,8 +3,9 @@
 The recorded bytes are published untouched (raw), ``/clock`` follows the recorded log times. Three paces:
 ``rate`` 1 is the recorded rate (wall-paced), another positive ``rate`` scales it, and ``rate`` 0 goes as fast
 as the consumers take it: with ``pace_with`` (node names) it never runs more than ``window`` seconds of
-simulated time ahead of the slowest of them, by their ``/rig/progress``, so nothing is lost. A truncated or
-damaged recording replays what it holds, and a warning says how much was lost.
+simulated time ahead of the slowest of them, by their ``/rig/progress``, so nothing is lost, whatever the length
+of the recorded blocks (see :meth:`Replay.frontier_ns`). A truncated or damaged recording replays what it holds,
+and a warning says how much was lost.
 
 Run: ``python -m mb_analysis.recording.replay --ros-args -p recording:=BAG -p rate:=0.0 -p pace_with:=[/a]``.
 """
@@ -117,6 +118,8 @@ class Replay(Node):
         self.match_timeout = float(get("match_timeout").value)
         self.progress: dict[str, int] = {}
         self.publishers_by_topic: dict[str, object] = {}
+        # the SampleBlock topics the recording's summary says hold blocks (empty for a file without a summary)
+        self.block_topics: set[str] = set()
         self.block_class = None
         self.stopping = False
         self.reader: RecordingReader = read_recording(self.recording)
@@ -144,10 +147,13 @@ class Replay(Node):
                 continue
             if summary is None:
                 continue
+            counts = summary.statistics.channel_message_counts if summary.statistics is not None else None
             for channel in summary.channels.values():
                 schema = summary.schemas.get(channel.schema_id)
                 if schema is not None and not self.excluded(channel.topic):
                     self._publisher(channel.topic, schema.name, dict(channel.metadata))
+                    if schema.name == SAMPLE_BLOCK_TYPE and (counts is None or counts.get(channel.id, 0) > 0):
+                        self.block_topics.add(channel.topic)
 
     def excluded(self, topic: str) -> bool:
         return self.exclude is not None and self.exclude.search(topic) is not None
@@ -171,7 +177,10 @@ class Replay(Node):
             if self.stopping:
                 raise InterruptedError("replay stopped")
             if time.monotonic() > deadline:
-                raise TimeoutError(f"replay timed out after {self.match_timeout} s waiting for {what}")
+                where = ", ".join(f"{n} {self.progress[n] * 1e-9:.6f} s" if n in self.progress else f"{n} none"
+                                  for n in self.pace_with)
+                raise TimeoutError(f"replay timed out after {self.match_timeout} s waiting for {what}"
+                                   + (f" (progress: {where})" if self.pace_with else ""))
             time.sleep(0.002)
 
     def _matched(self) -> bool:
@@ -182,6 +191,21 @@ class Replay(Node):
 
     def _paced_until(self) -> int:
         return min(self.progress.get(n, 0) for n in self.pace_with)
+
+    def frontier_ns(self, last_block_end: dict[str, int]) -> int | None:
+        """How far the consumers can get with the blocks already out: the earliest, over the block topics, of the
+        end of the last block published; None while a block topic of the recording has had none out yet.
+
+        A consumer reports the time up to which every input it has heard from has arrived, and one that has heard
+        from none of its inputs stays at its ready report (0). So the frontier may only count once every block
+        topic has started: counted over the topics out so far, it is the end of the first block of the first
+        topic, which a consumer of another topic cannot reach before that topic's first block is out, and the
+        replay waited for it until it timed out whenever a block was longer than the window (0.1 s blocks, window
+        0.05 s). For the same reason the first block of a topic is never held back (:meth:`run`), which covers
+        files without a summary, whose topics are known only as they come."""
+        if not last_block_end or not self.block_topics <= last_block_end.keys():
+            return None
+        return min(last_block_end.values())
 
     def run(self) -> ReplayResult:
         """Publish the whole recording at the chosen pace; returns what was published and the damage."""
@@ -205,10 +229,10 @@ class Replay(Node):
                                f"a subscription on {message.topic}")
             if first_log is None:
                 first_log = result.first_log_ns = message.log_time
-            # Paced on the frontier of what is already out: the earliest, over the block topics, of the end of the
-            # last block published. The consumers can always reach it, whatever the block length and however the
-            # recorder interleaved the topics in the file, so the replay never waits for a block it holds itself.
-            frontier_ns = min(last_block_end.values()) if last_block_end else 0
+            # Paced on the frontier of what is already out (frontier_ns). The consumers can always reach it, whatever
+            # the block length and however the recorder interleaved the topics in the file, so the replay never
+            # waits for a block it holds itself.
+            frontier_ns = self.frontier_ns(last_block_end)
             if message.schema_name == SAMPLE_BLOCK_TYPE:
                 block = deserialize_message(message.data, self.block_class)
             if self.rate > 0:
@@ -217,9 +241,11 @@ class Replay(Node):
                     time.sleep(min(0.05, max(0.0, due - time.monotonic())))
                 if self.stopping:
                     break
-            elif self.pace_with and message.schema_name == SAMPLE_BLOCK_TYPE:
+            elif self.pace_with and message.schema_name == SAMPLE_BLOCK_TYPE and frontier_ns is not None \
+                    and message.topic in last_block_end:
                 # only data is paced: an event may be recorded before the last blocks of its time, and holding it
-                # back until the consumers pass its time would wait for blocks that come after it in the file
+                # back until the consumers pass its time would wait for blocks that come after it in the file; and
+                # a topic's first block is never held back (a consumer of that topic alone cannot move without it)
                 self._wait(lambda: frontier_ns <= self._paced_until() + self.window_ns,
                            f"{', '.join(self.pace_with)} to reach {frontier_ns * 1e-9:.6f} s")
             if self.clock_publisher is not None and message.log_time > result.last_log_ns:
