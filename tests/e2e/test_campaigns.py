@@ -148,3 +148,62 @@ def test_analyze_replays_to_the_live_results(tmp_path_factory):
     assert replayed['dropped_samples'] == 0
     live = doc['results']['damping']['cases'][0]
     assert replayed['results']['damping']['zeta'] == live['zeta']
+
+
+def test_mmb_beside_the_ball_bearing_motor(tmp_path_factory):
+    doc = campaign('mmb', tmp_path_factory)
+    html, figures = check_common(doc, 'mmb')
+    assert doc['presets'] == ['mmb_ch5', 'mbb_ch5']
+    comparison = doc['results']['motors']
+    motors = comparison['motors']
+    for label in ('MMB', 'MBB'):
+        housing = motors[label]['housing_vibration']
+        for key in ('pkpk_mg', 'zero_pk_1x_mg', 'rms_mg'):
+            assert housing[key] > 0, (label, key)
+        # a 1X sinusoid: pk-pk = 2 x 0-pk = 2 sqrt(2) x RMS
+        assert housing['pkpk_mg'] == pytest.approx(2 * housing['zero_pk_1x_mg'], rel=0.01)
+        assert housing['rms_mg'] == pytest.approx(housing['zero_pk_1x_mg'] / math.sqrt(2), rel=0.01)
+        friction = motors[label]['friction']
+        assert len(friction['speeds_rpm']) == 3
+        for torque, model in zip(friction['torques_nm'], friction['model_torque_nm']):
+            # 1e-5 N m meter noise over 500 samples of a quick plateau: 4.5e-7 N m standard error
+            assert torque == pytest.approx(model, abs=2e-6), label
+    # same unbalance, both below their first critical speed: the soft magnetic bearings amplify U W^2 by
+    # 1 / (1 - m W^2 / 2k) = 1.022, the ball bearings by 1.000, so the MMB housing vibrates about 2 % more
+    p = resolve_params('mmb_ch5')
+    w = 2 * math.pi * p['speed_hz']
+    expected = 100.0 * (1.0 - 1.0 / (1.0 - p['m'] * w ** 2 / (2 * p['k'])))
+    assert comparison['lower_pct']['pkpk'] == pytest.approx(expected, abs=0.3)
+    assert comparison['dissertation_lower_pct'] == 21.0
+    # Palmgren on two 681 bearings gives less than the MMB pivot's (2/3) mu N a_c
+    rated = comparison['friction_1850_nm']
+    assert rated['MBB'] < rated['MMB'] < 1.93e-4
+    rows = {r['quantity']: r for r in doc['reported_values']}
+    lower = next(r for q, r in rows.items() if q.startswith('radial vibration of the MMB motor below'))
+    assert lower['dissertation'] == 21.0 and lower['rig'] == pytest.approx(comparison['lower_pct']['pkpk'])
+    assert 'figures/motors.png' in figures and 'MMB vs MBB' in html
+
+
+def test_analyze_replays_a_recording_in_blocks_of_0_1_s(tmp_path):
+    """A run in blocks of 0.1 s, longer than the replay's pacing window (0.05 s), replays into fresh analysis nodes
+    to the live results with nothing lost (the replay used to wait forever for the first blocks)."""
+    from mb_analysis.campaigns.replay_analysis import analyze_recording
+    from mb_analysis.campaigns.runner import CampaignRunner, load_campaign
+    from mb_analysis.recording.reader import read_recording
+    from mb_interfaces.msg import SampleBlock
+    from rclpy.serialization import deserialize_message
+    campaign = load_campaign('impulse')
+    campaign['runs'] = [dict(campaign['runs'][0], points=campaign['runs'][0]['points'][:1])]
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
+    runner = CampaignRunner(campaign, tmp_path, 'wang2005', {}, quick=True, env=env, say=lambda text: None,
+                            block_duration_s=0.1)
+    (point,) = runner.run()
+    assert point.result is not None and point.result['status'] == 0
+    (recording,) = runner.sessions[0]['recordings']
+    first = next(m for m in read_recording(recording) if m.topic == '/sensors/accelerometer')
+    block = deserialize_message(first.data, SampleBlock)
+    assert block.samples_per_channel / block.sample_rate_hz == pytest.approx(0.1)
+    replayed = analyze_recording(Path(recording), say=lambda text: None, env=env)
+    assert replayed['replay_equals_live'] == {'damping': True, 'runout': True, 'friction': True}
+    assert replayed['dropped_samples'] == 0
+    assert replayed['results']['damping']['zeta'] == point.result['zeta']

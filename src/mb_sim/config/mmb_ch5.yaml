@@ -33,4 +33,4 @@ rotor_sim:
     torque_max: 5.0e-04  # [N m] assumed: above the 1.93e-4 N m peak dragging torque of Chapter 5
     speed_kp: 7.2e-07  # [N m s/rad] assumed: wang2005 loop scaled by Ip (kp / Ip = 48 1/s)
     speed_ki: 7.2e-06  # [N m/rad] assumed: wang2005 loop scaled by Ip (ki / Ip = 478 1/s^2)
-    dt: 2.0e-05  # [s] numerical: the axial pivot contact mode sqrt(pivot_stiffness / m) / 2 pi = 4.1 kHz needs it
+    dt: 5.0e-07  # [s] numerical: RK4 on the pivot's regularised friction, a stiff lateral damper mu N / v_reg = 1490 N s/m on the 0.44 g effective mass of the shaft end (rate 3.4e6 1/s) needs dt < 8e-7 s; 2e-5 s chattered (RRO 3.56 um against the converged 1.25 um, same at dt/2)

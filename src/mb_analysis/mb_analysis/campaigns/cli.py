@@ -124,7 +124,9 @@ def assemble(campaign: dict, runner: CampaignRunner) -> dict:
             results['runout'] = entries[0] if len(entries) == 1 else {**entries[0], 'points': entries}
     frictions = [p for p in points if p.procedure == 'friction']
     if frictions:
-        last = frictions[-1].result or {}
+        # the curve of the first run holding friction points (a comparison campaign has one curve per run)
+        first_run = frictions[0].settings.get('run')
+        last = [p for p in frictions if p.settings.get('run') == first_run][-1].result or {}
         results['friction'] = {
             'speeds_rpm': last.get('speeds_rpm', []), 'torques_nm': last.get('torques_nm', []),
             'torque_std_err_nm': last.get('torque_std_err_nm', []),
@@ -148,7 +150,56 @@ def assemble(campaign: dict, runner: CampaignRunner) -> dict:
                              'amplitude_kind': '0-pk radial 1X at the laser target',
                              'linear_critical_speeds_rpm': [s * 60.0 for s in
                                                             linear.critical_speeds(params, max_speed_hz=100.0)]}
+    if campaign.get('housing_vibration') is not None:
+        results['motors'] = motor_comparison(campaign, runner)
     return {'results': results, 'windows': windows}
+
+
+#: Chapter 5 radial vibration (pk-pk) of the MBB and MMB motors on a free table [mG] (Fig. 5-10).
+CH5_VIBRATION_MG = {'MBB': 5.954, 'MMB': 4.668}
+
+
+def motor_comparison(campaign: dict, runner: CampaignRunner) -> dict:
+    """Per run (motor): housing vibration (model alone, mb_sim.model.housing), RRO and friction through the graph,
+    the Palmgren / pivot model loss at each friction speed; and the MMB-vs-MBB percentages."""
+    from mb_sim.model.housing import housing_vibration
+    from mb_sim.model.motor import friction_torque
+    from mb_sim.params import pivot_load
+    settings = dict(campaign.get('housing_vibration') or {})
+    if runner.quick:
+        settings.update((campaign.get('quick') or {}).get('housing_vibration') or {})
+    motors = {}
+    for session in runner.sessions:
+        label, params = session['label'], session['params']
+        points = [p for p in runner.points if p.settings.get('run') == label]
+        housing = housing_vibration(params, duration_s=float(settings.get('duration_s', 1.0))).to_dict()
+        runout = next((runout_entry(p.result) for p in points if p.procedure == 'runout' and p.result), None)
+        friction = [p for p in points if p.procedure == 'friction']
+        curve = (friction[-1].result or {}) if friction else {}
+        speeds = curve.get('speeds_rpm', [])
+        model = [friction_torque(params, 2.0 * math.pi * rpm / 60.0, pivot_load(params)) for rpm in speeds]
+        motors[label] = {
+            'preset': session['preset'], 'housing_vibration': housing,
+            'rro_um': runout and runout['rro_um'], 'harmonics_um': runout and runout['harmonics_um'],
+            'friction': {'speeds_rpm': speeds, 'torques_nm': curve.get('torques_nm', []),
+                         'model_torque_nm': model,
+                         'model': 'spin loss of the model: (2/3) mu N a_c + rolling_torque + b_v wz (the MBB\'s '
+                                  'rolling_torque and b_v from Palmgren, mb_sim.model.ball_bearing)'},
+            'dissertation_vibration_pkpk_mg': CH5_VIBRATION_MG.get(label)}
+    out = {'motors': motors, 'dissertation_lower_pct': 21.0,
+           'dissertation_note': 'Fig. 5-10: MBB 5.954 mG, MMB 4.668 mG pk-pk (21.6 %; the text says 21 %)'}
+    if {'MMB', 'MBB'} <= set(motors):
+        mmb, mbb = motors['MMB']['housing_vibration'], motors['MBB']['housing_vibration']
+        out['lower_pct'] = {kind: 100.0 * (1.0 - mmb[key] / mbb[key]) for kind, key in
+                            (('pkpk', 'pkpk_m_s2'), ('zero_pk_1x', 'zero_pk_1x_m_s2'), ('rms', 'rms_m_s2'))}
+        out['lower_pct_note'] = ('MMB vs MBB housing vibration, % lower = 100 (1 - MMB / MBB); negative: the MMB '
+                                 'motor vibrates more')
+        rated = [(s, t) for m in ('MMB', 'MBB') for s, t in
+                 zip(motors[m]['friction']['speeds_rpm'], motors[m]['friction']['torques_nm'])
+                 if abs(s - 1850.0) < 5.0]
+        if len(rated) == 2:
+            out['friction_1850_nm'] = {'MMB': rated[0][1], 'MBB': rated[1][1]}
+    return out
 
 
 def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool) -> tuple[dict, Path]:
@@ -237,6 +288,22 @@ def summary_rows(doc: dict) -> list[tuple[str, str]]:
         rows.append(('friction torque [N m]', pts))
         rows.append(('friction line', f"{fr['slope_nm_per_rpm']:.3e} N m/rpm x rpm + {fr['intercept_nm']:.3e} N m; "
                      f"{fr['ratio_to_reference']:.3f} x the ball-bearing motor at 3840 rpm"))
+    mo = r.get('motors')
+    if mo:
+        for label, motor in mo['motors'].items():
+            h = motor['housing_vibration']
+            rows.append((f'housing vibration {label} ({h["speed_rpm"]:.0f} rpm, M {h["housing_mass_kg"]:g} kg)',
+                         f'{h["pkpk_mg"]:.4f} mG pk-pk, {h["zero_pk_1x_mg"]:.4f} mG 1X 0-pk, {h["rms_mg"]:.4f} mG RMS'
+                         + (f' (dissertation {motor["dissertation_vibration_pkpk_mg"]} mG pk-pk)'
+                            if motor.get('dissertation_vibration_pkpk_mg') else '')))
+            f = motor['friction']
+            rows.append((f'friction torque loss {label} [N m]', ', '.join(
+                f'{s:.0f} rpm {t:.3e} (model {m:.3e})' for s, t, m in
+                zip(f['speeds_rpm'], f['torques_nm'], f['model_torque_nm']))))
+        if mo.get('lower_pct'):
+            lp = mo['lower_pct']
+            rows.append(('MMB vs MBB vibration, % lower', f"pk-pk {lp['pkpk']:.1f} %, 1X {lp['zero_pk_1x']:.1f} %, "
+                         f"RMS {lp['rms']:.1f} % (dissertation {mo['dissertation_lower_pct']:g} % pk-pk)"))
     ru = r.get('run_up')
     if ru and ru.get('peak_speed_rpm') is not None:
         rows.append(('run-up', f"1X peak at {ru['peak_speed_rpm']:.0f} rpm; linear critical speeds "

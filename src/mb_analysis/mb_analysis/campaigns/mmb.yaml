@@ -1,23 +1,38 @@
-# Chapter 5: the scaled-down MMB motor at its rated 1850 rpm: radial runout and friction torque loss against speed.
-# The dissertation compares it with the micro ball-bearing motor it replaced (Fig. 5-9: lower friction loss,
-# 21 % lower radial vibration); the rig has no model of that ball-bearing motor, so the report shows the MMB
-# motor's own figures beside the dissertation's "under 1.93e-4 N m" of friction torque loss.
+# Chapter 5: the scaled-down MMB motor beside the micro ball-bearing (MBB) motor it was made from, both at their
+# rated 1850 rpm: radial runout, friction torque loss against speed (the friction_analyzer on the torque meter,
+# through the graph) and the radial vibration of the housing on a free table (Fig. 5-10: the dissertation's
+# accelerometer on the motor).  The housing vibration is the force both bearing planes and the pivot put on the
+# stator over an assumed housing + table mass (mb_sim.model.housing), computed for each run's parameters by the
+# model alone: the accelerometer node's 'base' location holds the bearing force only (no pivot friction force).
+# The report shows the rig's "MMB vs MBB, % lower" beside the dissertation's 21 % and the friction beside its
+# "under 1.93e-4 N m"; the rig's numbers come from physics and catalogue data, not from those figures.
 name: mmb
-description: MMB motor (Chapter 5) at 1850 rpm, runout and friction torque loss
+description: MMB motor (Chapter 5) beside the micro ball-bearing motor at 1850 rpm, runout, friction torque loss
+  and housing vibration
 preset: mmb_ch5
 start: steady
+housing_vibration: {duration_s: 1.0}   # rotor time of the model-alone run, last half evaluated [s]
 defaults:
   settle_s: 1.0
   plateau_s: 1.0
   record_revolutions: 30
 quick:
-  settle_s: 0.5
+  settle_s: 0.3
   plateau_s: 0.5
   record_revolutions: 10
+  housing_vibration: {duration_s: 0.4}
 runs:
-  - label: rated
+  - label: MMB
+    preset: mmb_ch5
     points:
-      - {label: "1850 rpm", procedure: runout}
-      - {label: "1500 rpm", procedure: friction, set: {speed_hz: 25.0}}
-      - {label: "1850 rpm", procedure: friction, set: {speed_hz: 30.8333333333}}
-      - {label: "2200 rpm", procedure: friction, set: {speed_hz: 36.6666666667}}
+      - {label: "MMB 1850 rpm", procedure: runout}
+      - {label: "MMB 1500 rpm", procedure: friction, set: {speed_hz: 25.0}}
+      - {label: "MMB 1850 rpm", procedure: friction, set: {speed_hz: 30.8333333333}}
+      - {label: "MMB 2200 rpm", procedure: friction, set: {speed_hz: 36.6666666667}}
+  - label: MBB
+    preset: mbb_ch5
+    points:
+      - {label: "MBB 1850 rpm", procedure: runout}
+      - {label: "MBB 1500 rpm", procedure: friction, set: {speed_hz: 25.0}}
+      - {label: "MBB 1850 rpm", procedure: friction, set: {speed_hz: 30.8333333333}}
+      - {label: "MBB 2200 rpm", procedure: friction, set: {speed_hz: 36.6666666667}}

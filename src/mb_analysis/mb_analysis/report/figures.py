@@ -150,6 +150,40 @@ def friction_figure(curve, path: Path, *, title: str) -> Path:
     return _save(fig, path)
 
 
+def motor_comparison_figure(motors: dict, path: Path, *, title: str, friction_limit_nm=None,
+                            reported_pkpk_mg=None) -> Path:
+    """Two panels: friction torque loss against speed of each motor (rig points, model line) and the housing
+    vibration of each motor (pk-pk, 1X 0-pk, RMS) beside the dissertation's pk-pk."""
+    fig = _figure(11.0, 4.5)
+    left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for label, motor in motors.items():
+        f = motor["friction"]
+        if f["speeds_rpm"]:
+            line = left.plot(f["speeds_rpm"], f["torques_nm"], "o", label=f"{label} rig (torque meter)")[0]
+            left.plot(f["speeds_rpm"], f["model_torque_nm"], "-", color=line.get_color(), label=f"{label} model")
+    if friction_limit_nm is not None:
+        left.axhline(friction_limit_nm, color="k", ls="--", label="dissertation: MMB under 1.93e-4 N m")
+    left.set_yscale("log")
+    left.set_xlabel("speed [rpm]")
+    left.set_ylabel("friction torque loss [N m]")
+    left.legend(fontsize=7)
+    labels = list(motors)
+    kinds = (("pkpk_mg", "rig pk-pk"), ("zero_pk_1x_mg", "rig 1X 0-pk"), ("rms_mg", "rig RMS"))
+    width = 0.2
+    for i, (key, name) in enumerate(kinds):
+        right.bar([j + (i - 1.5) * width for j in range(len(labels))],
+                  [motors[m]["housing_vibration"][key] for m in labels], width, label=name)
+    if reported_pkpk_mg:
+        right.bar([j + 1.5 * width for j in range(len(labels))], [reported_pkpk_mg.get(m, 0.0) for m in labels],
+                  width, label="dissertation pk-pk", color="k")
+    right.set_xticks(range(len(labels)), labels)
+    right.set_yscale("log")
+    right.set_ylabel("housing radial acceleration [mG]")
+    right.legend(fontsize=7)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
 def run_up_figure(speeds_rpm, amplitude_um, path: Path, *, title: str, peak_rpm=None,
                   critical_rpm=(), reference_rpm=None) -> Path:
     """1X amplitude against speed in the run-up, the measured peak and the linear critical speeds marked."""

@@ -420,6 +420,45 @@ def _friction_section(report: _Report, data: dict) -> None:
                   lambda p: figures.friction_figure(curve, p, title="friction torque against speed"))
 
 
+def _motor_section(report: _Report, data: dict) -> None:
+    report.section("MMB motor beside the micro ball-bearing motor (Chapter 5)")
+    comparison = (data.get("results") or {}).get("motors")
+    if not isinstance(comparison, dict) or not comparison.get("motors"):
+        report.note("results.json has no motor comparison")
+        return
+    motors = comparison["motors"]
+    rows = []
+    for label, motor in motors.items():
+        h = motor.get("housing_vibration") or {}
+        rows.append([label, motor.get("preset"), h.get("pkpk_mg"), h.get("zero_pk_1x_mg"), h.get("rms_mg"),
+                     motor.get("dissertation_vibration_pkpk_mg"), h.get("force_1x_0pk_n"), motor.get("rro_um")])
+    report.raw(_table(["motor", "preset", "housing pk-pk [mG]", "housing 1X 0-pk [mG]", "housing RMS [mG]",
+                       "dissertation pk-pk [mG]", "force on the stator 1X 0-pk [N]", "RRO pk-pk [um]"], rows))
+    lower = comparison.get("lower_pct") or {}
+    report.raw(_table(["MMB vs MBB, % lower", "rig", "dissertation"], [
+        ["pk-pk", lower.get("pkpk"), comparison.get("dissertation_lower_pct")], ["1X 0-pk", lower.get("zero_pk_1x"), None],
+        ["RMS", lower.get("rms"), None]]))
+    report.text("Housing vibration: the force the bearing planes and the pivot put on the stator, F_unbalance - "
+                "m a_cm, over the assumed housing + table mass (mb_sim.model.housing). Both motors carry the same "
+                "unbalance and run below their first critical speed, so both pass on about U wz^2: the rig does "
+                "not show the dissertation's 21 % lower vibration of the MMB motor (a source the rig does not "
+                "model, such as ball-bearing waviness or ball-pass excitation, or a different unbalance of the "
+                "rebuilt rotor, would be needed).")
+    friction_rows = []
+    for label, motor in motors.items():
+        f = motor.get("friction") or {}
+        for speed, torque, model in zip(f.get("speeds_rpm", []), f.get("torques_nm", []), f.get("model_torque_nm", [])):
+            friction_rows.append([label, speed, torque, model])
+    report.raw(_table(["motor", "speed [rpm]", "friction torque loss, torque meter [N m]", "model [N m]"],
+                      friction_rows))
+    report.figure("motors", "friction torque loss against speed of both motors (rig points through the torque "
+                  "meter, model lines; dashed: the dissertation's 'under 1.93e-4 N m' for the MMB motor) and their "
+                  "housing vibration beside the dissertation's pk-pk (Fig. 5-10)",
+                  lambda p: figures.motor_comparison_figure(motors, p, title="MMB and MBB motors at 1850 rpm",
+                                                            friction_limit_nm=1.93e-4,
+                                                            reported_pkpk_mg={"MBB": 5.954, "MMB": 4.668}))
+
+
 def _run_up_section(report: _Report, recordings: _Recordings, data: dict, critical_rpm: list) -> None:
     report.section("Run-up through the critical speed")
     run_up = (data.get("results") or {}).get("run_up")
@@ -568,6 +607,9 @@ def build_report(run_dir) -> Path:
         _sweep_section(report, recordings, data, params, "U_kg_m")
     elif campaign == "friction":
         _friction_section(report, data)
+    elif campaign == "mmb":
+        _runout_section(report, recordings, data, params)
+        _motor_section(report, data)
     elif campaign != "run-up":
         report.note(f"campaign {campaign!r} is not one the report knows; only the common parts are shown")
     critical = _campbell_section(report, params)

@@ -28,6 +28,16 @@ DISSERTATION = {
     "rro_sim": ("RRO at 60.5 Hz (dissertation's simulation)", 56.0, "um pk-pk", "Fig. 2-12"),
     "rro_measured": ("RRO at 60.5 Hz (dissertation's measurement)", 60.0, "um pk-pk", "section 2.4"),
     "critical_speed": ("first critical speed", 1305.0, "rpm", "Chapter 2"),
+    "mmb_vibration_lower": ("radial vibration of the MMB motor below the MBB motor's (pk-pk, housing on a free "
+                            "table, 1850 rpm)", 21.0, "%", "Chapter 5, Fig. 5-10 (5.954 and 4.668 mG pk-pk)"),
+    "mbb_vibration_pkpk": ("radial vibration of the MBB motor (housing, 1850 rpm)", 5.954, "mG pk-pk",
+                           "Chapter 5, Fig. 5-10"),
+    "mmb_vibration_pkpk": ("radial vibration of the MMB motor (housing, 1850 rpm)", 4.668, "mG pk-pk",
+                           "Chapter 5, Fig. 5-10"),
+    "mmb_friction_max": ("friction torque loss of the MMB motor (dissertation: under this value)", 1.93e-4, "N m",
+                         "Chapter 5 (peak at Z_gap 0.3 mm), Fig. 5-9"),
+    "mbb_friction_1850": ("friction torque loss of the MBB motor at 1850 rpm (dissertation: above the MMB's)",
+                          1.93e-4, "N m", "Chapter 5, Fig. 5-9: the MBB motor higher than the MMB motor"),
     "friction_3840": ("friction torque at 3840 rpm (dissertation: ball-bearing motor)", 4.209e-4, "N m",
                       "Fig. 2-16"),
 }
@@ -196,6 +206,33 @@ def _friction_rows(friction: dict) -> list[dict]:
     return [_row("friction_3840", torque, note)]
 
 
+def _motor_rows(comparison: dict) -> list[dict]:
+    motors = comparison.get("motors") or {}
+    rows = []
+    lower = comparison.get("lower_pct") or {}
+    note = ("rig: 100 (1 - MMB / MBB) of the housing acceleration pk-pk (force on the stator over the assumed "
+            "housing + table mass); 1X 0-pk {:.3g} %, RMS {:.3g} %; the unbalance U wz^2 is the same in both "
+            "motors and both run below their first critical speed, so the rig's motors transmit about the same "
+            "force: it does not reproduce the measured difference").format(
+        number_or_none(lower.get("zero_pk_1x")) or float("nan"), number_or_none(lower.get("rms")) or float("nan"))
+    rows.append(_row("mmb_vibration_lower", lower.get("pkpk"), note))
+    for label, key in (("MBB", "mbb_vibration_pkpk"), ("MMB", "mmb_vibration_pkpk")):
+        housing = (motors.get(label) or {}).get("housing_vibration") or {}
+        rows.append(_row(key, housing.get("pkpk_mg"),
+                         f"rig: housing + table mass {housing.get('housing_mass_kg')} kg assumed (the absolute "
+                         "value scales with 1 / mass; the dissertation does not weigh its table)"))
+    rated = comparison.get("friction_1850_nm") or {}
+    rows.append(_row("mmb_friction_max", rated.get("MMB"),
+                     "rig: MMB motor at 1850 rpm through the torque meter (pivot (2/3) mu N a_c; the magnetic "
+                     "coupling drag of the dissertation's dragging torque is not modelled)"))
+    mbb_note = ("rig: MBB motor at 1850 rpm, Palmgren M0 + M1 of two assumed 681 bearings (no seal or shield "
+                "drag)")
+    if rated.get("MMB") is not None and rated.get("MBB") is not None:
+        mbb_note += f"; rig MBB / MMB = {rated['MBB'] / rated['MMB']:.3g} (the dissertation finds it above 1)"
+    rows.append(_row("mbb_friction_1850", rated.get("MBB"), mbb_note))
+    return rows
+
+
 def reported_values(campaign: str, results: dict, params: dict | None = None) -> list[dict]:
     """The rig's values beside the dissertation's for one campaign.
 
@@ -222,9 +259,11 @@ def reported_values(campaign: str, results: dict, params: dict | None = None) ->
     runout = results.get("runout") or {}
     if campaign in ("speed-sweep", "unbalance-sweep"):
         rows += _sweep_rows(runout, campaign, params)
-    elif campaign == "runout" or (runout and not isinstance(runout.get("rro_um"), list)):
+    elif campaign == "runout" or (runout and not isinstance(runout.get("rro_um"), list) and "motors" not in results):
         rows += _runout_rows(runout, params)
-    if campaign == "friction" or "friction" in results:
+    if "motors" in results:
+        rows += _motor_rows(results.get("motors") or {})
+    elif campaign == "friction" or "friction" in results:
         rows += _friction_rows(results.get("friction") or {})
     rows += _critical_row(results, params)
     return rows

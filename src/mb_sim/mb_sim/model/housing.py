@@ -1,0 +1,141 @@
+"""Radial vibration of a motor housing on a free table: what the Chapter 5 accelerometer measured.
+
+The dissertation fixed each motor (MMB and MBB) to a free table and put an accelerometer on the motor in the
+radial direction.  The housing is driven by the force the rotor puts on the stator through everything that
+holds it radially: both bearing planes and, for the MMB motor, the lateral friction force of the pivot on the
+thrust plate.  By Newton's law for the rotor, whose other horizontal forces are the mass unbalance ``U wz^2`` and
+the motor's radial magnetic force (no hammer, no bias magnet)::
+
+    F_stator = -(F_bearings + F_pivot) = F_unbalance + F_umf - m a_cm
+
+and the housing (with the table, mass ``M`` much larger than the rotor's) accelerates as ``a = F_stator / M``.
+This is the same computation for both motors and holds whatever carries the force; the accelerometer model's
+"base" location (``mb_sensors``) divides the bearing force alone by the base mass, which leaves out the pivot's
+lateral force and is only right with ``mu = 0``.
+
+``a_cm`` is the truth channel ``accel_*`` with the laser target moved to the CM (``h_laser = 0``, an output-only
+parameter); ``F_unbalance`` points at ``spin_angle + unbalance_phase`` (exact to the square of the rotor tilt, a
+few micro-radians here); ``F_umf`` at ``n spin_angle + phase`` for n = 2, 3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import ParameterError, check_params
+from .simulation import RotorSimulation
+from .steady import harmonic_amplitudes, whole_revolutions
+
+__all__ = ["HOUSING_MASS_KG", "HousingVibration", "stator_force", "housing_vibration"]
+
+#: Mass of the motor housing with the free table it is fixed to [kg]: assumed (the dissertation weighs neither);
+#: the value of the accelerometer model's base mass (mb_sensors.models.BASE_MASS_KG).  Ratios of two motors on the
+#: same table do not depend on it.
+HOUSING_MASS_KG = 0.5
+
+G = 9.8
+
+
+@dataclass
+class HousingVibration:
+    """Radial housing acceleration along X over whole revolutions of a steady run.
+
+    Attributes
+    ----------
+    pkpk, zero_pk_1x, rms : float
+        Peak-to-peak, 0-pk of the 1X order and RMS (mean removed) of the housing acceleration [m/s^2].
+    force_pkpk_n, force_1x_n : float
+        The same pk-pk and 1X 0-pk of the force on the stator [N].
+    housing_mass_kg : float
+    revolutions : int
+    speed_hz : float
+    """
+
+    pkpk: float
+    zero_pk_1x: float
+    rms: float
+    force_pkpk_n: float
+    force_1x_n: float
+    housing_mass_kg: float
+    revolutions: int
+    speed_hz: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready, accelerations also in mG (1 mG = 9.8e-3 m/s^2)."""
+        mg = 1e3 / G
+        return {"pkpk_m_s2": self.pkpk, "zero_pk_1x_m_s2": self.zero_pk_1x, "rms_m_s2": self.rms,
+                "pkpk_mg": self.pkpk * mg, "zero_pk_1x_mg": self.zero_pk_1x * mg, "rms_mg": self.rms * mg,
+                "force_pkpk_n": self.force_pkpk_n, "force_1x_0pk_n": self.force_1x_n,
+                "housing_mass_kg": self.housing_mass_kg, "revolutions": self.revolutions,
+                "speed_rpm": self.speed_hz * 60.0,
+                "kind": "housing acceleration along X on a free table: F_stator / M, F_stator = F_unbalance + "
+                        "F_umf - m a_cm (bearings and pivot together); pk-pk, 1X 0-pk and RMS over whole "
+                        "revolutions"}
+
+
+def stator_force(params, block):
+    """Horizontal force of the rotor on the stator [N], X and Y, from a truth block run with ``h_laser = 0``."""
+    psi = block["spin_angle"]
+    rate = 2.0 * math.pi * block["speed_hz"]
+    unbalance = params["U"] * rate * rate
+    angle = psi + params["unbalance_phase"]
+    fx = unbalance * np.cos(angle) - params["m"] * block["accel_x"]
+    fy = unbalance * np.sin(angle) - params["m"] * block["accel_y"]
+    for order, name in ((2, "umf_2x"), (3, "umf_3x")):
+        if params[name] != 0.0:
+            fx = fx + params[name] * np.cos(order * psi + params[f"{name}_phase"])
+            fy = fy + params[name] * np.sin(order * psi + params[f"{name}_phase"])
+    return fx, fy
+
+
+def housing_vibration(params, duration_s=1.0, start="steady", housing_mass_kg=HOUSING_MASS_KG,
+                      sample_rate_hz=None, with_signal=False):
+    """Steady radial housing vibration of a motor on a free table (module docstring).
+
+    Parameters
+    ----------
+    params : dict
+        Rotor parameters (completed with defaults, validated); no hammer or bias magnet may act.
+    duration_s : float
+        Rotor time simulated; the last half is evaluated over whole revolutions [s].
+    start : {"steady", "spinning"}
+    housing_mass_kg : float
+        Mass of housing and table [kg].
+    sample_rate_hz : float, optional
+        Truth rate; default the largest 1/(n dt) not above 10 kHz.
+    with_signal : bool
+        Also return the times [s] and the housing acceleration along X [m/s^2] of the window.
+
+    Returns
+    -------
+    HousingVibration, or (HousingVibration, times, acceleration) with ``with_signal``.
+    """
+    p = check_params(dict(params))
+    if p["absorber_mass"] > 0.0 or p["bias_force"] > 0.0:
+        raise ParameterError("housing_vibration: the bias magnet's mount also carries force to the base; "
+                             "absorber_mass and bias_force must be 0")
+    if not housing_mass_kg > 0.0:
+        raise ParameterError(f"housing_mass_kg = {housing_mass_kg!r}: must be positive")
+    p["h_laser"] = 0.0
+    rate = sample_rate_hz or 1.0 / (p["dt"] * max(1, math.ceil(1.0 / (10_000.0 * p["dt"]) - 1e-9)))
+    sim = RotorSimulation(p, start=start)
+    n = int(round(duration_s * rate))
+    sim.advance(n // 2, rate)
+    block = sim.advance(n - n // 2, rate)
+    if block.touchdown is not None:
+        raise ParameterError(f"housing_vibration: touchdown at {block.touchdown.time_s:g} s")
+    mask, n_rev = whole_revolutions(block["spin_angle"])
+    if n_rev < 1:
+        raise ParameterError(f"housing_vibration: duration_s = {duration_s:g} s holds no whole revolution")
+    fx, _ = stator_force(p, block)
+    fx, psi = fx[mask], block["spin_angle"][mask]
+    force_1x = harmonic_amplitudes(psi, fx, orders=(1,))[1]
+    ax = fx / housing_mass_kg
+    result = HousingVibration(float(np.ptp(ax)), force_1x / housing_mass_kg, float(np.std(ax)), float(np.ptp(fx)),
+                              force_1x, housing_mass_kg, n_rev, p["speed_hz"])
+    if with_signal:
+        return result, block.times[mask], ax
+    return result
