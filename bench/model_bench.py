@@ -55,9 +55,9 @@ def model_rtf(duration_s=6.0, repeats=3, baseline_span_s=0.05):
                    dt_s=params["dt"], threads=1)
 
 
-def batch_speedup(n_scenarios=256, duration_s=0.5, chunk=8):
+def batch_speedup(n_scenarios=256, duration_s=0.5):
     """Throughput of one batch of ``n_scenarios`` against the same scenarios run one by one."""
-    from mb_sim.model import simulate, simulate_batch
+    from mb_sim.model import kernel, simulate, simulate_batch
     from mb_sim.params import resolve_params
 
     import numba
@@ -66,19 +66,19 @@ def batch_speedup(n_scenarios=256, duration_s=0.5, chunk=8):
     rng = np.random.default_rng(1)
     scenarios = [{**base, "U": float(u), "speed_hz": float(f)}
                  for u, f in zip(rng.uniform(0.5e-6, 3e-6, n_scenarios), rng.uniform(40.0, 100.0, n_scenarios))]
-    simulate_batch(scenarios[:2], duration_s=0.01, chunk=chunk)
+    simulate_batch(scenarios[:2], duration_s=0.01)
     simulate(scenarios[0], duration_s=0.01)
     wall = time.perf_counter()
     for scenario in scenarios:
         simulate(scenario, duration_s=duration_s)
     single_wall = time.perf_counter() - wall
     wall = time.perf_counter()
-    simulate_batch(scenarios, duration_s=duration_s, chunk=chunk)
+    simulate_batch(scenarios, duration_s=duration_s)
     batch_wall = time.perf_counter() - wall
     total = n_scenarios * duration_s
     return _figure("batch_speedup", total / batch_wall, "scenario rotor-s/wall-s", f"{n_scenarios} single runs",
                    total / single_wall, batch_wall_s=batch_wall, single_runs_wall_s=single_wall,
-                   threads=numba.get_num_threads(), chunk=chunk)
+                   threads=numba.get_num_threads(), simd_lanes=kernel.LANES)
 
 
 def dt_study(steps=(1e-5, 2.5e-5, 5e-5, 1e-4, 2e-4), speeds_hz=(50.0, 60.5, 100.0), duration_s=3.0, out=sys.stdout):

@@ -41,11 +41,38 @@ def test_rro_falls_with_speed_and_grows_with_unbalance():
 def test_batch_equals_single_runs():
     base = resolve_params()
     scenarios = [{**base, "U": u, "speed_hz": f} for u, f in ((1e-6, 50.0), (2e-6, 60.5), (3e-6, 75.0))]
-    batch = simulate_batch(scenarios, duration_s=0.6, chunk=2)
+    batch = simulate_batch(scenarios, duration_s=0.6)
     for scenario, result in zip(scenarios, batch):
         single = simulate(scenario, duration_s=0.6)
         np.testing.assert_allclose(result.rro_m, single.rro_m, rtol=1e-9)
         np.testing.assert_allclose(result.harmonics_x_m[1], single.harmonics_x_m[1], rtol=1e-9)
+
+
+def test_batch_result_does_not_depend_on_the_other_scenarios():
+    # a scenario runs through the same SIMD lane code whichever block and lane it lands in: bit for bit equal
+    base = resolve_params()
+    probe = {**base, "U": 1.7e-6, "speed_hz": 55.0}
+    others = [{**base, "U": 1e-6 * (1 + i % 3), "speed_hz": 40.0 + 3.0 * i} for i in range(20)]
+    alone = simulate_batch([probe], duration_s=0.4)[0]
+    inside = simulate_batch(others[:17] + [probe] + others[17:], duration_s=0.4)[17]
+    assert inside.rro_m == alone.rro_m
+    np.testing.assert_array_equal(inside.laser_x, alone.laser_x)
+
+
+def test_touchdown_in_one_lane_leaves_the_others_running():
+    base = resolve_params(overrides={"c": 0.05, "mu": 0.0})
+    crashing = {**base, "U": 1e-5, "speed_hz": 23.0}
+    normal = {**base, "U": 1e-6, "speed_hz": 60.5}
+    batch = simulate_batch([normal, crashing, normal], duration_s=1.0)
+    single_crash = simulate(crashing, duration_s=1.0)
+    single_normal = simulate(normal, duration_s=1.0)
+    assert single_crash.touchdown is not None
+    # the same step in the lane as alone (lane and scalar code may round differently: one step of slack)
+    assert abs(batch[1].touchdown.time_s - single_crash.touchdown.time_s) <= base["dt"] * 1.001
+    assert batch[1].rro_m is None and batch[1].status == "touchdown"
+    for result in (batch[0], batch[2]):
+        assert result.touchdown is None
+        np.testing.assert_allclose(result.rro_m, single_normal.rro_m, rtol=1e-9)
 
 
 def test_large_unbalance_touches_down_and_returns_nothing_past_it():

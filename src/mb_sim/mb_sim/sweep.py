@@ -422,7 +422,7 @@ def run_chunk(params_list, duration_s, start, numba_threads=1):
     from .model import simulate_batch
 
     numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
-    results = simulate_batch(params_list, duration_s=duration_s, start=start, chunk=len(params_list))
+    results = simulate_batch(params_list, duration_s=duration_s, start=start)
     return [dataclasses.replace(r, laser_x=None, laser_y=None, spin_angle=None) for r in results]
 
 

@@ -1,11 +1,13 @@
 """Compiled fixed-step RK4 integrator of the rotor (numba).
 
 The right-hand side ``_rhs`` inlines the element reference functions of ``bearing``, ``pivot``, ``unbalance``,
-``motor``, ``hammer``, ``magnetic_force`` and ``absorber`` and the Newton-Euler equations of ``rotor`` as scalar code (a unit
-test holds it to ``reference.reference_rhs``).  The state has a scenario axis: ``y[NY, NS]``, parameters ``P[NPK, NS]``; the
-innermost loops run over scenarios so one call advances many scenarios together and a single run is the case
-``NS = 1``.  RK4 with a fixed step as in the dissertation (eqs. 38-43); the quaternion is renormalised after
-every step.
+``motor``, ``hammer``, ``magnetic_force`` and ``absorber`` and the Newton-Euler equations of ``rotor`` as scalar
+code (a unit test holds it to ``reference.reference_rhs``).  It works on a block of ``L`` scenarios stored flat,
+row by row (``y[i * L + lane]``): with ``L`` a compile-time constant and a loop body without branches, the
+compiler turns the loop over lanes into SIMD code.  A single run is a block of one lane; the batch integrator
+advances blocks of ``LANES`` scenarios, the blocks in parallel threads.  Callers see scenario columns
+``y[NY, NS]`` and parameter columns ``P[NPK, NS]``.  RK4 with a fixed step as in the dissertation (eqs. 38-43);
+the quaternion is renormalised after every step.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
 
 from .rotor import NY
 
@@ -26,13 +28,13 @@ KERNEL_PARAMS = (
     # derived / run-time rows
     "unbalance_cos", "unbalance_sin", "umf_2x_cos", "umf_2x_sin", "umf_3x_cos", "umf_3x_sin", "axial_6x_cos",
     "axial_6x_sin", "axial_12x_cos", "axial_12x_sin", "commanded_rate", "hammer_start", "hammer_duration",
-    "hammer_peak", "hammer_dx", "hammer_dy", "hammer_z",
+    "hammer_peak", "hammer_dx", "hammer_dy", "hammer_z", "inv_m", "inv_It", "inv_Ip", "inv_absorber_mass",
 )
 (P_M, P_IP, P_IT, P_MU, P_FA, P_K, P_KC, P_C, P_U, P_LUP, P_LLOW, P_L3, P_RF, P_LE, P_HL, P_AC, P_BV, P_G,
  P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_MA, P_KA, P_CA, P_KAB, P_LA,
  P_FBIAS, P_ROLL, P_UCOS, P_USIN,
  P_U2COS, P_U2SIN, P_U3COS, P_U3SIN, P_A6COS, P_A6SIN, P_A12COS, P_A12SIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX,
- P_HDY, P_HZ) = range(len(KERNEL_PARAMS))
+ P_HDY, P_HZ, P_INVM, P_INVIT, P_INVIP, P_INVMA) = range(len(KERNEL_PARAMS))
 NPK = len(KERNEL_PARAMS)
 
 # Diagnostics rows written by _rhs when asked.
@@ -49,6 +51,10 @@ TRUTH_CHANNELS = [
 NCH = len(TRUTH_CHANNELS)
 CHANNEL_INDEX = {name: i for i, (name, _) in enumerate(TRUTH_CHANNELS)}
 
+# Scenarios per SIMD block of the batch integrator: 16 double lanes keep the compiler's vectoriser on (it leaves
+# shorter loops scalar) and a block's work arrays in L1 cache.
+LANES = 16
+
 
 def pack_params(params, commanded_rate, pulse=None):
     """Kernel parameter column of one scenario (float64 array of length NPK)."""
@@ -62,6 +68,11 @@ def pack_params(params, commanded_rate, pulse=None):
         column[row] = math.cos(params[name])
         column[row + 1] = math.sin(params[name])
     column[P_CMD] = commanded_rate
+    # reciprocals, so that the right-hand side multiplies instead of dividing (divisions are slow SIMD lanes)
+    column[P_INVM] = 1.0 / params["m"]
+    column[P_INVIT] = 1.0 / params["It"]
+    column[P_INVIP] = 1.0 / params["Ip"]
+    column[P_INVMA] = 1.0 / params["absorber_mass"] if params["absorber_mass"] > 0.0 else 0.0
     set_pulse(column, pulse)
     return column
 
@@ -77,196 +88,207 @@ def set_pulse(column, pulse):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _hammer_magnitudes(P, t, out):
-    for s in range(P.shape[1]):
-        phase = (t - P[P_HT0, s]) / P[P_HT, s]
-        out[s] = P[P_HPEAK, s] * math.sin(math.pi * phase) if 0.0 <= phase <= 1.0 else 0.0
+def _hammer_magnitudes(P, t, out, L):
+    for s in range(L):
+        phase = (t - P[P_HT0 * L + s]) / P[P_HT * L + s]
+        out[s] = P[P_HPEAK * L + s] * math.sin(math.pi * phase) if 0.0 <= phase <= 1.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _rhs(y, P, s, hammer_mag, dy, diag, want_diag):
-    """Derivative of scenario column ``s`` of ``y`` into ``dy[:, s]`` (see module docstring)."""
-    vx, vy, vz = y[3, s], y[4, s], y[5, s]
-    qw, qx, qy, qz = y[6, s], y[7, s], y[8, s], y[9, s]
-    wx, wy, wz = y[10, s], y[11, s], y[12, s]
-    m, ip, it = P[P_M, s], P[P_IP, s], P[P_IT, s]
-    # rotation body -> inertial; the columns needed: body x, body y (unbalance) and the axis e3
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r10 = 2.0 * (qx * qy + qw * qz)
-    r20 = 2.0 * (qx * qz - qw * qy)
-    r01 = 2.0 * (qx * qy - qw * qz)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    r21 = 2.0 * (qy * qz + qw * qx)
-    ex = 2.0 * (qx * qz + qw * qy)
-    ey = 2.0 * (qy * qz - qw * qx)
-    ez = 1.0 - 2.0 * (qx * qx + qy * qy)
-    # inertial angular velocity
-    ox = r00 * wx + r01 * wy + ex * wz
-    oy = r10 * wx + r11 * wy + ey * wz
-    oz = r20 * wx + r21 * wy + ez * wz
-    fx = 0.0
-    fy = 0.0
-    fz = -(m * P[P_G, s] + P[P_FA, s])
-    tx = 0.0
-    ty = 0.0
-    tz = 0.0
-    # bearings (bearing.bearing_forces)
-    k, kc, c = P[P_K, s], P[P_KC, s], P[P_C, s]
-    bfx = 0.0
-    bfy = 0.0
-    for plane in range(2):
-        zb = P[P_LUP, s] if plane == 0 else -P[P_LLOW, s]
-        lx = zb * ex
-        ly = zb * ey
-        lz = zb * ez
-        px = y[0, s] + lx
-        py = y[1, s] + ly
-        pvx = vx + oy * lz - oz * ly
-        pvy = vy + oz * lx - ox * lz
-        gx = -(k * px + kc * py) - c * pvx
-        gy = -(-kc * px + k * py) - c * pvy
-        bfx += gx
-        bfy += gy
-        tx -= lz * gy
-        ty += lz * gx
-        tz += lx * gy - ly * gx
-    fx += bfx
-    fy += bfy
-    # pivot (pivot.pivot_contact)
-    zc = -(P[P_L3, s] - P[P_RF, s])
-    clx = zc * ex
-    cly = zc * ey
-    clz = zc * ez
-    penetration = P[P_RF, s] - (y[2, s] + clz)
-    normal = 0.0
-    if penetration > 0.0:
+def _rhs(y, P, hammer_mag, dy, diag, L):
+    """Derivative of every scenario column of ``y`` into ``dy`` and its diagnostics into ``diag``.
+
+    The loop body has no branches (selects and 0/1 factors instead), so the compiler turns the loop over
+    scenarios into SIMD code: a batch advances several scenarios per instruction.
+    """
+    for s in range(L):
+        vx, vy, vz = y[3 * L + s], y[4 * L + s], y[5 * L + s]
+        qw, qx, qy, qz = y[6 * L + s], y[7 * L + s], y[8 * L + s], y[9 * L + s]
+        wx, wy, wz = y[10 * L + s], y[11 * L + s], y[12 * L + s]
+        m, ip, it = P[P_M * L + s], P[P_IP * L + s], P[P_IT * L + s]
+        inv_m, inv_it, inv_ip = P[P_INVM * L + s], P[P_INVIT * L + s], P[P_INVIP * L + s]
+        # rotation body -> inertial; the columns needed: body x, body y (unbalance) and the axis e3
+        r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        r10 = 2.0 * (qx * qy + qw * qz)
+        r20 = 2.0 * (qx * qz - qw * qy)
+        r01 = 2.0 * (qx * qy - qw * qz)
+        r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        r21 = 2.0 * (qy * qz + qw * qx)
+        ex = 2.0 * (qx * qz + qw * qy)
+        ey = 2.0 * (qy * qz - qw * qx)
+        ez = 1.0 - 2.0 * (qx * qx + qy * qy)
+        # inertial angular velocity
+        ox = r00 * wx + r01 * wy + ex * wz
+        oy = r10 * wx + r11 * wy + ey * wz
+        oz = r20 * wx + r21 * wy + ez * wz
+        fz = -(m * P[P_G * L + s] + P[P_FA * L + s])
+        # bearings (bearing.bearing_forces): planes at +l_up and -l_low on the axis
+        k, kc, c = P[P_K * L + s], P[P_KC * L + s], P[P_C * L + s]
+        za = P[P_LUP * L + s]
+        zb = -P[P_LLOW * L + s]
+        pax = y[0 * L + s] + za * ex
+        pay = y[1 * L + s] + za * ey
+        pbx = y[0 * L + s] + zb * ex
+        pby = y[1 * L + s] + zb * ey
+        gax = -(k * pax + kc * pay) - c * (vx + (oy * ez - oz * ey) * za)
+        gay = -(-kc * pax + k * pay) - c * (vy + (oz * ex - ox * ez) * za)
+        gbx = -(k * pbx + kc * pby) - c * (vx + (oy * ez - oz * ey) * zb)
+        gby = -(-kc * pbx + k * pby) - c * (vy + (oz * ex - ox * ez) * zb)
+        bfx = gax + gbx
+        bfy = gay + gby
+        fx = bfx
+        fy = bfy
+        tx = -(za * gay + zb * gby) * ez
+        ty = (za * gax + zb * gbx) * ez
+        tz = (za * gay + zb * gby) * ex - (za * gax + zb * gbx) * ey
+        # pivot (pivot.pivot_contact)
+        zc = -(P[P_L3 * L + s] - P[P_RF * L + s])
+        clx = zc * ex
+        cly = zc * ey
+        clz = zc * ez
+        penetration = P[P_RF * L + s] - (y[2 * L + s] + clz)
         centre_vz = vz + ox * cly - oy * clx
-        normal = max(0.0, P[P_KP, s] * penetration - P[P_CP, s] * centre_vz)
-    clz -= P[P_RF, s]
-    cvx = vx + oy * clz - oz * cly
-    cvy = vy + oz * clx - ox * clz
-    vreg = P[P_VREG, s]
-    scale = -P[P_MU, s] * normal / math.sqrt(cvx * cvx + cvy * cvy + vreg * vreg)
-    ffx = scale * cvx
-    ffy = scale * cvy
-    fx += ffx
-    fy += ffy
-    fz += normal
-    tx += cly * normal - clz * ffy
-    ty += clz * ffx - clx * normal
-    tz += clx * ffy - cly * ffx
-    # unbalance (unbalance.unbalance_force)
-    mag = P[P_U, s] * wz * wz
-    ubx = mag * P[P_UCOS, s]
-    uby = mag * P[P_USIN, s]
-    ux = r00 * ubx + r01 * uby
-    uy = r10 * ubx + r11 * uby
-    uz = r20 * ubx + r21 * uby
-    le = P[P_LE, s]
-    fx += ux
-    fy += uy
-    fz += uz
-    tx += le * (ey * uz - ez * uy)
-    ty += le * (ez * ux - ex * uz)
-    tz += le * (ex * uy - ey * ux)
-    # unbalanced magnetic force (magnetic_force.magnetic_force): cos/sin of n psi as powers of the body x axis
-    # direction in the stator plane
-    horizontal = math.sqrt(r00 * r00 + r10 * r10)
-    c1 = r00 / horizontal
-    s1 = r10 / horizontal
-    c2 = c1 * c1 - s1 * s1
-    s2 = 2.0 * c1 * s1
-    c3 = c2 * c1 - s2 * s1
-    s3 = s2 * c1 + c2 * s1
-    a2 = P[P_UMF2, s]
-    a3 = P[P_UMF3, s]
-    mx = a2 * (c2 * P[P_U2COS, s] - s2 * P[P_U2SIN, s]) + a3 * (c3 * P[P_U3COS, s] - s3 * P[P_U3SIN, s])
-    my = a2 * (s2 * P[P_U2COS, s] + c2 * P[P_U2SIN, s]) + a3 * (s3 * P[P_U3COS, s] + c3 * P[P_U3SIN, s])
-    lu = P[P_LUMF, s]
-    fx += mx
-    fy += my
-    tx -= lu * ez * my
-    ty += lu * ez * mx
-    tz += lu * (ex * my - ey * mx)
-    c6 = c3 * c3 - s3 * s3
-    s6 = 2.0 * c3 * s3
-    c12 = c6 * c6 - s6 * s6
-    s12 = 2.0 * c6 * s6
-    fz -= P[P_AX6, s] * (c6 * P[P_A6COS, s] - s6 * P[P_A6SIN, s]) \
-        + P[P_AX12, s] * (c12 * P[P_A12COS, s] - s12 * P[P_A12SIN, s])
-    # bias magnet (absorber.absorber_forces): upward pull at the shaft top, radial coupling when it has mass
-    ma = P[P_MA, s]
-    fb = P[P_FBIAS, s]
-    dy[15, s] = 0.0
-    dy[16, s] = 0.0
-    dy[17, s] = 0.0
-    dy[18, s] = 0.0
-    if ma > 0.0 or fb != 0.0:
-        la = P[P_LA, s]
+        pressed = max(0.0, P[P_KP * L + s] * penetration - P[P_CP * L + s] * centre_vz)
+        normal = pressed if penetration > 0.0 else 0.0
+        clz -= P[P_RF * L + s]
+        cvx = vx + oy * clz - oz * cly
+        cvy = vy + oz * clx - ox * clz
+        vreg = P[P_VREG * L + s]
+        scale = -P[P_MU * L + s] * normal / math.sqrt(cvx * cvx + cvy * cvy + vreg * vreg)
+        ffx = scale * cvx
+        ffy = scale * cvy
+        fx += ffx
+        fy += ffy
+        fz += normal
+        tx += cly * normal - clz * ffy
+        ty += clz * ffx - clx * normal
+        tz += clx * ffy - cly * ffx
+        # unbalance (unbalance.unbalance_force)
+        mag = P[P_U * L + s] * wz * wz
+        ubx = mag * P[P_UCOS * L + s]
+        uby = mag * P[P_USIN * L + s]
+        ux = r00 * ubx + r01 * uby
+        uy = r10 * ubx + r11 * uby
+        uz = r20 * ubx + r21 * uby
+        le = P[P_LE * L + s]
+        fx += ux
+        fy += uy
+        fz += uz
+        tx += le * (ey * uz - ez * uy)
+        ty += le * (ez * ux - ex * uz)
+        tz += le * (ex * uy - ey * ux)
+        # unbalanced magnetic force (magnetic_force.magnetic_force): cos/sin of n psi as powers of the body x
+        # axis direction in the stator plane
+        inv_horizontal = 1.0 / math.sqrt(r00 * r00 + r10 * r10)
+        c1 = r00 * inv_horizontal
+        s1 = r10 * inv_horizontal
+        c2 = c1 * c1 - s1 * s1
+        s2 = 2.0 * c1 * s1
+        c3 = c2 * c1 - s2 * s1
+        s3 = s2 * c1 + c2 * s1
+        a2 = P[P_UMF2 * L + s]
+        a3 = P[P_UMF3 * L + s]
+        mx = a2 * (c2 * P[P_U2COS * L + s] - s2 * P[P_U2SIN * L + s]) + a3 * (c3 * P[P_U3COS * L + s] - s3 * P[P_U3SIN * L + s])
+        my = a2 * (s2 * P[P_U2COS * L + s] + c2 * P[P_U2SIN * L + s]) + a3 * (s3 * P[P_U3COS * L + s] + c3 * P[P_U3SIN * L + s])
+        lu = P[P_LUMF * L + s]
+        fx += mx
+        fy += my
+        tx -= lu * ez * my
+        ty += lu * ez * mx
+        tz += lu * (ex * my - ey * mx)
+        c6 = c3 * c3 - s3 * s3
+        s6 = 2.0 * c3 * s3
+        c12 = c6 * c6 - s6 * s6
+        s12 = 2.0 * c6 * s6
+        fz -= P[P_AX6 * L + s] * (c6 * P[P_A6COS * L + s] - s6 * P[P_A6SIN * L + s]) \
+            + P[P_AX12 * L + s] * (c12 * P[P_A12COS * L + s] - s12 * P[P_A12SIN * L + s])
+        # bias magnet (absorber.absorber_forces): upward pull at the shaft top; radial coupling and the
+        # absorber's own motion only when it has mass (factor ``on``)
+        on = 1.0 if P[P_MA * L + s] > 0.0 else 0.0
+        inv_ma = P[P_INVMA * L + s]
+        fb = P[P_FBIAS * L + s]
+        la = P[P_LA * L + s]
         tlx = la * ex
         tly = la * ey
         tlz = la * ez
-        afx = 0.0
-        afy = 0.0
-        if ma > 0.0:
-            kab = P[P_KAB, s]
-            afx = kab * (y[15, s] - (y[0, s] + tlx))
-            afy = kab * (y[16, s] - (y[1, s] + tly))
-            dy[15, s] = y[17, s]
-            dy[16, s] = y[18, s]
-            dy[17, s] = (-P[P_KA, s] * y[15, s] - P[P_CA, s] * y[17, s] - afx) / ma
-            dy[18, s] = (-P[P_KA, s] * y[16, s] - P[P_CA, s] * y[18, s] - afy) / ma
+        kab = on * P[P_KAB * L + s]
+        afx = kab * (y[15 * L + s] - (y[0 * L + s] + tlx))
+        afy = kab * (y[16 * L + s] - (y[1 * L + s] + tly))
+        dy[15 * L + s] = on * y[17 * L + s]
+        dy[16 * L + s] = on * y[18 * L + s]
+        dy[17 * L + s] = (-P[P_KA * L + s] * y[15 * L + s] - P[P_CA * L + s] * y[17 * L + s] - afx) * inv_ma
+        dy[18 * L + s] = (-P[P_KA * L + s] * y[16 * L + s] - P[P_CA * L + s] * y[18 * L + s] - afy) * inv_ma
         fx += afx
         fy += afy
         fz += fb
         tx += tly * fb - tlz * afy
         ty += tlz * afx - tlx * fb
         tz += tlx * afy - tly * afx
-    # hammer (hammer.hammer_force)
-    hm = hammer_mag[s]
-    hx = hm * P[P_HDX, s]
-    hy = hm * P[P_HDY, s]
-    hz = P[P_HZ, s]
-    fx += hx
-    fy += hy
-    tx -= hz * ez * hy
-    ty += hz * ez * hx
-    tz += hz * (ex * hy - ey * hx)
-    # motor (motor.motor_torque): drive from the PI speed loop, loss from pivot spin friction and b_v
-    error = P[P_CMD, s] - wz
-    raw = P[P_SKP, s] * error + P[P_SKI, s] * y[14, s]
-    limit = P[P_TMAX, s]
-    drive = min(max(raw, -limit), limit)
-    winding_up = (raw > limit and error > 0.0) or (raw < -limit and error < 0.0)
-    rim = wz * P[P_AC, s]
-    loss = ((2.0 / 3.0) * P[P_MU, s] * normal * P[P_AC, s] + P[P_ROLL, s]) * rim / math.sqrt(rim * rim + vreg * vreg) \
-        + P[P_BV, s] * wz
-    # rigid body (rotor.rigid_body_rhs): torque to body frame, Euler's equations with gyroscopic term
-    tbx = r00 * tx + r10 * ty + r20 * tz
-    tby = r01 * tx + r11 * ty + r21 * tz
-    tbz = ex * tx + ey * ty + ez * tz + (drive - loss)
-    dy[0, s] = vx
-    dy[1, s] = vy
-    dy[2, s] = vz
-    dy[3, s] = fx / m
-    dy[4, s] = fy / m
-    dy[5, s] = fz / m
-    dy[6, s] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-    dy[7, s] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    dy[8, s] = 0.5 * (qw * wy - qx * wz + qz * wx)
-    dy[9, s] = 0.5 * (qw * wz + qx * wy - qy * wx)
-    dy[10, s] = (tbx - (ip - it) * wy * wz) / it
-    dy[11, s] = (tby + (ip - it) * wx * wz) / it
-    dy[12, s] = tbz / ip
-    dy[13, s] = wz
-    dy[14, s] = 0.0 if winding_up else error
-    if want_diag:
-        diag[D_DRIVE, s] = drive
-        diag[D_LOSS, s] = loss
-        diag[D_NORMAL, s] = normal
-        diag[D_BFX, s] = bfx
-        diag[D_BFY, s] = bfy
-        diag[D_HAMMER, s] = abs(hm)
+        # hammer (hammer.hammer_force)
+        hm = hammer_mag[s]
+        hx = hm * P[P_HDX * L + s]
+        hy = hm * P[P_HDY * L + s]
+        hz = P[P_HZ * L + s]
+        fx += hx
+        fy += hy
+        tx -= hz * ez * hy
+        ty += hz * ez * hx
+        tz += hz * (ex * hy - ey * hx)
+        # motor (motor.motor_torque): drive from the PI speed loop, loss from pivot spin friction, rolling
+        # bearings and b_v
+        error = P[P_CMD * L + s] - wz
+        raw = P[P_SKP * L + s] * error + P[P_SKI * L + s] * y[14 * L + s]
+        limit = P[P_TMAX * L + s]
+        drive = min(max(raw, -limit), limit)
+        winding_up = (raw > limit and error > 0.0) or (raw < -limit and error < 0.0)
+        rim = wz * P[P_AC * L + s]
+        loss = ((2.0 / 3.0) * P[P_MU * L + s] * normal * P[P_AC * L + s] + P[P_ROLL * L + s]) \
+            * rim / math.sqrt(rim * rim + vreg * vreg) + P[P_BV * L + s] * wz
+        # rigid body (rotor.rigid_body_rhs): torque to body frame, Euler's equations with gyroscopic term
+        tbx = r00 * tx + r10 * ty + r20 * tz
+        tby = r01 * tx + r11 * ty + r21 * tz
+        tbz = ex * tx + ey * ty + ez * tz + (drive - loss)
+        dy[0 * L + s] = vx
+        dy[1 * L + s] = vy
+        dy[2 * L + s] = vz
+        dy[3 * L + s] = fx * inv_m
+        dy[4 * L + s] = fy * inv_m
+        dy[5 * L + s] = fz * inv_m
+        dy[6 * L + s] = 0.5 * (-qx * wx - qy * wy - qz * wz)
+        dy[7 * L + s] = 0.5 * (qw * wx + qy * wz - qz * wy)
+        dy[8 * L + s] = 0.5 * (qw * wy - qx * wz + qz * wx)
+        dy[9 * L + s] = 0.5 * (qw * wz + qx * wy - qy * wx)
+        dy[10 * L + s] = (tbx - (ip - it) * wy * wz) * inv_it
+        dy[11 * L + s] = (tby + (ip - it) * wx * wz) * inv_it
+        dy[12 * L + s] = tbz * inv_ip
+        dy[13 * L + s] = wz
+        dy[14 * L + s] = 0.0 if winding_up else error
+        diag[D_DRIVE * L + s] = drive
+        diag[D_LOSS * L + s] = loss
+        diag[D_NORMAL * L + s] = normal
+        diag[D_BFX * L + s] = bfx
+        diag[D_BFY * L + s] = bfy
+        diag[D_HAMMER * L + s] = abs(hm)
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _load_block(a, s0, L, block):
+    """Copy scenario columns ``s0 ..`` of ``a`` into the flat block ``block[row * L + lane]``.
+
+    Lanes past the last column repeat the last one, so that every lane holds a valid scenario.
+    """
+    ns = a.shape[1]
+    for i in range(a.shape[0]):
+        for lane in range(L):
+            block[i * L + lane] = a[i, min(s0 + lane, ns - 1)]
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _store_block(block, s0, L, a):
+    """Copy the lanes of a flat block back into the scenario columns ``s0 ..`` of ``a`` that exist."""
+    for i in range(a.shape[0]):
+        for lane in range(min(L, a.shape[1] - s0)):
+            a[i, s0 + lane] = block[i * L + lane]
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
@@ -275,166 +297,235 @@ def rhs_columns(t, y, P):
     ns = y.shape[1]
     dy = np.empty_like(y)
     diag = np.empty((NDIAG, ns))
-    hammer_mag = np.empty(ns)
-    _hammer_magnitudes(P, t, hammer_mag)
+    yb = np.empty(NY)
+    pb = np.empty(NPK)
+    dyb = np.empty(NY)
+    diagb = np.empty(NDIAG)
+    hammer_mag = np.empty(1)
     for s in range(ns):
-        _rhs(y, P, s, hammer_mag, dy, diag, True)
+        _load_block(y, s, 1, yb)
+        _load_block(P, s, 1, pb)
+        _hammer_magnitudes(pb, t, hammer_mag, 1)
+        _rhs(yb, pb, hammer_mag, dyb, diagb, 1)
+        _store_block(dyb, s, 1, dy)
+        _store_block(diagb, s, 1, diag)
     return dy, diag
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _truth(y, dy, diag, P, s, values):
-    """All truth channels of column ``s`` (order of TRUTH_CHANNELS) into ``values``."""
-    qw, qx, qy, qz = y[6, s], y[7, s], y[8, s], y[9, s]
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r10 = 2.0 * (qx * qy + qw * qz)
-    r20 = 2.0 * (qx * qz - qw * qy)
-    r01 = 2.0 * (qx * qy - qw * qz)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    r21 = 2.0 * (qy * qz + qw * qx)
+def _truth(y, dy, diag, P, s, L, channels, values):
+    """Truth channels ``channels`` (indices into TRUTH_CHANNELS) of lane ``s`` of a block into ``values``.
+
+    ``dy`` and ``diag`` are the derivative and diagnostics at the same state; only the channels asked for are
+    computed (the steady-state runs ask for four of them at every step).
+    """
+    qw, qx, qy, qz = y[6 * L + s], y[7 * L + s], y[8 * L + s], y[9 * L + s]
     ex = 2.0 * (qx * qz + qw * qy)
     ey = 2.0 * (qy * qz - qw * qx)
     ez = 1.0 - 2.0 * (qx * qx + qy * qy)
-    wx, wy, wz = y[10, s], y[11, s], y[12, s]
-    ox = r00 * wx + r01 * wy + ex * wz
-    oy = r10 * wx + r11 * wy + ey * wz
-    oz = r20 * wx + r21 * wy + ez * wz
-    ax = r00 * dy[10, s] + r01 * dy[11, s] + ex * dy[12, s]
-    ay = r10 * dy[10, s] + r11 * dy[11, s] + ey * dy[12, s]
-    az = r20 * dy[10, s] + r21 * dy[11, s] + ez * dy[12, s]
-    h = P[P_HL, s]
+    x0 = y[0 * L + s]
+    y0 = y[1 * L + s]
+    h = P[P_HL * L + s]
     lx, ly, lz = h * ex, h * ey, h * ez
-    # omega x (omega x lever)
-    cx = oy * lz - oz * ly
-    cy = oz * lx - ox * lz
-    cz = ox * ly - oy * lx
-    values[0] = y[0, s] + lx
-    values[1] = y[1, s] + ly
-    values[2] = dy[3, s] + (ay * lz - az * ly) + (oy * cz - oz * cy)
-    values[3] = dy[4, s] + (az * lx - ax * lz) + (oz * cx - ox * cz)
-    values[4] = y[0, s]
-    values[5] = y[1, s]
-    values[6] = y[2, s]
-    values[7] = math.atan2(-ey, ez)
-    values[8] = math.atan2(ex, ez)
-    twist = 2.0 * math.atan2(qz, qw)
-    values[9] = twist + 2.0 * math.pi * np.round((y[13, s] - twist) / (2.0 * math.pi))
-    values[10] = wz / (2.0 * math.pi)
-    values[11] = diag[D_DRIVE, s]
-    values[12] = diag[D_LOSS, s]
-    values[13] = diag[D_NORMAL, s]
-    values[14] = diag[D_HAMMER, s]
-    values[15] = diag[D_BFX, s]
-    values[16] = diag[D_BFY, s]
-    values[17] = math.hypot(y[0, s] + P[P_LUP, s] * ex, y[1, s] + P[P_LUP, s] * ey)
-    values[18] = math.hypot(y[0, s] - P[P_LLOW, s] * ex, y[1, s] - P[P_LLOW, s] * ey)
+    for c in range(channels.shape[0]):
+        channel = channels[c]
+        value = 0.0
+        if channel == 0:
+            value = x0 + lx
+        elif channel == 1:
+            value = y0 + ly
+        elif channel == 2 or channel == 3:
+            # laser-target acceleration: a_cm + alpha x lever + omega x (omega x lever)
+            r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+            r10 = 2.0 * (qx * qy + qw * qz)
+            r20 = 2.0 * (qx * qz - qw * qy)
+            r01 = 2.0 * (qx * qy - qw * qz)
+            r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+            r21 = 2.0 * (qy * qz + qw * qx)
+            wx, wy, wz = y[10 * L + s], y[11 * L + s], y[12 * L + s]
+            ox = r00 * wx + r01 * wy + ex * wz
+            oy = r10 * wx + r11 * wy + ey * wz
+            oz = r20 * wx + r21 * wy + ez * wz
+            ax = r00 * dy[10 * L + s] + r01 * dy[11 * L + s] + ex * dy[12 * L + s]
+            ay = r10 * dy[10 * L + s] + r11 * dy[11 * L + s] + ey * dy[12 * L + s]
+            az = r20 * dy[10 * L + s] + r21 * dy[11 * L + s] + ez * dy[12 * L + s]
+            cx = oy * lz - oz * ly
+            cy = oz * lx - ox * lz
+            cz = ox * ly - oy * lx
+            if channel == 2:
+                value = dy[3 * L + s] + (ay * lz - az * ly) + (oy * cz - oz * cy)
+            else:
+                value = dy[4 * L + s] + (az * lx - ax * lz) + (oz * cx - ox * cz)
+        elif channel == 4:
+            value = x0
+        elif channel == 5:
+            value = y0
+        elif channel == 6:
+            value = y[2 * L + s]
+        elif channel == 7:
+            value = math.atan2(-ey, ez)
+        elif channel == 8:
+            value = math.atan2(ex, ez)
+        elif channel == 9:
+            twist = 2.0 * math.atan2(qz, qw)
+            value = twist + 2.0 * math.pi * np.round((y[13 * L + s] - twist) / (2.0 * math.pi))
+        elif channel == 10:
+            value = y[12 * L + s] / (2.0 * math.pi)
+        elif channel == 11:
+            value = diag[D_DRIVE * L + s]
+        elif channel == 12:
+            value = diag[D_LOSS * L + s]
+        elif channel == 13:
+            value = diag[D_NORMAL * L + s]
+        elif channel == 14:
+            value = diag[D_HAMMER * L + s]
+        elif channel == 15:
+            value = diag[D_BFX * L + s]
+        elif channel == 16:
+            value = diag[D_BFY * L + s]
+        elif channel == 17:
+            value = math.hypot(x0 + P[P_LUP * L + s] * ex, y0 + P[P_LUP * L + s] * ey)
+        elif channel == 18:
+            value = math.hypot(x0 - P[P_LLOW * L + s] * ex, y0 - P[P_LLOW * L + s] * ey)
+        values[c] = value
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def truth_values(t, y, P):
+    """Every truth channel (order of TRUTH_CHANNELS) of the single scenario column ``y[:, 0]`` at time ``t``."""
+    dy, diag = rhs_columns(t, y[:, :1], P[:, :1])
+    values = np.empty(NCH)
+    _truth(np.ascontiguousarray(y[:, 0]), np.ascontiguousarray(dy[:, 0]), np.ascontiguousarray(diag[:, 0]),
+           np.ascontiguousarray(P[:, 0]), 0, 1, np.arange(NCH), values)
+    return values
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch):
+    """RK4 over the scenario columns ``s0 .. s0 + L - 1`` as one block of ``L`` SIMD lanes (see ``integrate``)."""
+    literally(L)
+    ns = y.shape[1]
+    lanes = min(L, ns - s0)
+    yb = np.empty(NY * L)
+    pb = np.empty(NPK * L)
+    _load_block(y, s0, L, yb)
+    _load_block(P, s0, L, pb)
+    k1 = np.empty(NY * L)
+    k2 = np.empty(NY * L)
+    k3 = np.empty(NY * L)
+    k4 = np.empty(NY * L)
+    stage = np.empty(NY * L)
+    diag = np.empty(NDIAG * L)
+    hammer_mag = np.zeros(L)
+    # a block without a hammer pulse keeps its hammer force at zero and skips the pulse-shape evaluations
+    struck = False
+    for lane in range(L):
+        struck = struck or pb[P_HPEAK * L + lane] != 0.0
+    values = np.empty(channels.shape[0])
+    reach = np.empty(L)
+    # RK4 weight of each lane: 0 keeps a stopped (or padding) lane where it is
+    gain = np.zeros(L)
+    n_active = 0
+    for lane in range(lanes):
+        if active[s0 + lane]:
+            gain[lane] = dt / 6.0
+            n_active += 1
+    half = 0.5 * dt
+    for j in range(n_samples):
+        if n_active == 0:
+            break
+        for step in range(steps_per_sample):
+            ts = t0 + (j * steps_per_sample + step) * dt
+            if struck:
+                _hammer_magnitudes(pb, ts, hammer_mag, L)
+            _rhs(yb, pb, hammer_mag, k1, diag, L)
+            if step == 0 and j >= record_from:
+                # the sample is the state at the start of the step, whose first RK4 stage is its derivative
+                for lane in range(lanes):
+                    if gain[lane] != 0.0:
+                        _truth(yb, k1, diag, pb, lane, L, channels, values)
+                        for c in range(channels.shape[0]):
+                            out[c, s0 + lane, j - record_from] = values[c]
+                        n_valid[s0 + lane] = j - record_from + 1
+            for i in range(NY * L):
+                stage[i] = yb[i] + half * k1[i]
+            if struck:
+                _hammer_magnitudes(pb, ts + half, hammer_mag, L)
+            _rhs(stage, pb, hammer_mag, k2, diag, L)
+            for i in range(NY * L):
+                stage[i] = yb[i] + half * k2[i]
+            _rhs(stage, pb, hammer_mag, k3, diag, L)
+            for i in range(NY * L):
+                stage[i] = yb[i] + dt * k3[i]
+            if struck:
+                _hammer_magnitudes(pb, ts + dt, hammer_mag, L)
+            _rhs(stage, pb, hammer_mag, k4, diag, L)
+            for i in range(NY):
+                for lane in range(L):
+                    k = i * L + lane
+                    yb[k] += gain[lane] * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
+            for lane in range(L):
+                qw, qx, qy, qz = yb[6 * L + lane], yb[7 * L + lane], yb[8 * L + lane], yb[9 * L + lane]
+                norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+                qw /= norm
+                qx /= norm
+                qy /= norm
+                qz /= norm
+                yb[6 * L + lane], yb[7 * L + lane], yb[8 * L + lane], yb[9 * L + lane] = qw, qx, qy, qz
+                # clearance.check_clearance: squared ratio of the farther bearing point's radial displacement to
+                # the gap
+                ex = 2.0 * (qx * qz + qw * qy)
+                ey = 2.0 * (qy * qz - qw * qx)
+                lup = P_LUP * L + lane
+                llow = P_LLOW * L + lane
+                ux = yb[lane] + pb[lup] * ex
+                uy = yb[L + lane] + pb[lup] * ey
+                lx = yb[lane] - pb[llow] * ex
+                ly = yb[L + lane] - pb[llow] * ey
+                gap = pb[P_CLEAR * L + lane]
+                reach[lane] = max(ux * ux + uy * uy, lx * lx + ly * ly) / (gap * gap)
+            for lane in range(lanes):
+                if gain[lane] != 0.0 and reach[lane] >= 1.0:
+                    ex = 2.0 * (yb[7 * L + lane] * yb[9 * L + lane] + yb[6 * L + lane] * yb[8 * L + lane])
+                    ey = 2.0 * (yb[8 * L + lane] * yb[9 * L + lane] - yb[6 * L + lane] * yb[7 * L + lane])
+                    lup = pb[P_LUP * L + lane]
+                    llow = pb[P_LLOW * L + lane]
+                    upper = math.hypot(yb[lane] + lup * ex, yb[L + lane] + lup * ey)
+                    lower = math.hypot(yb[lane] - llow * ex, yb[L + lane] - llow * ey)
+                    hit_upper = upper >= pb[P_CLEAR * L + lane]
+                    s = s0 + lane
+                    active[s] = False
+                    gain[lane] = 0.0
+                    n_active -= 1
+                    touch[0, s] = ts + dt
+                    touch[1, s] = 0.0 if hit_upper else 1.0
+                    touch[2, s] = upper if hit_upper else lower
+    _store_block(yb, s0, L, y)
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
 def integrate(y, P, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch):
-    """Advance every active scenario ``n_samples * steps_per_sample`` RK4 steps of ``dt`` from ``t0``.
+    """Advance every active scenario ``n_samples * steps_per_sample`` RK4 steps of ``dt`` from ``t0``, one by one.
 
-    Sample ``j`` (time ``t0 + j * steps_per_sample * dt``) is recorded before the steps that follow it, for
-    ``j >= record_from``, into ``out[c, s, j - record_from]`` for the channel indices ``channels``.  A scenario
-    whose bearing point reaches the clearance stops there: ``active[s]`` becomes False, ``touch[:, s]`` holds
-    (time, plane, radial displacement) and ``n_valid[s]`` counts the samples recorded before it.
-
-    Returns
-    -------
-    float
-        Time reached by the scenarios still active.
+    ``y[NY, NS]`` holds the states, ``P[NPK, NS]`` the kernel parameter columns.  Sample ``j`` (time
+    ``t0 + j * steps_per_sample * dt``) is recorded before the steps that follow it, for ``j >= record_from``, into
+    ``out[c, s, j - record_from]`` for the channel indices ``channels``.  A scenario whose bearing point reaches
+    the clearance stops there: ``active[s]`` becomes False, ``touch[:, s]`` holds (time, plane, radial
+    displacement) and ``n_valid[s]`` counts the samples recorded before it.
     """
-    ns = y.shape[1]
-    k1 = np.empty_like(y)
-    k2 = np.empty_like(y)
-    k3 = np.empty_like(y)
-    k4 = np.empty_like(y)
-    stage = np.empty_like(y)
-    diag = np.empty((NDIAG, ns))
-    hammer_mag = np.empty(ns)
-    values = np.empty(NCH)
-    half = 0.5 * dt
-    t = t0
-    for j in range(n_samples):
-        t = t0 + j * steps_per_sample * dt
-        any_active = False
-        for s in range(ns):
-            any_active = any_active or active[s]
-        if not any_active:
-            break
-        if j >= record_from:
-            _hammer_magnitudes(P, t, hammer_mag)
-            for s in range(ns):
-                if active[s]:
-                    _rhs(y, P, s, hammer_mag, k1, diag, True)
-                    _truth(y, k1, diag, P, s, values)
-                    for c in range(channels.shape[0]):
-                        out[c, s, j - record_from] = values[channels[c]]
-                    n_valid[s] = j - record_from + 1
-        for step in range(steps_per_sample):
-            ts = t0 + (j * steps_per_sample + step) * dt
-            _hammer_magnitudes(P, ts, hammer_mag)
-            for s in range(ns):
-                _rhs(y, P, s, hammer_mag, k1, diag, False)
-            for i in range(NY):
-                for s in range(ns):
-                    stage[i, s] = y[i, s] + half * k1[i, s]
-            _hammer_magnitudes(P, ts + half, hammer_mag)
-            for s in range(ns):
-                _rhs(stage, P, s, hammer_mag, k2, diag, False)
-            for i in range(NY):
-                for s in range(ns):
-                    stage[i, s] = y[i, s] + half * k2[i, s]
-            for s in range(ns):
-                _rhs(stage, P, s, hammer_mag, k3, diag, False)
-            for i in range(NY):
-                for s in range(ns):
-                    stage[i, s] = y[i, s] + dt * k3[i, s]
-            _hammer_magnitudes(P, ts + dt, hammer_mag)
-            for s in range(ns):
-                _rhs(stage, P, s, hammer_mag, k4, diag, False)
-            t_next = ts + dt
-            for s in range(ns):
-                if not active[s]:
-                    continue
-                for i in range(NY):
-                    y[i, s] += dt / 6.0 * (k1[i, s] + 2.0 * k2[i, s] + 2.0 * k3[i, s] + k4[i, s])
-                norm = math.sqrt(y[6, s] ** 2 + y[7, s] ** 2 + y[8, s] ** 2 + y[9, s] ** 2)
-                for i in range(6, 10):
-                    y[i, s] /= norm
-                # clearance.check_clearance
-                ex = 2.0 * (y[7, s] * y[9, s] + y[6, s] * y[8, s])
-                ey = 2.0 * (y[8, s] * y[9, s] - y[6, s] * y[7, s])
-                upper = math.hypot(y[0, s] + P[P_LUP, s] * ex, y[1, s] + P[P_LUP, s] * ey)
-                lower = math.hypot(y[0, s] - P[P_LLOW, s] * ex, y[1, s] - P[P_LLOW, s] * ey)
-                if upper >= P[P_CLEAR, s] or lower >= P[P_CLEAR, s]:
-                    active[s] = False
-                    touch[0, s] = t_next
-                    touch[1, s] = 0.0 if upper >= P[P_CLEAR, s] else 1.0
-                    touch[2, s] = upper if upper >= P[P_CLEAR, s] else lower
-            t = t_next
-    return t
+    for s in range(y.shape[1]):
+        _advance(y, P, s, 1, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid,
+                 touch)
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def integrate_batch(y, P, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch,
-                    chunk):
-    """``integrate`` over contiguous chunks of ``chunk`` scenarios, the chunks in parallel threads."""
-    ns = y.shape[1]
-    n_chunks = (ns + chunk - 1) // chunk
-    for ci in prange(n_chunks):
-        a = ci * chunk
-        b = min(ns, a + chunk)
-        yc = np.ascontiguousarray(y[:, a:b])
-        pc = np.ascontiguousarray(P[:, a:b])
-        oc = np.zeros((out.shape[0], b - a, out.shape[2]))
-        ac = active[a:b].copy()
-        nc = n_valid[a:b].copy()
-        tc = np.ascontiguousarray(touch[:, a:b])
-        integrate(yc, pc, t0, dt, steps_per_sample, n_samples, record_from, channels, oc, ac, nc, tc)
-        y[:, a:b] = yc
-        out[:, a:b, :] = oc
-        active[a:b] = ac
-        n_valid[a:b] = nc
-        touch[:, a:b] = tc
-    return t0 + n_samples * steps_per_sample * dt
+def integrate_batch(y, P, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch):
+    """``integrate`` for many scenarios: blocks of ``LANES`` scenarios in SIMD lanes, the blocks in threads.
+
+    Every scenario runs through the same lane code whatever its block, so its result does not depend on
+    the other scenarios of the batch.
+    """
+    n_blocks = (y.shape[1] + LANES - 1) // LANES
+    for block in prange(n_blocks):
+        _advance(y, P, block * LANES, LANES, t0, dt, steps_per_sample, n_samples, record_from, channels, out,
+                 active, n_valid, touch)

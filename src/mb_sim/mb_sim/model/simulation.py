@@ -279,9 +279,8 @@ class RotorSimulation:
     def state_summary(self) -> dict:
         """Current state for the RotorState message (SI units)."""
         y = self._y[:, 0]
-        dy, diag = kernel.rhs_columns(self._t, self._y, self._column.reshape(-1, 1))
-        values = np.empty(kernel.NCH)
-        kernel._truth(self._y, dy, diag, self._column.reshape(-1, 1), 0, values)
+        _, diag = kernel.rhs_columns(self._t, self._y, self._column.reshape(-1, 1))
+        values = kernel.truth_values(self._t, self._y, self._column.reshape(-1, 1))
         rot = quaternion_matrix(y[6:10])
         tilt_x, tilt_y = tilt_angles(y[6:10])
         return {

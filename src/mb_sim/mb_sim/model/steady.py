@@ -129,7 +129,7 @@ def _warm_up(y, P, dt, channels, batch):
     args = (y[:, :ns].copy(), P[:, :ns].copy(), 0.0, dt, 1, 0, 0, channels, np.zeros((len(channels), ns, 0)),
             np.ones(ns, dtype=np.bool_), np.zeros(ns, dtype=np.int64), np.zeros((3, ns)))
     if batch:
-        kernel.integrate_batch(*args, 1)
+        kernel.integrate_batch(*args)
     else:
         kernel.integrate(*args)
 
@@ -204,10 +204,12 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning")
     return _summarise(checked[0], out[:, 0], int(n_valid[0]), touch[:, 0], bool(active[0]), duration_s, wall)
 
 
-def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="spinning", chunk=8):
-    """Run many scenarios together (numba threads over chunks of ``chunk`` scenarios).
+def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="spinning"):
+    """Run many scenarios together: blocks of ``kernel.LANES`` scenarios in SIMD lanes, the blocks in threads.
 
-    Results equal those of ``simulate`` for each scenario to round-off; all scenarios need the same ``dt``.
+    Results equal those of ``simulate`` for each scenario to round-off (the lane code and the one-scenario
+    code may round differently) and do not depend on the other scenarios of the batch; all scenarios need
+    the same ``dt``.
     ``wall_s`` of each result is the wall time of the whole batch.
 
     Returns
@@ -225,8 +227,7 @@ def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="spin
     touch = np.zeros((3, ns))
     _warm_up(y, P, dt, channels, batch=True)
     wall = time.perf_counter()
-    kernel.integrate_batch(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch,
-                           int(chunk))
+    kernel.integrate_batch(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch)
     wall = time.perf_counter() - wall
     return [_summarise(checked[s], out[:, s], int(n_valid[s]), touch[:, s], bool(active[s]), duration_s, wall)
             for s in range(ns)]
