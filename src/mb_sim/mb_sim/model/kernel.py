@@ -31,8 +31,8 @@ KERNEL_PARAMS = (
     "hammer_peak", "hammer_dx", "hammer_dy", "hammer_z", "inv_m", "inv_It", "inv_Ip", "inv_absorber_mass",
 )
 (P_M, P_IP, P_IT, P_MU, P_FA, P_K, P_KC, P_C, P_U, P_LUP, P_LLOW, P_L3, P_RF, P_LE, P_HL, P_AC, P_BV, P_G,
- P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_MA, P_KA, P_CA, P_KAB, P_LA,
- P_FBIAS, P_ROLL, P_UCOS, P_USIN,
+ P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_MA, P_KA, P_CA, P_KAB,
+ P_LA, P_FBIAS, P_ROLL, P_UCOS, P_USIN,
  P_U2COS, P_U2SIN, P_U3COS, P_U3SIN, P_A6COS, P_A6SIN, P_A12COS, P_A12SIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX,
  P_HDY, P_HZ, P_INVM, P_INVIT, P_INVIP, P_INVMA) = range(len(KERNEL_PARAMS))
 NPK = len(KERNEL_PARAMS)
@@ -188,8 +188,10 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         s3 = s2 * c1 + c2 * s1
         a2 = P[P_UMF2 * L + s]
         a3 = P[P_UMF3 * L + s]
-        mx = a2 * (c2 * P[P_U2COS * L + s] - s2 * P[P_U2SIN * L + s]) + a3 * (c3 * P[P_U3COS * L + s] - s3 * P[P_U3SIN * L + s])
-        my = a2 * (s2 * P[P_U2COS * L + s] + c2 * P[P_U2SIN * L + s]) + a3 * (s3 * P[P_U3COS * L + s] + c3 * P[P_U3SIN * L + s])
+        p2c, p2s = P[P_U2COS * L + s], P[P_U2SIN * L + s]
+        p3c, p3s = P[P_U3COS * L + s], P[P_U3SIN * L + s]
+        mx = a2 * (c2 * p2c - s2 * p2s) + a3 * (c3 * p3c - s3 * p3s)
+        my = a2 * (s2 * p2c + c2 * p2s) + a3 * (s3 * p3c + c3 * p3s)
         lu = P[P_LUMF * L + s]
         fx += mx
         fy += my
