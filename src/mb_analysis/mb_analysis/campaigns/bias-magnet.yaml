@@ -1,6 +1,7 @@
 # Chapter 4: radial runout of the MB motor at 3720 rpm (62 Hz) with the bias magnet above the shaft, tuned as a
 # vibration absorber to the running speed, and with the magnet removed (no coupling, no pull).  The dissertation
-# reports 89 % of the vibration without it (Fig. 4-8); the report shows the rig's ratio of the two RRO values.
+# reports 89 % of the vibration without it (Fig. 4-8); the report shows the rig's ratio of the two RRO values
+# (first run with the magnet, second without: the report reads them in this order) and why it is near 100 %.
 name: bias-magnet
 description: RRO at 62 Hz with the tuned bias magnet and without it
 preset: bias_magnet_ch4

@@ -38,6 +38,8 @@ DISSERTATION = {
                          "Chapter 5 (peak at Z_gap 0.3 mm), Fig. 5-9"),
     "mbb_friction_1850": ("friction torque loss of the MBB motor at 1850 rpm (dissertation: above the MMB's)",
                           1.93e-4, "N m", "Chapter 5, Fig. 5-9: the MBB motor higher than the MMB motor"),
+    "bias_magnet_ratio": ("radial vibration at 62 Hz with the bias magnet / without it", 89.0, "%",
+                          "Chapter 4, Fig. 4-8 (0.197 G pk-pk with it)"),
     "friction_3840": ("friction torque at 3840 rpm (dissertation: ball-bearing motor)", 4.209e-4, "N m",
                       "Fig. 2-16"),
 }
@@ -169,6 +171,25 @@ def _runout_rows(runout: dict, params: dict) -> list[dict]:
     return [_row("rro_sim", rro, note), _row("rro_measured", rro, note)]
 
 
+# Why the rig's ratio is near 100 % (numbers of the bias_magnet_ch4 preset at 62 Hz): the absorber adds at most
+# k_ab^2 / (omega c_a) = 51^2 / (390 x 0.295) = 23 N/m at the shaft top against the rotor's dynamic stiffness
+# m omega^2 - 2k = 9.2e3 N/m, and the magnet's own axial stiffness (|k_z| <= 110 N/m over the stated gaps)
+# would tune the 38 g magnet to 8.6 Hz at most, not 62 Hz.
+_BIAS_NOTE = ("rig: 100 RRO with / RRO without (pk-pk at the laser target). In the rig the change comes from the "
+              "bias pull lowering the pivot load; the tuned magnet adds under 23 N/m at the shaft top against the "
+              "rotor's 9.2e3 N/m dynamic stiffness at 62 Hz, and the magnet's own axial stiffness (at most 110 N/m) "
+              "cannot tune it to 62 Hz, so the dissertation's mechanism is not reproduced from its geometry")
+
+
+def _bias_magnet_rows(runout: dict) -> list[dict]:
+    """The with / without ratio of the bias-magnet campaign: its first point has the magnet, its second not."""
+    points = runout.get("points") or []
+    with_magnet, without = ((number_or_none(p.get("rro_um")) for p in points[:2]) if len(points) >= 2
+                            else (None, None))
+    ratio = 100.0 * with_magnet / without if with_magnet is not None and without else None
+    return [_row("bias_magnet_ratio", ratio, _BIAS_NOTE)]
+
+
 def _critical_row(results: dict, params: dict) -> list[dict]:
     run_up = results.get("run_up") or {}
     rows = []
@@ -239,7 +260,7 @@ def reported_values(campaign: str, results: dict, params: dict | None = None) ->
     Parameters
     ----------
     campaign : str
-        "impulse", "runout", "speed-sweep", "unbalance-sweep", "friction" or "run-up".
+        "impulse", "runout", "speed-sweep", "unbalance-sweep", "friction", "run-up", "bias-magnet", "mmb" ...
     results : dict
         The ``results`` object of ``results.json`` (keys ``damping``, ``runout``, ``friction``, ``run_up``);
         missing keys give rows with ``rig`` None.
@@ -259,6 +280,8 @@ def reported_values(campaign: str, results: dict, params: dict | None = None) ->
     runout = results.get("runout") or {}
     if campaign in ("speed-sweep", "unbalance-sweep"):
         rows += _sweep_rows(runout, campaign, params)
+    elif campaign == "bias-magnet":
+        rows += _bias_magnet_rows(runout)
     elif campaign == "runout" or (runout and not isinstance(runout.get("rro_um"), list) and "motors" not in results):
         rows += _runout_rows(runout, params)
     if "motors" in results:
