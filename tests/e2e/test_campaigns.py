@@ -95,6 +95,20 @@ def test_runout_matches_the_physics_alone(tmp_path_factory):
     assert runout['harmonics_um']['2X'] < 0.01 * runout['harmonics_um']['1X']  # no 2X source in the model
 
 
+def test_umf_campaign_shows_2x_and_3x_as_the_physics_gives(tmp_path_factory):
+    doc = campaign('umf-4x4', tmp_path_factory)
+    check_common(doc, 'umf-4x4')
+    params = doc['params']
+    assert params['umf_2x'] > 0 and params['umf_3x'] > 0
+    measured = doc['results']['runout']['harmonics_x_um']
+    alone = simulate(params, duration_s=1.0, start='steady')
+    # through the laser (0.5 um resolution, noise) and the synchronous average: the model's own 0-pk 2X / 3X
+    # along X within 10 %, each well above the no-UMF level (under 1 % of 1X, test_runout_matches_the_physics_alone)
+    for order in (2, 3):
+        assert measured[f'{order}X'] == pytest.approx(alone.harmonics_x_m[order] * 1e6, rel=0.10)
+        assert measured[f'{order}X'] > 0.02 * measured['1X']
+
+
 def test_speed_sweep_rro_falls_with_speed(tmp_path_factory):
     doc = campaign('speed-sweep', tmp_path_factory)
     check_common(doc, 'speed-sweep')
