@@ -50,6 +50,8 @@ TRUTH_CHANNELS = [
 ]
 NCH = len(TRUTH_CHANNELS)
 CHANNEL_INDEX = {name: i for i, (name, _) in enumerate(TRUTH_CHANNELS)}
+# diagnostics row of the truth channels 11 .. 16 (drive_torque .. bearing_force_y)
+DIAG_OF_CHANNEL = np.array([D_DRIVE, D_LOSS, D_NORMAL, D_HAMMER, D_BFX, D_BFY])
 
 # Scenarios per SIMD block of the batch integrator: 16 double lanes keep the compiler's vectoriser on (it leaves
 # shorter loops scalar) and a block's work arrays in L1 cache.
@@ -373,18 +375,8 @@ def _truth(y, dy, diag, P, s, L, channels, values):
             value = twist + 2.0 * math.pi * np.round((y[13 * L + s] - twist) / (2.0 * math.pi))
         elif channel == 10:
             value = y[12 * L + s] / (2.0 * math.pi)
-        elif channel == 11:
-            value = diag[D_DRIVE * L + s]
-        elif channel == 12:
-            value = diag[D_LOSS * L + s]
-        elif channel == 13:
-            value = diag[D_NORMAL * L + s]
-        elif channel == 14:
-            value = diag[D_HAMMER * L + s]
-        elif channel == 15:
-            value = diag[D_BFX * L + s]
-        elif channel == 16:
-            value = diag[D_BFY * L + s]
+        elif channel <= 16:
+            value = diag[DIAG_OF_CHANNEL[channel - 11] * L + s]
         elif channel == 17:
             value = math.hypot(x0 + P[P_LUP * L + s] * ex, y0 + P[P_LUP * L + s] * ey)
         elif channel == 18:
