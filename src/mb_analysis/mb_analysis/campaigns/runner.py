@@ -38,6 +38,10 @@ INSTRUMENTS = ('accelerometer', 'laser_displacement', 'torque_meter', 'load_cell
 ANALYSES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
 PROCEDURES = ('impulse', 'runout', 'friction', 'run-up')
 EXCLUDED_FROM_RECORDING = r'^/rig/truth$'  # the exact simulation output: 1.5 MB per simulated second
+# rotor_sim in campaigns: as fast as the slowest consumer takes it (fast mode), in blocks of BLOCK_DURATION_S, at
+# most PACE_WINDOW_S ahead of the slowest consumer; the cost of a run is per message, so larger blocks run faster
+BLOCK_DURATION_S = 0.1
+PACE_WINDOW_S = 0.5
 
 
 class CampaignError(ValueError):
@@ -255,7 +259,18 @@ class RigSession(GraphDriver):
         if recorder is not None and recorder.poll() is None:
             client = self.node.create_client(Trigger, '/recorder/stop')
             if client.wait_for_service(timeout_sec=5.0):
-                self._call(client, Trigger.Request(), 30)
+                future = client.call_async(Trigger.Request())
+                # the recorder closes its file and exits as it answers, so its reply can be lost with it: an exit
+                # with status 0 says the same as the reply
+                deadline = time.monotonic() + 30.0
+                while not future.done() and recorder.poll() is None:
+                    if time.monotonic() > deadline:
+                        raise CampaignFailure('timed out after 30 s waiting for a reply from /recorder/stop')
+                    self.executor.spin_once(timeout_sec=0.02)
+                if recorder.poll() not in (None, 0):
+                    log = self.run_dir / 'logs' / f'{self.label}_recorder.log'
+                    tail = log.read_text(errors='replace')[-2000:] if log.exists() else ''
+                    raise CampaignFailure(f'recorder ended (exit {recorder.returncode}) on stop:\n{tail}')
 
     def recordings(self) -> list[str]:
         return sorted(str(p) for p in self.recording_dir.glob('*.mcap'))
@@ -330,9 +345,11 @@ class CampaignRunner:
     """Runs a campaign file through the graph and gathers its points (see the module docstring)."""
 
     def __init__(self, campaign: dict, run_dir: Path, preset: str, overrides: dict, quick: bool = False,
-                 env: dict | None = None, say=print):
+                 env: dict | None = None, say=print, block_duration_s: float = BLOCK_DURATION_S,
+                 pace_window_s: float = PACE_WINDOW_S):
         self.campaign, self.run_dir, self.preset, self.overrides = campaign, run_dir, preset, overrides
         self.quick, self.env, self.say = quick, env, say
+        self.block_duration_s, self.pace_window_s = float(block_duration_s), float(pace_window_s)
         self.points: list[PointResult] = []
         self.sessions: list[dict] = []
 
@@ -356,12 +373,11 @@ class CampaignRunner:
             if start not in STARTS:
                 raise CampaignError(f'start = {start!r}: one of {STARTS}')
             label = run.get('label', f'{i}_{preset}').replace(' ', '_')
-            # as fast as the slowest consumer takes it, in blocks of 0.05 s: the cost of a run is per message (blocks
-            # of 0.1 s run faster still, but a replay of their recording into the analysis nodes stalls: not yet known why)
             node_params = {'mode': 'fast', 'start': start, 'preset': preset, 'speed_ramp_hz_per_s': 0.0,
-                           'block_duration_s': 0.05, 'pace_window_s': 0.5}
+                           'block_duration_s': self.block_duration_s, 'pace_window_s': self.pace_window_s}
             config = {'campaign': self.campaign['name'], 'preset': preset, 'run': label, 'params': params,
-                      'analysis_params': self.analysis_params(run), 'versions': package_versions()}
+                      'analysis_params': self.analysis_params(run), 'block_duration_s': self.block_duration_s,
+                      'versions': package_versions()}
             self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')
             with RigSession(self.run_dir, label, params, node_params, self.analysis_params(run), config,
                             self.env) as session:
