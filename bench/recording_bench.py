@@ -1,5 +1,5 @@
-"""Recorder and replay figures for ``./rig bench``: sustained recording rate with nothing lost, beside the rate of
-writing the same bytes with mcap's writer directly, in the same run; and replay speed into named consumers."""
+"""Recorder figures for ``./rig bench``: sustained recording rate with nothing lost, beside the rate of
+writing the same bytes with mcap's writer directly, in the same run (``replay_rtf`` is in ``ros_bench``)."""
 from __future__ import annotations
 
 import array
@@ -113,33 +113,6 @@ def recorder_figures(count: int = 5000, window_blocks: int = 200) -> list[dict]:
     mb = total_mb / wall if lost == 0 else 0.0
     return [_figure("recorder_msgs_per_s", msgs, "msg/s", "mcap_writer_direct_msgs_per_s", base_msgs),
             _figure("recorder_mb_per_s", mb, "MB/s", "mcap_writer_direct_mb_per_s", base_mb)]
-
-
-def replay_rtf(recording: str | Path, consumers: list[str], context=None, window_s: float = 0.05,
-               spin_with=None) -> dict:
-    """``replay_rtf``: recorded seconds replayed per wall second, lock-stepped on the named consumers'
-    ``/rig/progress`` (the consumers must already be running in the graph). No baseline (null ratio)."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-    from mb_analysis.recording.replay import Replay
-
-    replay = Replay(context=context, parameter_overrides=[
-        Parameter("recording", value=str(recording)), Parameter("rate", value=0.0),
-        Parameter("pace_with", value=list(consumers)), Parameter("window", value=window_s)])
-    executor = SingleThreadedExecutor(context=context) if spin_with is None else spin_with
-    executor.add_node(replay)
-    done = threading.Event()
-    spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(done.is_set, True)])
-    spinner.start()
-    try:
-        result = replay.run()
-    finally:
-        done.set()
-        spinner.join()
-        executor.remove_node(replay)
-        replay.destroy_node()
-    return _figure("replay_rtf", result.rtf, "recorded s / wall s")
 
 
 if __name__ == "__main__":

@@ -11,11 +11,13 @@ private domain, each figure beside a baseline measured in the same run.
 - ``ros_realtime_dropped_samples``: as in fast mode, over the realtime run.
 - ``ros_realtime_cpu_percent``: CPU time of the rotor_sim and instruments processes over the realtime span
   (``/proc/<pid>/stat`` utime + stime), 100 % = one core.
-- ``replay_rtf``: a short fast run recorded by the recorder, replayed as fast as the consumers allow.
+- ``replay_rtf``: a fast run recorded by the recorder, replayed as ``./rig analyze`` replays (its own process,
+  lock-stepped on the analysis nodes and a consumer of every block), nothing lost; baseline the same file read
+  with the rig's MCAP reader alone.
 """
 from __future__ import annotations
 
-import importlib.util
+import math
 import os
 import shutil
 import sys
@@ -209,51 +211,104 @@ def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0) -> lis
                     cores=os.cpu_count())]
 
 
-def replay_figure(rotor_s: float = 3.0) -> dict:
-    """``replay_rtf``: record ``rotor_s`` of a fast run (instrument topics), then replay it as fast as its
-    consumers allow: the analysis nodes when the rig has them, and a consumer of every instrument block."""
+def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
+    """Blocks per topic in the recording, the start of its first block and the end of each topic's last [s]."""
+    from mb_interfaces.msg import SampleBlock
+    from rclpy.serialization import deserialize_message
+    from mb_analysis.recording.reader import read_recording
+    counts, start, ends = {t: 0 for t in topics}, math.inf, {}
+    for message in read_recording(recording):
+        if message.topic in counts:
+            block = deserialize_message(message.data, SampleBlock)
+            t0 = block.header.stamp.sec + block.header.stamp.nanosec * 1e-9
+            counts[message.topic] += 1
+            start = min(start, t0)
+            ends[message.topic] = max(ends.get(message.topic, -math.inf),
+                                      t0 + block.samples_per_channel / block.sample_rate_hz)
+    return counts, start, ends
+
+
+def _read_alone_rtf(recording: Path, span_s: float, repeats: int = 3) -> float:
+    """Rotor-s per wall-s of reading every message of the recording with the rig's MCAP reader alone (what the
+    replay node reads it with), no ROS; the best of ``repeats`` reads."""
+    from mb_analysis.recording.reader import read_recording
+    best = math.inf
+    for _ in range(repeats):
+        wall = time.perf_counter()
+        nbytes = sum(len(message.data) for message in read_recording(recording))
+        best = min(best, time.perf_counter() - wall)
+    assert nbytes > 0
+    return span_s / best
+
+
+def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s: float = 300.0) -> dict:
+    """``replay_rtf``: ``rotor_s`` of a fast run recorded (the six instrument topics, in the campaigns' blocks of
+    ``block_s``), then replayed as ``./rig analyze`` replays: the replay node in its own process, lock-stepped on
+    the three analysis nodes (one ``analyses`` process) and on a consumer here of every instrument block.
+
+    Rotor seconds of the recording per wall second, from the first replayed block to the moment every paced node
+    has processed the last; 0 when a sample is lost (gaps seen by the consumer or reported by the analysis nodes,
+    or a block not received). Baseline: the same file read with the rig's MCAP reader alone, in the same run."""
+    import yaml
+    from mb_analysis.campaigns.runner import BLOCK_DURATION_S, PACE_WINDOW_S
+    block_s = BLOCK_DURATION_S if block_s is None else block_s
     folder = Path(tempfile.mkdtemp(prefix='mb_rig_bench_replay_'))
     names = _instrument_names()
     topics = [f'/sensors/{n}' for n in names]
     try:
         ros = _harness()
         try:
-            consumer, _, _ = _start_graph(ros, 'fast', extra_paced=['/recorder'], run_until_s=rotor_s)
+            consumer, _, _ = _start_graph(ros, 'fast', extra_paced=['/recorder'], run_until_s=rotor_s,
+                                          block_duration_s=block_s, pace_window_s=PACE_WINDOW_S)
             ros.start('mb_analysis', 'recorder', params={'use_sim_time': True, 'output': str(folder / 'bag'),
                                                            'topics': '[' + ','.join(topics) + ']'})
-            ros.spin_until(lambda: consumer.reported_end_s.get('/recorder', 0.0) >= rotor_s - 5e-5, 300,
+            ros.spin_until(lambda: consumer.reported_end_s.get('/recorder', 0.0) >= rotor_s - 5e-5, timeout_s,
                            f'the recorder to write {rotor_s:g} s')
+            recorded_rtf = (rotor_s - consumer.first_arrival[1]) / (time.monotonic() - consumer.first_arrival[0])
         finally:
             ros.close()  # SIGINT: the recorder closes the bag
-        analysis = list(ANALYSIS_NODES) if importlib.util.find_spec('mb_analysis.nodes') else []
-        into = ', '.join(analysis + ['a consumer of every instrument block'])
+        recording = folder / 'bag'
+        counts, span_start, ends = _recording_span(recording, topics)
+        span_end = max(ends.values())
+        final = min(ends.values())  # what the replay waits for every paced node to reach before it ends
+        baseline = _read_alone_rtf(recording, span_end - span_start)
+        ros = _harness()
         try:
-            figure, dropped = _replay_into(folder / 'bag', topics, analysis)
-        except TimeoutError as error:
-            if not analysis:
-                raise
-            figure, dropped = _replay_into(folder / 'bag', topics, [])
-            into = f'a consumer of every instrument block (paced with the analysis nodes it timed out: {error})'
-        if not analysis:
-            into += ' (the analysis nodes are not in this version of the rig)'
+            analyses = [f'/{n}' for n in ANALYSIS_NODES]
+            consumer = SensorConsumer(ros, topics, analyses)
+            ros.start('mb_analysis', 'analyses', params={'use_sim_time': True})
+            ros.spin_until(lambda: set(ANALYSIS_NODES) <= set(ros.node.get_node_names()), 60, 'the analysis nodes')
+            paced = analyses + [ros.name]
+            params_file = folder / 'replay.yaml'
+            params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
+                'recording': str(recording), 'rate': 0.0, 'pace_with': paced, 'wait_for_matched': 1,
+                'match_timeout': 60.0}}}))
+            replay = ros.start('mb_analysis', 'replay', params_file=params_file)
+            ended = []
+
+            def processed() -> bool:
+                if not ended and consumer.reached(final) and all(
+                        consumer.reported_end_s.get(n, -1.0) >= final - 5e-5 for n in analyses):
+                    ended.append(time.monotonic())
+                return bool(ended) and replay.poll() is not None
+            ros.spin_until(processed, timeout_s, f'every paced node to process the replay up to {final:g} s')
+            if replay.returncode != 0:
+                raise RuntimeError(f'the replay exited {replay.returncode}: {ros.log_of(replay)[-1500:]}')
+            replay_log = ros.log_of(replay)
+        finally:
+            ros.close()
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    figure['note'] = f'{rotor_s:g} rotor s of the six instrument topics, recorded in fast mode, replayed into {into}'
-    figure['dropped_samples'] = dropped
-    return figure
-
-
-def _replay_into(recording: Path, topics, analysis) -> tuple[dict, int]:
-    """Replay ``recording`` as fast as the named analysis nodes and a consumer of ``topics`` allow; returns the
-    replay_rtf figure and the samples the consumer found missing."""
-    from bench.recording_bench import replay_rtf
-    ros = _harness()
-    try:
-        for name in analysis:
-            ros.start('mb_analysis', name, params={'use_sim_time': True})
-        consumer = SensorConsumer(ros, topics)
-        figure = replay_rtf(recording, [f'/{n}' for n in analysis] + [ros.name], context=ros.context,
-                            spin_with=ros.executor)
-    finally:
-        ros.close()
-    return figure, consumer.dropped_samples
+    first_wall, first_start = consumer.first_arrival
+    rtf = (final - first_start) / (ended[0] - first_wall)
+    missing_blocks = {t: counts[t] - consumer.blocks[t] for t in topics if consumer.blocks[t] != counts[t]}
+    lost = consumer.dropped_samples + sum(abs(v) for v in missing_blocks.values())
+    own = next((line.split('] ', 2)[-1] for line in replay_log.splitlines() if 'replayed' in line), None)
+    note = (f'{span_end - span_start:g} rotor s of the six instrument topics in blocks of {block_s:g} s, recorded in '
+            f'fast mode, replayed (own process, rate 0, default window) into damping_estimator, runout_analyzer, '
+            f'friction_analyzer (one process) and a consumer of every instrument block; value 0 if a sample is lost')
+    return _figure('replay_rtf', rtf if lost == 0 else 0.0, 'rotor-s/wall-s',
+                   'the same file read with the rig\'s MCAP reader alone, no ROS', baseline, note=note,
+                   dropped_samples=consumer.dropped_samples, missing_blocks=missing_blocks,
+                   blocks=sum(counts.values()), recorded_rtf=recorded_rtf,
+                   replay_log=own)

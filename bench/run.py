@@ -18,7 +18,7 @@ GROUPS = {
     'model_rtf': (['model_rtf'], lambda o: [model_bench.model_rtf(duration_s=o.model_s)]),
     'batch_speedup': (['batch_speedup'], lambda o: [model_bench.batch_speedup()]),
     'recorder': (['recorder_msgs_per_s', 'recorder_mb_per_s'], lambda o: recording_bench.recorder_figures()),
-    'replay': (['replay_rtf'], lambda o: [ros_bench.replay_figure()]),
+    'replay': (['replay_rtf'], lambda o: [ros_bench.replay_figure(rotor_s=o.replay_s, block_s=o.replay_block_s)]),
     'ros_fast': (['ros_fast_rtf', 'ros_fast_dropped_samples'],
                  lambda o: ros_bench.fast_figures(rotor_s=o.fast_s, block_s=o.fast_block_s,
                                                   window_s=o.fast_window_s)),
@@ -64,6 +64,11 @@ def bench_command(argv: list[str]) -> int:
                         help='rotor_sim block_duration_s in the fast-mode run [s] (default 0.2)')
     parser.add_argument('--fast-window-s', type=_positive, default=1.0,
                         help='rotor_sim pace_window_s in the fast-mode run [s] (default 1.0)')
+    parser.add_argument('--replay-s', type=_positive, default=10.0,
+                        help='rotor time recorded and replayed for replay_rtf [s] (default 10)')
+    parser.add_argument('--replay-block-s', type=_positive, default=None,
+                        help='rotor_sim block_duration_s of the recording replayed for replay_rtf [s] '
+                             '(default: the campaigns\' blocks)')
     parser.add_argument('--model-s', type=_positive, default=6.0,
                         help='rotor time of each model_rtf run [s] (default 6)')
     options = parser.parse_args(argv)
