@@ -96,6 +96,22 @@ def _hammer_magnitudes(P, t, out, L):
         out[s] = P[P_HPEAK * L + s] * math.sin(math.pi * phase) if 0.0 <= phase <= 1.0 else 0.0
 
 
+@njit(inline="always")
+def _rotation(qw, qx, qy, qz):
+    """Columns of the body -> inertial rotation of a unit quaternion: body x (r00, r10, r20), body y (r01, r11,
+    r21) and the axis e3 (ex, ey, ez)."""
+    return (1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qw * qz), 2.0 * (qx * qz - qw * qy),
+            2.0 * (qx * qy - qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz), 2.0 * (qy * qz + qw * qx),
+            2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
+
+
+@njit(inline="always")
+def _add_force_at(fx, fy, fz, tx, ty, tz, lx, ly, lz, gx, gy, gz):
+    """Totals of force f and moment t about the CM with the force g applied at the lever l added."""
+    return (fx + gx, fy + gy, fz + gz,
+            tx + ly * gz - lz * gy, ty + lz * gx - lx * gz, tz + lx * gy - ly * gx)
+
+
 @njit(cache=True, error_model="numpy", fastmath=True)
 def _rhs(y, P, hammer_mag, dy, diag, L):
     """Derivative of every scenario column of ``y`` into ``dy`` and its diagnostics into ``diag``.
@@ -109,16 +125,7 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         wx, wy, wz = y[10 * L + s], y[11 * L + s], y[12 * L + s]
         m, ip, it = P[P_M * L + s], P[P_IP * L + s], P[P_IT * L + s]
         inv_m, inv_it, inv_ip = P[P_INVM * L + s], P[P_INVIT * L + s], P[P_INVIP * L + s]
-        # rotation body -> inertial; the columns needed: body x, body y (unbalance) and the axis e3
-        r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-        r10 = 2.0 * (qx * qy + qw * qz)
-        r20 = 2.0 * (qx * qz - qw * qy)
-        r01 = 2.0 * (qx * qy - qw * qz)
-        r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-        r21 = 2.0 * (qy * qz + qw * qx)
-        ex = 2.0 * (qx * qz + qw * qy)
-        ey = 2.0 * (qy * qz - qw * qx)
-        ez = 1.0 - 2.0 * (qx * qx + qy * qy)
+        r00, r10, r20, r01, r11, r21, ex, ey, ez = _rotation(qw, qx, qy, qz)
         # inertial angular velocity
         ox = r00 * wx + r01 * wy + ex * wz
         oy = r10 * wx + r11 * wy + ey * wz
@@ -159,12 +166,7 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         scale = -P[P_MU * L + s] * normal / math.sqrt(cvx * cvx + cvy * cvy + vreg * vreg)
         ffx = scale * cvx
         ffy = scale * cvy
-        fx += ffx
-        fy += ffy
-        fz += normal
-        tx += cly * normal - clz * ffy
-        ty += clz * ffx - clx * normal
-        tz += clx * ffy - cly * ffx
+        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, clx, cly, clz, ffx, ffy, normal)
         # unbalance (unbalance.unbalance_force)
         mag = P[P_U * L + s] * wz * wz
         ubx = mag * P[P_UCOS * L + s]
@@ -173,12 +175,7 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         uy = r10 * ubx + r11 * uby
         uz = r20 * ubx + r21 * uby
         le = P[P_LE * L + s]
-        fx += ux
-        fy += uy
-        fz += uz
-        tx += le * (ey * uz - ez * uy)
-        ty += le * (ez * ux - ex * uz)
-        tz += le * (ex * uy - ey * ux)
+        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, le * ex, le * ey, le * ez, ux, uy, uz)
         # unbalanced magnetic force (magnetic_force.magnetic_force): cos/sin of n psi as powers of the body x
         # axis direction in the stator plane
         inv_horizontal = 1.0 / math.sqrt(r00 * r00 + r10 * r10)
@@ -192,14 +189,10 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         a3 = P[P_UMF3 * L + s]
         p2c, p2s = P[P_U2COS * L + s], P[P_U2SIN * L + s]
         p3c, p3s = P[P_U3COS * L + s], P[P_U3SIN * L + s]
-        mx = a2 * (c2 * p2c - s2 * p2s) + a3 * (c3 * p3c - s3 * p3s)
-        my = a2 * (s2 * p2c + c2 * p2s) + a3 * (s3 * p3c + c3 * p3s)
+        umx = a2 * (c2 * p2c - s2 * p2s) + a3 * (c3 * p3c - s3 * p3s)
+        umy = a2 * (s2 * p2c + c2 * p2s) + a3 * (s3 * p3c + c3 * p3s)
         lu = P[P_LUMF * L + s]
-        fx += mx
-        fy += my
-        tx -= lu * ez * my
-        ty += lu * ez * mx
-        tz += lu * (ex * my - ey * mx)
+        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, lu * ex, lu * ey, lu * ez, umx, umy, 0.0)
         c6 = c3 * c3 - s3 * s3
         s6 = 2.0 * c3 * s3
         c12 = c6 * c6 - s6 * s6
@@ -222,22 +215,13 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         dy[16 * L + s] = on * y[18 * L + s]
         dy[17 * L + s] = (-P[P_KA * L + s] * y[15 * L + s] - P[P_CA * L + s] * y[17 * L + s] - afx) * inv_ma
         dy[18 * L + s] = (-P[P_KA * L + s] * y[16 * L + s] - P[P_CA * L + s] * y[18 * L + s] - afy) * inv_ma
-        fx += afx
-        fy += afy
-        fz += fb
-        tx += tly * fb - tlz * afy
-        ty += tlz * afx - tlx * fb
-        tz += tlx * afy - tly * afx
+        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, tlx, tly, tlz, afx, afy, fb)
         # hammer (hammer.hammer_force)
         hm = hammer_mag[s]
         hx = hm * P[P_HDX * L + s]
         hy = hm * P[P_HDY * L + s]
         hz = P[P_HZ * L + s]
-        fx += hx
-        fy += hy
-        tx -= hz * ez * hy
-        ty += hz * ez * hx
-        tz += hz * (ex * hy - ey * hx)
+        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, hz * ex, hz * ey, hz * ez, hx, hy, 0.0)
         # motor (motor.motor_torque): drive from the PI speed loop, loss from pivot spin friction, rolling
         # bearings and b_v
         error = P[P_CMD * L + s] - wz
@@ -324,9 +308,7 @@ def _truth(y, dy, diag, P, s, L, channels, values):
     computed (the steady-state runs ask for four of them at every step).
     """
     qw, qx, qy, qz = y[6 * L + s], y[7 * L + s], y[8 * L + s], y[9 * L + s]
-    ex = 2.0 * (qx * qz + qw * qy)
-    ey = 2.0 * (qy * qz - qw * qx)
-    ez = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r00, r10, r20, r01, r11, r21, ex, ey, ez = _rotation(qw, qx, qy, qz)
     x0 = y[0 * L + s]
     y0 = y[1 * L + s]
     h = P[P_HL * L + s]
@@ -340,12 +322,6 @@ def _truth(y, dy, diag, P, s, L, channels, values):
             value = y0 + ly
         elif channel == 2 or channel == 3:
             # laser-target acceleration: a_cm + alpha x lever + omega x (omega x lever)
-            r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-            r10 = 2.0 * (qx * qy + qw * qz)
-            r20 = 2.0 * (qx * qz - qw * qy)
-            r01 = 2.0 * (qx * qy - qw * qz)
-            r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-            r21 = 2.0 * (qy * qz + qw * qx)
             wx, wy, wz = y[10 * L + s], y[11 * L + s], y[12 * L + s]
             ox = r00 * wx + r01 * wy + ex * wz
             oy = r10 * wx + r11 * wy + ey * wz
