@@ -32,7 +32,8 @@ __all__ = ["Tolerance", "MonteCarloSpec", "SweepScenario", "SweepResult", "parse
            "sweep_command"]
 
 DISTRIBUTIONS = ("normal", "uniform")
-DEFAULT_CHUNK = 8
+# one SIMD block of the batch integrator (kernel.LANES): a smaller chunk leaves lanes idle
+DEFAULT_CHUNK = 16
 
 
 @dataclass(frozen=True)
