@@ -30,18 +30,31 @@ def whole_revolutions(spin_angle):
 def harmonic_amplitudes(spin_angle, signal, orders=HARMONIC_ORDERS):
     """0-pk amplitude of the orders ``orders`` of ``signal`` by least squares on cos/sin of ``k * spin_angle``.
 
+    ``signal`` may also be 2-D (samples x signals): the fit is shared and one dict per signal is returned.
+
     Returns
     -------
-    dict of int to float
+    dict of int to float, or list of them
     """
+    signal = np.asarray(signal, dtype=float)
+    unit = np.exp(1j * spin_angle)
     columns = [np.ones_like(spin_angle)]
     for order in orders:
-        columns += [np.cos(order * spin_angle), np.sin(order * spin_angle)]
-    basis = np.column_stack(columns)
-    # normal equations: a 7 x 7 solve, far cheaper than an SVD-based lstsq for thousands of samples
-    coefficients = np.linalg.solve(basis.T @ basis, basis.T @ signal)
-    return {order: float(math.hypot(coefficients[1 + 2 * i], coefficients[2 + 2 * i]))
-            for i, order in enumerate(orders)}
+        # e^(i k psi) as a product of e^(i psi): one complex exponential for every order
+        phasor = unit
+        for _ in range(order - 1):
+            phasor = phasor * unit
+        columns += [phasor.real, phasor.imag]
+    basis = np.array(columns)
+    # normal equations: a small square solve, far cheaper than an SVD-based lstsq for thousands of samples
+    coefficients = np.linalg.solve(basis @ basis.T, basis @ signal)
+
+    def amplitudes(c):
+        return {order: float(math.hypot(c[1 + 2 * i], c[2 + 2 * i])) for i, order in enumerate(orders)}
+
+    if signal.ndim == 1:
+        return amplitudes(coefficients)
+    return [amplitudes(coefficients[:, j]) for j in range(signal.shape[1])]
 
 
 @dataclass
@@ -172,8 +185,8 @@ def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
     x, yy, psi = laser_x[mask], laser_y[mask], spin[mask]
     rro_x = float(np.ptp(x))
     rro_y = float(np.ptp(yy))
-    return SimulationResult(rro_x, rro_y, math.hypot(rro_x, rro_y), harmonic_amplitudes(psi, x),
-                            harmonic_amplitudes(psi, yy), None, float(np.mean(drive[mask])), n_rev, params,
+    harmonics_x, harmonics_y = harmonic_amplitudes(psi, np.column_stack((x, yy)))
+    return SimulationResult(rro_x, rro_y, math.hypot(rro_x, rro_y), harmonics_x, harmonics_y, None, float(np.mean(drive[mask])), n_rev, params,
                             duration_s, wall_s, laser_x=x, laser_y=yy, spin_angle=psi)
 
 
