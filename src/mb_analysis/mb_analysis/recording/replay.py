@@ -95,7 +95,7 @@ class Replay(Node):
         self.declare_parameter("recording", "")
         self.declare_parameter("rate", 1.0)
         self.declare_parameter("pace_with", [""])
-        self.declare_parameter("window", 0.05)
+        self.declare_parameter("window", 0.5)
         self.declare_parameter("wait_for_matched", -1)
         self.declare_parameter("match_timeout", 10.0)
         self.declare_parameter("publish_clock", True)
