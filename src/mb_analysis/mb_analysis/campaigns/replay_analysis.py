@@ -72,8 +72,12 @@ class ReplaySession(GraphDriver):
         except NodeNameNonExistentError:
             return []
 
-    def wait_for_replay(self, timeout: float) -> float:
-        """Spin until the replay ends (it waits for the analyses to process its last block); its wall time."""
+    def wait_for_replay(self, timeout: float, expected: dict | None = None) -> float:
+        """Spin until the replay ends (it waits for the analyses to process its last block); its wall time.
+
+        ``expected`` (result key -> count, the live run's) bounds the wait for results still in flight: a
+        result is a message on another topic than the progress that let the replay end.
+        """
         started = time.monotonic()
         deadline = started + timeout
         while self.replay.poll() is None:
@@ -87,9 +91,17 @@ class ReplaySession(GraphDriver):
         # results are published before the progress that let the replay end; take what is still in flight
         final = {n: t for n, (t, _) in self.progress.items()}
         self.spin_until(lambda: all(self.progress.get(n, (-1.0, 0))[0] >= final.get(n, 0.0) for n in self.paced),
-                        30, 'the last progress of the analyses')
-        for _ in range(50):  # the callbacks already delivered
-            self.executor.spin_once(timeout_sec=0.01)
+                        30, 'the last progress of the analyses', may_have_ended=('replay',))
+        expected = expected or {}
+
+        def all_in():
+            return all(len(self.results[key]) >= count for key, count in expected.items())
+        try:
+            # a damaged recording may hold the data of fewer results than the live run had: wait a little only
+            self.spin_until(all_in, 5.0, 'the results still in flight', may_have_ended=('replay',))
+        except CampaignFailure:
+            if any(proc.poll() is not None for name, proc in self.processes if name != 'replay'):
+                raise
         return wall
 
 
@@ -147,7 +159,7 @@ def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: 
         raise CampaignFailure(f'{path} holds none of the instrument topics {CONSUMED[:-1]}')
     with tempfile.TemporaryDirectory(prefix='rig_analyze_') as tmp:
         with ReplaySession(Path(work_dir or tmp), path, config.get('analysis_params', {}), replayed, env) as session:
-            wall = session.wait_for_replay(600.0)
+            wall = session.wait_for_replay(600.0, {key: len(messages) for key, messages in live.items()})
             replay_msgs = session.results
             dropped = session.dropped_samples
             span = max((stamp_s(m.header.stamp) for ms in replay_msgs.values() for m in ms), default=0.0)

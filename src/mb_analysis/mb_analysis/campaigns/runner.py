@@ -186,11 +186,13 @@ class GraphDriver:
         return int(sum(dropped for _, dropped in self.progress.values()))
 
     # --- waiting ----------------------------------------------------------------------------------------------
-    def spin_until(self, predicate, timeout: float, what: str) -> None:
+    def spin_until(self, predicate, timeout: float, what: str, may_have_ended=()) -> None:
+        """Spin until ``predicate()``; a CampaignFailure after ``timeout`` s or when a node process ends (other
+        than those named in ``may_have_ended``)."""
         deadline = time.monotonic() + timeout
         while not predicate():
             for name, proc in self.processes:
-                if proc.poll() is not None:
+                if name not in may_have_ended and proc.poll() is not None:
                     log = self.run_dir / 'logs' / f'{self.label}_{name}.log'
                     tail = log.read_text(errors='replace')[-2000:] if log.exists() else ''
                     raise CampaignFailure(f'{name} ended (exit {proc.returncode}) while waiting for {what}:\n{tail}')
@@ -339,6 +341,22 @@ class RigSession(GraphDriver):
         """Analysis results of ``key`` stamped within [t_start, t_end] (with a sample's tolerance)."""
         return [m for m in self.results[key] if t_start - 1e-4 <= stamp_s(m.header.stamp) <= t_end + 1e-4]
 
+    def wait_for_results(self, key: str, t_start: float, accept=lambda m: True, timeout: float = 10.0) -> list:
+        """``results_between(key, t_start, t)`` that ``accept`` takes, once at least one has arrived.
+
+        Called after ``run``: every consumer has reported the data processed, but a result is a message on
+        another topic and may arrive after that report.  An analysis node publishes a result (with its status)
+        for every record it closes, so none within ``timeout`` means none was made: the list is then empty.
+        """
+        def found():
+            return [m for m in self.results_between(key, t_start, self.t) if accept(m)]
+        try:
+            self.spin_until(found, timeout, f'a {key} result after {t_start:.4f} s')
+        except CampaignFailure:
+            if any(proc.poll() is not None for _, proc in self.processes):
+                raise
+        return found()
+
 
 
 class CampaignRunner:
@@ -417,7 +435,7 @@ class CampaignRunner:
             t_hit = session.hammer(**hammer)
             record = float(self.setting(point, 'record_s', 3.0))
             session.run(record + 0.05)
-            found = session.results_between('damping', t_hit, session.t)
+            found = session.wait_for_results('damping', t_hit)
             result = message_to_dict(found[-1]) if found else None
             result = result and {**result, 'impulse_time_s': t_hit}
             return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label, **hammer},
@@ -440,11 +458,11 @@ class CampaignRunner:
                 speed = float(settings.get('speed_hz', params['speed_hz']))
                 length = int(self.setting(point, 'record_revolutions', 30)) / max(speed, 1e-9)
                 session.run(record_start + length * 1.02 + margin - session.t)
-                found = [m for m in session.results_between('runout', record_start, session.t) if m.status == 0]
+                found = session.wait_for_results('runout', record_start, lambda m: m.status == 0)
             else:
                 plateau = float(self.setting(point, 'plateau_s', 1.0))
                 session.run(record_start + plateau + margin - session.t)
-                found = session.results_between('friction', record_start, session.t)[-1:]
+                found = session.wait_for_results('friction', record_start)[-1:]
             result = message_to_dict(found[0]) if found else None
             return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label},
                                record_start, session.t, result)
