@@ -23,6 +23,7 @@ EXECUTABLES = {
     ('mb_analysis', 'analyses'): ['damping_estimator', 'runout_analyzer', 'friction_analyzer'],
     ('mb_analysis', 'recorder'): ['recorder'],
     ('mb_analysis', 'replay'): ['replay'],
+    ('mb_analysis', 'procedures'): ['procedure_server'],
 }
 
 

@@ -202,7 +202,13 @@ def motor_comparison(campaign: dict, runner: CampaignRunner) -> dict:
     return out
 
 
-def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool) -> tuple[dict, Path]:
+def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool, env: dict | None = None,
+                 say=say, on_point=None) -> tuple[dict, Path]:
+    """Run campaign ``name`` and write its run folder; its results.json document and the folder.
+
+    ``env`` is the environment of the graph's processes (its ROS_DOMAIN_ID is the run's domain; default this
+    process's), ``say`` takes the progress lines, ``on_point`` is passed to :class:`CampaignRunner`.
+    """
     from mb_sim.params import PARAMS, resolve_params
     campaign = load_campaign(name)
     preset = preset or campaign.get('preset') or 'wang2005'
@@ -210,7 +216,7 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
     run_dir = new_run_dir(out, campaign['name'])
     say(f"campaign {campaign['name']} on {preset}: {run_dir}")
     started = time.monotonic()
-    runner = CampaignRunner(campaign, run_dir, preset, overrides, quick=quick, say=say)
+    runner = CampaignRunner(campaign, run_dir, preset, overrides, quick=quick, env=env, say=say, on_point=on_point)
     try:
         runner.run()
     finally:

@@ -364,9 +364,11 @@ class CampaignRunner:
 
     def __init__(self, campaign: dict, run_dir: Path, preset: str, overrides: dict, quick: bool = False,
                  env: dict | None = None, say=print, block_duration_s: float = BLOCK_DURATION_S,
-                 pace_window_s: float = PACE_WINDOW_S):
+                 pace_window_s: float = PACE_WINDOW_S, on_point=None):
         self.campaign, self.run_dir, self.preset, self.overrides = campaign, run_dir, preset, overrides
         self.quick, self.env, self.say = quick, env, say
+        # on_point(index, total, label, sim_time_s): called as each point starts (the action server's feedback)
+        self.on_point = on_point
         self.block_duration_s, self.pace_window_s = float(block_duration_s), float(pace_window_s)
         self.points: list[PointResult] = []
         self.sessions: list[dict] = []
@@ -403,6 +405,8 @@ class CampaignRunner:
                 for point in run['points']:
                     done += 1
                     self.say(f'  [{done}/{total}] {point.get("label", point["procedure"])}')
+                    if self.on_point is not None:
+                        self.on_point(done, total, point.get('label', point['procedure']), session.t)
                     self.points.append(self.run_point(session, point, params, preset, label))
                 session.set(running=False)
                 dropped = session.dropped_samples

@@ -1,0 +1,61 @@
+"""The campaigns as a ROS 2 action: a goal on /run_procedure runs a campaign with feedback per point and returns
+its results.json; a goal naming an unknown campaign or parameter is aborted with a message naming it."""
+import json
+from pathlib import Path
+
+import pytest
+
+from mb_interfaces.action import RunProcedure
+from rclpy.action import ActionClient
+
+from mb_sim.model import simulate
+
+
+def send(ros, client, goal, feedback, timeout):
+    """Send ``goal``, collect its feedback; the result message once it has ended (fails on timeout)."""
+    ros.spin_until(client.server_is_ready, 60, 'the /run_procedure action server')
+    sent = client.send_goal_async(goal, feedback_callback=lambda msg: feedback.append(msg.feedback))
+    ros.spin_until(sent.done, 30, 'the goal to be accepted')
+    handle = sent.result()
+    assert handle.accepted
+    done = handle.get_result_async()
+    ros.spin_until(done.done, timeout, f'the result of {goal.campaign}')
+    return done.result()
+
+
+@pytest.fixture
+def server(ros, tmp_path):
+    proc = ros.start('mb_analysis', 'procedures', params={'quick': True, 'out_dir': str(tmp_path / 'runs')})
+    client = ActionClient(ros.node, RunProcedure, '/run_procedure')
+    yield client
+    client.destroy()
+    assert ros.stop(proc) == 0
+
+
+def test_a_goal_runs_the_campaign_with_feedback_and_returns_its_results(ros, server, tmp_path):
+    feedback = []
+    goal = RunProcedure.Goal(campaign='runout', preset='wang2005', overrides=['U=2e-6'], out_dir='')
+    reply = send(ros, server, goal, feedback, timeout=300)
+    assert reply.status == 4  # GoalStatus.STATUS_SUCCEEDED
+    result = reply.result
+    assert result.success, result.message
+    doc = json.loads(result.results_json)
+    assert doc['campaign'] == 'runout' and doc['params']['U'] == 2e-6 and doc['dropped_samples'] == 0
+    # the run folder is under the server's out_dir, with its recording and report
+    assert Path(result.report).is_file() and Path(result.report).is_relative_to(tmp_path / 'runs')
+    assert Path(result.recording).exists()
+    # the campaign's RRO through the bench, as the model alone gives it (as the e2e runout test, 3 %)
+    alone = simulate(doc['params'], duration_s=1.0, start='steady').rro_m * 1e6
+    assert doc['results']['runout']['rro_um'] == pytest.approx(alone, rel=0.03)
+    ros.spin_until(lambda: feedback, 10, 'the feedback (a topic: it may come after the result)')
+    assert [(f.step_index, f.steps_total) for f in feedback] == [(1, 1)]
+    assert feedback[0].step == 'preset speed' and feedback[0].progress == 0.0
+
+
+def test_a_goal_with_an_unknown_campaign_or_parameter_is_aborted_with_its_name(ros, server, tmp_path):
+    reply = send(ros, server, RunProcedure.Goal(campaign='no-such-campaign'), [], timeout=60)
+    assert reply.status == 6  # GoalStatus.STATUS_ABORTED
+    assert not reply.result.success and 'no-such-campaign' in reply.result.message
+    reply = send(ros, server, RunProcedure.Goal(campaign='runout', overrides=['m=-1']), [], timeout=60)
+    assert reply.status == 6 and 'm' in reply.result.message and '-1' in reply.result.message
+    assert not (tmp_path / 'runs').exists() or not any((tmp_path / 'runs').iterdir())  # nothing was run
