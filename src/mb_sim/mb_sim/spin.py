@@ -5,11 +5,12 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
-def spin_nodes(nodes) -> int:
-    """Spin ``nodes`` in one single-threaded executor (their work is Python under one lock: more threads would not
-    help) until SIGINT or shutdown; destroy them and shut rclpy down. Returns the exit status, 0."""
+def spin_nodes(nodes, executor=None) -> int:
+    """Spin ``nodes`` in one executor until SIGINT or shutdown; destroy them and shut rclpy down. Returns the exit
+    status, 0. By default a single-threaded one (the nodes' work is Python under one lock: more threads would not
+    help); a node whose callback blocks for long (an action's execute) passes a multi-threaded one."""
     try:
-        executor = SingleThreadedExecutor()
+        executor = executor or SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
         executor.spin()

@@ -31,13 +31,13 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from mb_interfaces.action import RunProcedure
 
 from mb_sim.params import ParameterError, parse_set_args
-from mb_sim.spin import shut_down
+from mb_sim.spin import shut_down, spin_nodes
 
 from .cli import run_campaign
 from .runner import CampaignError, CampaignFailure, available_campaigns
@@ -108,19 +108,14 @@ class ProcedureServer(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Serve until Ctrl-C; goals run one at a time while feedback and new requests are still answered."""
+    """Serve until Ctrl-C; a goal runs in one thread while feedback and new requests are answered in another."""
     rclpy.init(args=sys.argv if args is None else args)
-    nodes = []
     try:
-        nodes.append(ProcedureServer())
-        executor = MultiThreadedExecutor(num_threads=2)
-        executor.add_node(nodes[0])
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        shut_down(nodes)
-    return 0
+        server = ProcedureServer()
+    except KeyboardInterrupt:  # Ctrl-C while starting up
+        shut_down([])
+        return 0
+    return spin_nodes([server], MultiThreadedExecutor(num_threads=2))
 
 
 if __name__ == "__main__":
