@@ -32,7 +32,8 @@ def test_kernel_rhs_equals_reference_elements(seed):
     rng = np.random.default_rng(seed)
     # seeds 3-5 with the bias-magnet absorber and its pull, seeds 0-2 without (its states then stay idle)
     params = resolve_params(overrides={"k_c": 50.0, "l_e": 2e-3, "unbalance_phase": 0.7, "U": 1e-5,
-                                       "speed_kp": 1.0 if seed % 2 else 1e-3, **(ABSORBER if seed >= 3 else {})})
+                                       "speed_kp": 1.0 if seed % 2 else 1e-3, "rolling_torque": 3e-6 * (seed % 2),
+                                       **(ABSORBER if seed >= 3 else {})})
     pulse = make_pulse(peak_force_n=0.8, duration_s=2e-3, start_s=0.0, z_body_m=4e-3, direction=(0.6, -0.8))
     commanded = 2 * np.pi * 60.5
     t = 0.7e-3

@@ -48,6 +48,22 @@ def test_batch_equals_single_runs():
         np.testing.assert_allclose(result.harmonics_x_m[1], single.harmonics_x_m[1], rtol=1e-9)
 
 
+def test_a_batch_mixing_the_model_elements_equals_single_runs():
+    # the lane code selects each element per lane (no branches): lanes with and without the bias magnet, the
+    # magnetic force harmonics and rolling-bearing torque side by side give what each gives alone
+    base = resolve_params()
+    absorber = {"absorber_mass": 0.038, "absorber_stiffness": 5700.0, "absorber_damping": 0.3,
+                "absorber_coupling": 50.0, "absorber_height": 7e-3, "bias_force": 0.539}
+    scenarios = [base, {**base, **absorber}, {**base, "umf_2x": 0.05, "umf_3x": 0.02, "axial_6x": 0.01},
+                 {**base, "rolling_torque": 4e-6, "mu": 0.0}, {**base, **absorber, "speed_hz": 40.0}]
+    batch = simulate_batch(scenarios, duration_s=0.6)
+    for scenario, result in zip(scenarios, batch):
+        single = simulate(scenario, duration_s=0.6)
+        np.testing.assert_allclose(result.rro_m, single.rro_m, rtol=1e-9)
+        np.testing.assert_allclose(result.harmonics_x_m[2], single.harmonics_x_m[2], rtol=1e-7, atol=1e-15)
+        np.testing.assert_allclose(result.drive_torque_nm, single.drive_torque_nm, rtol=1e-9)
+
+
 def test_batch_result_does_not_depend_on_the_other_scenarios():
     # a scenario runs through the same SIMD lane code whichever block and lane it lands in: bit for bit equal
     base = resolve_params()
