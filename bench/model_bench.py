@@ -69,16 +69,18 @@ def batch_speedup(n_scenarios=256, duration_s=0.5):
     simulate_batch(scenarios[:2], duration_s=0.01)
     simulate(scenarios[0], duration_s=0.01)
     wall = time.perf_counter()
-    for scenario in scenarios:
-        simulate(scenario, duration_s=duration_s)
+    singles = [simulate(scenario, duration_s=duration_s) for scenario in scenarios]
     single_wall = time.perf_counter() - wall
     wall = time.perf_counter()
-    simulate_batch(scenarios, duration_s=duration_s)
+    batch = simulate_batch(scenarios, duration_s=duration_s)
     batch_wall = time.perf_counter() - wall
     total = n_scenarios * duration_s
+    # the integration alone (each result's wall_s times the kernel call only), without set-up and summaries
+    single_kernel = sum(r.wall_s for r in singles)
     return _figure("batch_speedup", total / batch_wall, "scenario rotor-s/wall-s", f"{n_scenarios} single runs",
                    total / single_wall, batch_wall_s=batch_wall, single_runs_wall_s=single_wall,
-                   threads=numba.get_num_threads(), simd_lanes=kernel.LANES)
+                   kernel_only_ratio=single_kernel / batch[0].wall_s, threads=numba.get_num_threads(),
+                   simd_lanes=kernel.LANES, duration_s=duration_s)
 
 
 def dt_study(steps=(1e-5, 2.5e-5, 5e-5, 1e-4, 2e-4), speeds_hz=(50.0, 60.5, 100.0), duration_s=3.0, out=sys.stdout):
