@@ -46,6 +46,15 @@ def coordinate_names(params):
     return COORDINATES + ABSORBER_COORDINATES if absorber_active(params) else COORDINATES
 
 
+def _checked(params, speed_hz):
+    """Validated parameters and the speed to use: ``speed_hz``, else the ``speed_hz`` parameter [Hz]."""
+    params = check_params(dict(params))
+    speed_hz = params["speed_hz"] if speed_hz is None else float(speed_hz)
+    if not (math.isfinite(speed_hz) and speed_hz >= 0.0):
+        raise ParameterError(f"speed_hz = {speed_hz!r}: must be a finite number >= 0")
+    return params, speed_hz
+
+
 def _padded(matrix_or_vector, n):
     """Zero-pad the rotor-coordinate columns (last axis, length 4) of ``matrix_or_vector`` to ``n``."""
     array = np.asarray(matrix_or_vector)
@@ -232,10 +241,7 @@ def modal(params, speed_hz=None, pivot="sliding") -> ModalResult:
     ModalResult
         Modes with Im lambda > 0, by increasing frequency, and the forward critical speeds (sliding pivot).
     """
-    params = check_params(dict(params))
-    speed_hz = params["speed_hz"] if speed_hz is None else float(speed_hz)
-    if not (math.isfinite(speed_hz) and speed_hz >= 0.0):
-        raise ParameterError(f"speed_hz = {speed_hz!r}: must be a finite number >= 0")
+    params, speed_hz = _checked(params, speed_hz)
     eigenvalues, vectors = np.linalg.eig(state_matrix(params, speed_hz, pivot))
     n = len(eigenvalues) // 2
     radius = math.sqrt(params["It"] / params["m"])
@@ -511,10 +517,7 @@ def steady_response(params, speed_hz=None) -> SteadyResponse:
         With pivot friction the contact speed ``v`` solves ``v = speed(c_f(v))``, ``c_f = mu N / sqrt(v^2 +
         v_reg^2)`` (Brent's method), see ``SteadyResponse``.
     """
-    params = check_params(dict(params))
-    speed_hz = params["speed_hz"] if speed_hz is None else float(speed_hz)
-    if not (math.isfinite(speed_hz) and speed_hz >= 0.0):
-        raise ParameterError(f"speed_hz = {speed_hz!r}: must be a finite number >= 0")
+    params, speed_hz = _checked(params, speed_hz)
     forces = periodic_forces(params, speed_hz)
 
     def solve(friction_damping):
@@ -640,10 +643,7 @@ def critical_cross_coupling(params, speed_hz=None, k_c_max=None, n_grid=200, sig
     StabilityThreshold
         ``value`` signed like ``sign``.
     """
-    params = check_params(dict(params))
-    speed_hz = params["speed_hz"] if speed_hz is None else float(speed_hz)
-    if not (math.isfinite(speed_hz) and speed_hz >= 0.0):
-        raise ParameterError(f"speed_hz = {speed_hz!r}: must be a finite number >= 0")
+    params, speed_hz = _checked(params, speed_hz)
     if sign not in (1.0, -1.0):
         raise ParameterError(f"sign = {sign!r}: allowed values are 1.0 and -1.0")
     k_c_max = 2.0 * params["k"] if k_c_max is None else float(k_c_max)
