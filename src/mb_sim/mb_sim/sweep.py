@@ -280,6 +280,17 @@ def _number(text, what):
     return value
 
 
+def _parameter_spec(item: str, what: str, expected: str) -> tuple[str, str]:
+    """Split ``NAME=SPEC``; the name must be a parameter of the table (refused with close names otherwise)."""
+    name, sep, spec = item.partition("=")
+    name = name.strip()
+    if not sep or not name or not spec.strip():
+        raise ParameterError(f"{what}: expected {expected}")
+    if name not in PARAMS:
+        validate_value(name, 0.0)  # raises the unknown-name message with close names
+    return name, spec
+
+
 def parse_grid(item: str) -> tuple[str, list]:
     """Parse ``NAME=START:STOP:N`` (N points, ends included) or ``NAME=v1,v2,...`` into (name, values).
 
@@ -289,12 +300,7 @@ def parse_grid(item: str) -> tuple[str, list]:
         Bad syntax, unknown name, or a value outside the parameter's range.
     """
     what = f"--grid {item!r}"
-    name, sep, spec = item.partition("=")
-    name = name.strip()
-    if not sep or not name or not spec.strip():
-        raise ParameterError(f"{what}: expected NAME=START:STOP:N or NAME=v1,v2,...")
-    if name not in PARAMS:
-        validate_value(name, 0.0)  # raises the unknown-name message with close names
+    name, spec = _parameter_spec(item, what, "NAME=START:STOP:N or NAME=v1,v2,...")
     if ":" in spec:
         parts = spec.split(":")
         if len(parts) != 3:
@@ -323,12 +329,7 @@ def parse_tolerance(item: str) -> Tolerance:
         Bad syntax, unknown name, negative or non-numeric sigma, unknown distribution.
     """
     what = f"--tol {item!r}"
-    name, sep, spec = item.partition("=")
-    name = name.strip()
-    if not sep or not name or not spec.strip():
-        raise ParameterError(f"{what}: expected NAME=REL_SIGMA[,normal|uniform]")
-    if name not in PARAMS:
-        validate_value(name, 0.0)
+    name, spec = _parameter_spec(item, what, "NAME=REL_SIGMA[,normal|uniform]")
     sigma_text, _, distribution = spec.partition(",")
     sigma = _number(sigma_text, what)
     if not sigma > 0:
