@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
 from mb_sim.params import PARAMS
 from mb_sim.progress import BLOCK_QOS, ProgressReporter
-from mb_sim.spin import shut_down, spin_nodes
+from mb_sim.spin import start_and_spin
 
 from mb_analysis.blocks import BlockAssembler
 from mb_analysis.damping import DampingStatus, log_decrement
@@ -767,18 +767,9 @@ def main(args: list[str] | None = None) -> int:
         return 2
     wanted = list(NODES) if names[0] == 'all' else names
     rclpy.init(args=argv)
-    nodes = []
-    try:
-        for name in wanted:
-            nodes.append(NODES[name]())
-    except (AnalysisParameterError, InvalidParameterValueException, InvalidParameterTypeException) as error:
-        print(f'{names[0]}: {error}', file=sys.stderr)
-        shut_down(nodes)
-        return 2
-    except KeyboardInterrupt:  # Ctrl-C while starting up
-        shut_down(nodes)
-        return 0
-    return spin_nodes(nodes)
+    return start_and_spin([NODES[name] for name in wanted],
+                          (AnalysisParameterError, InvalidParameterValueException, InvalidParameterTypeException),
+                          names[0])
 
 
 if __name__ == '__main__':

@@ -16,6 +16,7 @@ or all of them in one process (one truth subscription shared by all the instrume
 from __future__ import annotations
 
 import array
+import functools
 import sys
 from dataclasses import replace
 
@@ -28,7 +29,7 @@ from rclpy.utilities import remove_ros_args
 
 from mb_interfaces.msg import SampleBlock
 from mb_sim.progress import BLOCK_QOS, ProgressReporter
-from mb_sim.spin import shut_down, spin_nodes
+from mb_sim.spin import start_and_spin
 
 from mb_sensors.models import (
     INSTRUMENTS,
@@ -282,25 +283,19 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
     A single-threaded executor is used: the work is numpy under the GIL, so more threads would not help.
     """
     rclpy.init(args=args)
-    nodes: list[InstrumentNode] = []
-    try:
-        for name in instruments:
-            nodes.append(InstrumentNode(name, subscribe=len(instruments) == 1))
-    except (InstrumentParameterError, ParameterException) as error:
-        print(f"mb_sensors: {error}", file=sys.stderr)
-        shut_down(nodes)
-        return 2
-    except KeyboardInterrupt:  # Ctrl-C while starting up
-        shut_down(nodes)
-        return 0
-    if len(nodes) > 1:
-        def fan_out(truth: SampleBlock) -> None:
+
+    def share_truth(nodes: list[InstrumentNode]) -> None:
+        if len(nodes) > 1:
+            def fan_out(truth: SampleBlock) -> None:
+                for node in nodes:
+                    node.on_truth(truth)
+            shared = nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
             for node in nodes:
-                node.on_truth(truth)
-        shared = nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
-        for node in nodes:
-            node.progress.watch(shared)
-    return spin_nodes(nodes)
+                node.progress.watch(shared)
+
+    subscribe = len(instruments) == 1
+    return start_and_spin([functools.partial(InstrumentNode, name, subscribe=subscribe) for name in instruments],
+                          (InstrumentParameterError, ParameterException), "mb_sensors", started=share_truth)
 
 
 def main(args: list[str] | None = None) -> int:

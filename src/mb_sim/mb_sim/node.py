@@ -45,7 +45,7 @@ from mb_interfaces.srv import FireHammer
 from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
 from mb_sim.params import PARAMS, ParameterError, check_params
 from mb_sim.progress import BLOCK_QOS, PROGRESS_QOS, PROGRESS_TOPIC
-from mb_sim.spin import spin_nodes
+from mb_sim.spin import start_and_spin
 
 # Late joiners (a recorder, a runner) still get the run's events.
 EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -379,16 +379,8 @@ class RotorSimNode(Node):
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mb_sim rotor_sim [--ros-args ...]``."""
     rclpy.init(args=sys.argv if args is None else args)
-    try:
-        node = RotorSimNode()
-    except (ParameterError, InvalidParameterValueException, InvalidParameterTypeException) as error:
-        print(f'rotor_sim: refused to start: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    except KeyboardInterrupt:  # Ctrl-C while starting up
-        rclpy.try_shutdown()
-        return 0
-    return spin_nodes([node])
+    return start_and_spin([RotorSimNode], (ParameterError, InvalidParameterValueException,
+                                           InvalidParameterTypeException), 'rotor_sim: refused to start')
 
 
 if __name__ == '__main__':

@@ -1,6 +1,8 @@
 """The end of every node executable of the rig: spin its nodes until Ctrl-C or shutdown, then clean up."""
 from __future__ import annotations
 
+import sys
+
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
@@ -26,3 +28,26 @@ def shut_down(nodes) -> None:
     for node in nodes:
         node.destroy_node()
     rclpy.try_shutdown()
+
+
+def start_and_spin(makers, refused=(), prefix: str = "", executor=None, started=None) -> int:
+    """Make the nodes (``makers``: callables, in order), then spin them with :func:`spin_nodes`.
+
+    A node that refuses its parameters (an exception of the ``refused`` types) prints ``prefix: error`` on stderr
+    and the process exits 2; Ctrl-C during start-up exits 0; either way the nodes made so far are destroyed.
+    ``started(nodes)`` runs once every node is made (e.g. to share one subscription among them).
+    """
+    nodes = []
+    try:
+        for make in makers:
+            nodes.append(make())
+    except refused as error:
+        print(f"{prefix}: {error}", file=sys.stderr)
+        shut_down(nodes)
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C while starting up
+        shut_down(nodes)
+        return 0
+    if started is not None:
+        started(nodes)
+    return spin_nodes(nodes, executor)

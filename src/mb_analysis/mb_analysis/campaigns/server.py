@@ -37,7 +37,7 @@ from rclpy.node import Node
 from mb_interfaces.action import RunProcedure
 
 from mb_sim.params import ParameterError, parse_set_args
-from mb_sim.spin import shut_down, spin_nodes
+from mb_sim.spin import start_and_spin
 
 from .cli import run_campaign
 from .runner import CampaignError, CampaignFailure, available_campaigns
@@ -110,12 +110,7 @@ class ProcedureServer(Node):
 def main(args: list[str] | None = None) -> int:
     """Serve until Ctrl-C; a goal runs in one thread while feedback and new requests are answered in another."""
     rclpy.init(args=sys.argv if args is None else args)
-    try:
-        server = ProcedureServer()
-    except KeyboardInterrupt:  # Ctrl-C while starting up
-        shut_down([])
-        return 0
-    return spin_nodes([server], MultiThreadedExecutor(num_threads=2))
+    return start_and_spin([ProcedureServer], executor=MultiThreadedExecutor(num_threads=2))
 
 
 if __name__ == "__main__":
