@@ -50,6 +50,8 @@ TRUTH_CHANNELS = [
 ]
 NCH = len(TRUTH_CHANNELS)
 CHANNEL_INDEX = {name: i for i, (name, _) in enumerate(TRUTH_CHANNELS)}
+# radial displacement of the upper and lower bearing points (the touchdown check)
+GAP_CHANNELS = np.array([CHANNEL_INDEX["upper_gap_radial"], CHANNEL_INDEX["lower_gap_radial"]])
 # diagnostics row of the truth channels 11 .. 16 (drive_torque .. bearing_force_y)
 DIAG_OF_CHANNEL = np.array([D_DRIVE, D_LOSS, D_NORMAL, D_HAMMER, D_BFX, D_BFY])
 
@@ -392,6 +394,7 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
     for lane in range(L):
         struck = struck or pb[P_HPEAK * L + lane] != 0.0
     values = np.empty(channels.shape[0])
+    gaps = np.empty(2)
     reach = np.empty(L)
     # RK4 weight of each lane: 0 keeps a stopped (or padding) lane where it is
     gain = np.zeros(L)
@@ -456,12 +459,9 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
                 reach[lane] = max(ux * ux + uy * uy, lx * lx + ly * ly) / (gap * gap)
             for lane in range(lanes):
                 if gain[lane] != 0.0 and reach[lane] >= 1.0:
-                    ex = 2.0 * (yb[7 * L + lane] * yb[9 * L + lane] + yb[6 * L + lane] * yb[8 * L + lane])
-                    ey = 2.0 * (yb[8 * L + lane] * yb[9 * L + lane] - yb[6 * L + lane] * yb[7 * L + lane])
-                    lup = pb[P_LUP * L + lane]
-                    llow = pb[P_LLOW * L + lane]
-                    upper = math.hypot(yb[lane] + lup * ex, yb[L + lane] + lup * ey)
-                    lower = math.hypot(yb[lane] - llow * ex, yb[L + lane] - llow * ey)
+                    # the gap channels need neither the derivative nor the diagnostics (k1, diag: placeholders)
+                    _truth(yb, k1, diag, pb, lane, L, GAP_CHANNELS, gaps)
+                    upper, lower = gaps[0], gaps[1]
                     hit_upper = upper >= pb[P_CLEAR * L + lane]
                     s = s0 + lane
                     active[s] = False
