@@ -96,12 +96,8 @@ class ReplaySession(GraphDriver):
 
         def all_in():
             return all(len(self.results[key]) >= count for key, count in expected.items())
-        try:
-            # a damaged recording may hold the data of fewer results than the live run had: wait a little only
-            self.spin_until(all_in, 5.0, 'the results still in flight', may_have_ended=('replay',))
-        except CampaignFailure:
-            if any(proc.poll() is not None for name, proc in self.processes if name != 'replay'):
-                raise
+        # a damaged recording may hold the data of fewer results than the live run had: wait a little only
+        self.spin_until(all_in, 5.0, 'the results still in flight', may_have_ended=('replay',), required=False)
         return wall
 
 

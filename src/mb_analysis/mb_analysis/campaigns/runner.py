@@ -186,9 +186,9 @@ class GraphDriver:
         return int(sum(dropped for _, dropped in self.progress.values()))
 
     # --- waiting ----------------------------------------------------------------------------------------------
-    def spin_until(self, predicate, timeout: float, what: str, may_have_ended=()) -> None:
-        """Spin until ``predicate()``; a CampaignFailure after ``timeout`` s or when a node process ends (other
-        than those named in ``may_have_ended``)."""
+    def spin_until(self, predicate, timeout: float, what: str, may_have_ended=(), required: bool = True) -> bool:
+        """Spin until ``predicate()``; a CampaignFailure when a node process ends (other than those named in
+        ``may_have_ended``) and after ``timeout`` s, or, when not ``required``, False after ``timeout`` s."""
         deadline = time.monotonic() + timeout
         while not predicate():
             for name, proc in self.processes:
@@ -197,9 +197,12 @@ class GraphDriver:
                     tail = log.read_text(errors='replace')[-2000:] if log.exists() else ''
                     raise CampaignFailure(f'{name} ended (exit {proc.returncode}) while waiting for {what}:\n{tail}')
             if time.monotonic() > deadline:
+                if not required:
+                    return False
                 where = ', '.join(f'{n} {t:.3f} s' for n, (t, _) in sorted(self.progress.items())) or 'none yet'
                 raise CampaignFailure(f'timed out after {timeout:g} s waiting for {what} (progress: {where})')
             self.executor.spin_once(timeout_sec=0.02)
+        return True
 
     def wait_for_nodes(self, names, timeout: float) -> None:
         wanted = set(names)
@@ -350,11 +353,7 @@ class RigSession(GraphDriver):
         """
         def found():
             return [m for m in self.results_between(key, t_start, self.t) if accept(m)]
-        try:
-            self.spin_until(found, timeout, f'a {key} result after {t_start:.4f} s')
-        except CampaignFailure:
-            if any(proc.poll() is not None for _, proc in self.processes):
-                raise
+        self.spin_until(found, timeout, f'a {key} result after {t_start:.4f} s', required=False)
         return found()
 
 
