@@ -155,16 +155,13 @@ def assemble(campaign: dict, runner: CampaignRunner) -> dict:
     return {'results': results, 'windows': windows}
 
 
-#: Chapter 5 radial vibration (pk-pk) of the MBB and MMB motors on a free table [mG] (Fig. 5-10).
-CH5_VIBRATION_MG = {'MBB': 5.954, 'MMB': 4.668}
-
-
 def motor_comparison(campaign: dict, runner: CampaignRunner) -> dict:
     """Per run (motor): housing vibration (model alone, mb_sim.model.housing), RRO and friction through the graph,
     the Palmgren / pivot model loss at each friction speed; and the MMB-vs-MBB percentages."""
     from mb_sim.model.housing import housing_vibration
     from mb_sim.model.motor import friction_torque
     from mb_sim.params import pivot_load
+    from mb_analysis.report.values import CH5_VIBRATION_MG, DISSERTATION
     settings = dict(campaign.get('housing_vibration') or {})
     if runner.quick:
         settings.update((campaign.get('quick') or {}).get('housing_vibration') or {})
@@ -186,7 +183,7 @@ def motor_comparison(campaign: dict, runner: CampaignRunner) -> dict:
                          'model': 'spin loss of the model: (2/3) mu N a_c + rolling_torque + b_v wz (the MBB\'s '
                                   'rolling_torque and b_v from Palmgren, mb_sim.model.ball_bearing)'},
             'dissertation_vibration_pkpk_mg': CH5_VIBRATION_MG.get(label)}
-    out = {'motors': motors, 'dissertation_lower_pct': 21.0,
+    out = {'motors': motors, 'dissertation_lower_pct': DISSERTATION['mmb_vibration_lower'][1],
            'dissertation_note': 'Fig. 5-10: MBB 5.954 mG, MMB 4.668 mG pk-pk (21.6 %; the text says 21 %)'}
     if {'MMB', 'MBB'} <= set(motors):
         mmb, mbb = motors['MMB']['housing_vibration'], motors['MBB']['housing_vibration']

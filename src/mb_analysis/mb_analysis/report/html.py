@@ -18,7 +18,8 @@ from mb_analysis.damping import log_decrement
 from mb_analysis.friction import fit_friction_curve
 from mb_analysis.report import figures
 from mb_analysis.report.records import Recording, Stream, load_recording
-from mb_analysis.report.values import RRO_BY_SPEED, RRO_BY_UNBALANCE, number_or_none, reported_values
+from mb_analysis.report.values import (CH5_VIBRATION_MG, DISSERTATION, RRO_BY_SPEED, RRO_BY_UNBALANCE, number_or_none,
+                                       reported_values)
 from mb_analysis.runout import runout_figures
 
 __all__ = ["build_report"]
@@ -455,8 +456,8 @@ def _motor_section(report: _Report, data: dict) -> None:
                   "meter, model lines; dashed: the dissertation's 'under 1.93e-4 N m' for the MMB motor) and their "
                   "housing vibration beside the dissertation's pk-pk (Fig. 5-10)",
                   lambda p: figures.motor_comparison_figure(motors, p, title="MMB and MBB motors at 1850 rpm",
-                                                            friction_limit_nm=1.93e-4,
-                                                            reported_pkpk_mg={"MBB": 5.954, "MMB": 4.668}))
+                                                            friction_limit_nm=DISSERTATION["mmb_friction_max"][1],
+                                                            reported_pkpk_mg=CH5_VIBRATION_MG))
 
 
 def _run_up_section(report: _Report, recordings: _Recordings, data: dict, critical_rpm: list) -> None:

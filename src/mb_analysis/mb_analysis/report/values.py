@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["DISSERTATION", "RRO_BY_SPEED", "RRO_BY_UNBALANCE", "number_or_none", "relative_difference",
-           "reported_values"]
+__all__ = ["CH5_VIBRATION_MG", "DISSERTATION", "RRO_BY_SPEED", "RRO_BY_UNBALANCE", "number_or_none",
+           "relative_difference", "reported_values"]
 
 #: Dissertation values, by key: (quantity, value, unit, where it is given).
 DISSERTATION = {
@@ -43,6 +43,9 @@ DISSERTATION = {
     "friction_3840": ("friction torque at 3840 rpm (dissertation: ball-bearing motor)", 4.209e-4, "N m",
                       "Fig. 2-16"),
 }
+
+#: Chapter 5 radial vibration (pk-pk) of the two motors on a free table [mG] (Fig. 5-10), by run label.
+CH5_VIBRATION_MG = {"MBB": DISSERTATION["mbb_vibration_pkpk"][1], "MMB": DISSERTATION["mmb_vibration_pkpk"][1]}
 
 #: RRO [um pk-pk] against speed [rpm] at the default unbalance (Fig. 2-13).
 RRO_BY_SPEED = ((3000.0, 64.0), (4500.0, 51.0), (6000.0, 47.0))
