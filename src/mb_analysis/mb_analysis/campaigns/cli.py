@@ -238,7 +238,8 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
         doc['reported_values'] = reported_values(campaign['name'], doc['results'], main_params)
     except ImportError:
         doc['reported_values'] = []
-    (run_dir / 'results.json').write_text(json.dumps(finite(doc), indent=1))
+    doc = finite(doc)  # what results.json, --json and the action's result carry: never NaN
+    (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
     try:
         from mb_analysis.report import build_report
         say('writing the report')
@@ -322,12 +323,17 @@ def print_table(title: str, rows) -> None:
         print(f'  {a:<{width}}  {b}')
 
 
+def random_domain(avoid: int | None = None) -> int:
+    """A ROS domain id for a run's own graph: a random one in 100-199 (other than ``avoid``)."""
+    import random
+    return random.choice([d for d in range(100, 200) if d != avoid])
+
+
 def choose_domain(requested: int | None) -> int:
     """The ROS domain of the run: ``--domain``, else ROS_DOMAIN_ID, else a random one in 100-199, so that two
     runs on one machine never drive each other's nodes. It is set for every process the run starts."""
-    import random
     if requested is None:
-        requested = int(os.environ['ROS_DOMAIN_ID']) if os.environ.get('ROS_DOMAIN_ID') else random.randint(100, 199)
+        requested = int(os.environ['ROS_DOMAIN_ID']) if os.environ.get('ROS_DOMAIN_ID') else random_domain()
     if not 0 <= requested <= 232:
         raise CampaignError(f'--domain = {requested}: a ROS domain id from 0 to 232')
     os.environ['ROS_DOMAIN_ID'] = str(requested)

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import json
 import os
-import random
 import sys
 import threading
 from pathlib import Path
@@ -39,7 +38,7 @@ from mb_interfaces.action import RunProcedure
 from mb_sim.params import ParameterError, parse_set_args
 from mb_sim.spin import start_and_spin
 
-from .cli import run_campaign
+from .cli import random_domain, run_campaign
 from .runner import CampaignError, CampaignFailure, available_campaigns
 
 ACTION_NAME = "run_procedure"
@@ -74,8 +73,7 @@ class ProcedureServer(Node):
                 overrides = parse_set_args(list(goal.overrides))
                 out = Path(goal.out_dir or self.get_parameter("out_dir").value)
                 # the graph of this goal in a domain of its own, not the caller's
-                own = int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
-                domain = random.choice([d for d in range(100, 200) if d != own])
+                domain = random_domain(avoid=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
                 env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
                 preset = goal.preset or "the campaign's own"
                 self.get_logger().info(f"running {goal.campaign!r} (preset {preset}) in ROS domain {domain}")
