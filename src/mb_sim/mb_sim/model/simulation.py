@@ -279,8 +279,8 @@ class RotorSimulation:
     def state_summary(self) -> dict:
         """Current state for the RotorState message (SI units)."""
         y = self._y[:, 0]
-        _, diag = kernel.rhs_columns(self._t, self._y, self._column.reshape(-1, 1))
         values = kernel.truth_values(self._t, self._y, self._column.reshape(-1, 1))
+        channel = kernel.CHANNEL_INDEX
         rot = quaternion_matrix(y[6:10])
         tilt_x, tilt_y = tilt_angles(y[6:10])
         return {
@@ -295,11 +295,11 @@ class RotorSimulation:
             "axis": tuple(float(v) for v in rot[:, 2]),
             "speed_hz": float(y[12] / (2.0 * math.pi)),
             "commanded_speed_hz": self.commanded_speed_hz,
-            "drive_torque_nm": float(diag[kernel.D_DRIVE, 0]),
-            "friction_torque_nm": float(diag[kernel.D_LOSS, 0]),
-            "pivot_normal_force_n": float(diag[kernel.D_NORMAL, 0]),
-            "upper_bearing_radial_m": float(values[kernel.CHANNEL_INDEX["upper_gap_radial"]]),
-            "lower_bearing_radial_m": float(values[kernel.CHANNEL_INDEX["lower_gap_radial"]]),
+            "drive_torque_nm": float(values[channel["drive_torque"]]),
+            "friction_torque_nm": float(values[channel["friction_torque"]]),
+            "pivot_normal_force_n": float(values[channel["pivot_normal_force"]]),
+            "upper_bearing_radial_m": float(values[channel["upper_gap_radial"]]),
+            "lower_bearing_radial_m": float(values[channel["lower_gap_radial"]]),
             "clearance_m": self._params["clearance"],
             "touchdown": self.touchdown is not None,
         }
