@@ -85,8 +85,7 @@ class ReplaySession(GraphDriver):
                 raise CampaignFailure(f'the replay did not finish within {timeout:g} s')
             self.executor.spin_once(timeout_sec=0.02)
         if self.replay.returncode != 0:
-            log = (self.run_dir / 'logs' / 'analyze_replay.log').read_text(errors='replace')[-2000:]
-            raise CampaignFailure(f'the replay failed (exit {self.replay.returncode}):\n{log}')
+            raise CampaignFailure(f'the replay failed (exit {self.replay.returncode}):\n{self.log_tail("replay")}')
         wall = time.monotonic() - started
         # results are published before the progress that let the replay end; take what is still in flight
         final = {n: t for n, (t, _) in self.progress.items()}

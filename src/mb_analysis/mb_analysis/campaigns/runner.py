@@ -148,9 +148,17 @@ class GraphDriver:
         for key, cls in (('damping', DampingEstimate), ('runout', RunoutHarmonics), ('friction', FrictionCurve)):
             self.node.create_subscription(cls, f'/analysis/{key}', self.results[key].append, latched)
 
+    def log_path(self, name: str) -> Path:
+        """Where the output of process ``name`` goes."""
+        return self.run_dir / 'logs' / f'{self.label}_{name}.log'
+
+    def log_tail(self, name: str, chars: int = 2000) -> str:
+        """The end of process ``name``'s log ('' before it wrote one)."""
+        log = self.log_path(name)
+        return log.read_text(errors='replace')[-chars:] if log.exists() else ''
+
     def start(self, package: str, name: str, **kwargs):
-        proc = launch(package, name, env=self.env, log_path=self.run_dir / 'logs' / f'{self.label}_{name}.log',
-                      **kwargs)
+        proc = launch(package, name, env=self.env, log_path=self.log_path(name), **kwargs)
         self.processes.append((name, proc))
         return proc
 
@@ -193,9 +201,8 @@ class GraphDriver:
         while not predicate():
             for name, proc in self.processes:
                 if name not in may_have_ended and proc.poll() is not None:
-                    log = self.run_dir / 'logs' / f'{self.label}_{name}.log'
-                    tail = log.read_text(errors='replace')[-2000:] if log.exists() else ''
-                    raise CampaignFailure(f'{name} ended (exit {proc.returncode}) while waiting for {what}:\n{tail}')
+                    raise CampaignFailure(f'{name} ended (exit {proc.returncode}) while waiting for {what}:\n'
+                                          f'{self.log_tail(name)}')
             if time.monotonic() > deadline:
                 if not required:
                     return False
@@ -273,9 +280,8 @@ class RigSession(GraphDriver):
                         raise CampaignFailure('timed out after 30 s waiting for a reply from /recorder/stop')
                     self.executor.spin_once(timeout_sec=0.02)
                 if recorder.poll() not in (None, 0):
-                    log = self.run_dir / 'logs' / f'{self.label}_recorder.log'
-                    tail = log.read_text(errors='replace')[-2000:] if log.exists() else ''
-                    raise CampaignFailure(f'recorder ended (exit {recorder.returncode}) on stop:\n{tail}')
+                    raise CampaignFailure(f'recorder ended (exit {recorder.returncode}) on stop:\n'
+                                          f'{self.log_tail("recorder")}')
 
     def recordings(self) -> list[str]:
         return sorted(str(p) for p in self.recording_dir.glob('*.mcap'))
