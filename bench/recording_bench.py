@@ -34,7 +34,7 @@ def _blocks(count: int, samples: int = 100):
 def _direct_write_rate(blocks, folder: Path) -> tuple[float, float]:
     """Messages/s and MB/s of mcap's Writer taking the same bytes in-process (uncompressed, chunked)."""
     from mcap.writer import CompressionType, Writer
-    from mb_analysis.recording.schema import message_definition
+    from mb_recording.schema import message_definition
     start = time.perf_counter()
     with open(folder / "direct.mcap", "wb") as stream:
         writer = Writer(stream, compression=CompressionType.NONE, chunk_size=768 * 1024)
@@ -59,7 +59,7 @@ def recorder_figures(count: int = 5000, window_blocks: int = 200) -> list[dict]:
     from rclpy.parameter import Parameter
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from mb_interfaces.msg import Progress, SampleBlock
-    from mb_analysis.recording.recorder import Recorder
+    from mb_recording.recorder import Recorder
 
     blocks = _blocks(count)
     folder = Path(tempfile.mkdtemp(prefix="mb_rig_bench_"))

@@ -57,7 +57,8 @@ class SensorConsumer:
     def __init__(self, ros, topics, instrument_nodes=()):
         from mb_interfaces.msg import Progress, SampleBlock
         from mb_sensors.models import TruthStreamTracker
-        from mb_sim.progress import BLOCK_QOS, ProgressReporter
+        from mb_rig_common.progress import ProgressReporter
+        from mb_rig_common.qos import BLOCK_QOS
         from harness import RELIABLE_DEEP
         self.ros = ros
         self.trackers = {topic: TruthStreamTracker() for topic in topics}
@@ -215,7 +216,7 @@ def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
     """Blocks per topic in the recording, the start of its first block and the end of each topic's last [s]."""
     from mb_interfaces.msg import SampleBlock
     from rclpy.serialization import deserialize_message
-    from mb_analysis.recording.reader import read_recording
+    from mb_recording.reader import read_recording
     counts, start, ends = {t: 0 for t in topics}, math.inf, {}
     for message in read_recording(recording):
         if message.topic in counts:
@@ -231,7 +232,7 @@ def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
 def _read_alone_rtf(recording: Path, span_s: float, repeats: int = 3) -> float:
     """Rotor-s per wall-s of reading every message of the recording with the rig's MCAP reader alone (what the
     replay node reads it with), no ROS; the best of ``repeats`` reads."""
-    from mb_analysis.recording.reader import read_recording
+    from mb_recording.reader import read_recording
     best = math.inf
     for _ in range(repeats):
         wall = time.perf_counter()
@@ -250,7 +251,7 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
     has processed the last; 0 when a sample is lost (gaps seen by the consumer or reported by the analysis nodes,
     or a block not received). Baseline: the same file read with the rig's MCAP reader alone, in the same run."""
     import yaml
-    from mb_analysis.campaigns.runner import BLOCK_DURATION_S, PACE_WINDOW_S
+    from mb_campaigns.runner import BLOCK_DURATION_S, PACE_WINDOW_S
     block_s = BLOCK_DURATION_S if block_s is None else block_s
     folder = Path(tempfile.mkdtemp(prefix='mb_rig_bench_replay_'))
     names = _instrument_names()
@@ -260,7 +261,7 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
         try:
             consumer, _, _ = _start_graph(ros, 'fast', extra_paced=['/recorder'], run_until_s=rotor_s,
                                           block_duration_s=block_s, pace_window_s=PACE_WINDOW_S)
-            ros.start('mb_analysis', 'recorder', params={'use_sim_time': True, 'output': str(folder / 'bag'),
+            ros.start('mb_recording', 'recorder', params={'use_sim_time': True, 'output': str(folder / 'bag'),
                                                            'topics': '[' + ','.join(topics) + ']'})
             ros.spin_until(lambda: consumer.reported_end_s.get('/recorder', 0.0) >= rotor_s - 5e-5, timeout_s,
                            f'the recorder to write {rotor_s:g} s')
@@ -283,7 +284,7 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
             params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
                 'recording': str(recording), 'rate': 0.0, 'pace_with': paced, 'wait_for_matched': 1,
                 'match_timeout': 60.0}}}))
-            replay = ros.start('mb_analysis', 'replay', params_file=params_file)
+            replay = ros.start('mb_recording', 'replay', params_file=params_file)
             ended = []
 
             def processed() -> bool:

@@ -20,7 +20,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
-from mb_analysis.campaigns.graph import executable, launch, stop  # noqa: F401 (executable: for the tests)
+from mb_campaigns.graph import executable, launch, stop  # noqa: F401 (executable: for the tests)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -97,7 +97,8 @@ class RosHarness:
         """Subscribe to SampleBlocks and report progress on /rig/progress, so a fast-mode simulation paced with
         this harness (``self.name``) never outruns the test."""
         from mb_interfaces.msg import SampleBlock
-        from mb_sim.progress import BLOCK_QOS, ProgressReporter
+        from mb_rig_common.progress import ProgressReporter
+        from mb_rig_common.qos import BLOCK_QOS
         if self._reporter is None:
             self._reporter = ProgressReporter(self.node)
         received: list = []

@@ -16,14 +16,14 @@ ROOT = Path(__file__).resolve().parent.parent
 
 # command -> (module, function, one-line help). Each function takes the remaining argv and returns an exit code.
 COMMANDS = {
-    'demo': ('mb_analysis.campaigns.cli', 'demo_command',
+    'demo': ('mb_campaigns.cli', 'demo_command',
              'the main job: the default campaigns on the wang2005 preset through the ROS graph, with a report'),
     'simulate': ('mb_sim.cli', 'simulate_command', 'the physics alone, no ROS: steady-state summary of one run'),
     'modal': ('mb_sim.cli', 'modal_command', 'the linearised model: modes and critical speeds'),
     'magnets': ('mb_sim.magnets_cli', 'magnets_command', 'bearing stiffness and axial force from magnet geometry'),
-    'campaign': ('mb_analysis.campaigns.cli', 'campaign_command',
+    'campaign': ('mb_campaigns.cli', 'campaign_command',
                  'one test procedure through the ROS graph, recorded, analysed, reported'),
-    'analyze': ('mb_analysis.campaigns.cli', 'analyze_command',
+    'analyze': ('mb_campaigns.cli', 'analyze_command',
                 'replay a recording into the analysis nodes and print their results'),
     'sweep': ('mb_sim.sweep', 'sweep_command', 'parameter grids and Monte Carlo tolerances on the batch integrator'),
     'bench': ('bench.run', 'bench_command', 'performance figures, each beside its baseline measured in the same run'),

@@ -3,13 +3,13 @@
 <package format="3">
   <name>mb_analysis</name>
   <version>0.1.0</version>
-  <description>Log-decrement damping, runout order spectra and friction curves (a library with no ROS), their nodes, MCAP recording and replay, campaigns and reports.</description>
+  <description>Log-decrement damping, FRF, runout order spectra and friction curves (a library with no ROS) and their nodes.</description>
   <maintainer email="maintainers@mb-rig.dev">mb-rig maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>mb_interfaces</exec_depend>
-  <exec_depend>mb_sim</exec_depend>
+  <exec_depend>mb_rig_common</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -1,4 +1,4 @@
-"""mb_analysis: Log-decrement damping, runout order spectra and friction curves (a library with no ROS), their nodes, MCAP recording and replay, campaigns and reports."""
+"""mb_analysis: Log-decrement damping, FRF, runout order spectra and friction curves (a library with no ROS) and their nodes."""
 from pathlib import Path
 
 from setuptools import find_packages, setup
@@ -10,7 +10,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['py.typed', 'campaigns/*.yaml']},
+    package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -22,6 +22,6 @@ setup(
     zip_safe=False,
     maintainer='mb-rig maintainers',
     maintainer_email='maintainers@mb-rig.dev',
-    description='Log-decrement damping, runout order spectra and friction curves (a library with no ROS), their nodes, MCAP recording and replay, campaigns and reports.',
+    description='Log-decrement damping, FRF, runout order spectra and friction curves (a library with no ROS) and their nodes.',
     license='Apache-2.0',
 )

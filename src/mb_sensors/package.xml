@@ -9,7 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>mb_interfaces</exec_depend>
-  <exec_depend>mb_sim</exec_depend>
+  <exec_depend>mb_rig_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 

@@ -201,9 +201,9 @@ def test_mmb_beside_the_ball_bearing_motor(tmp_path_factory):
 def test_analyze_replays_a_recording_in_blocks_of_0_1_s(tmp_path):
     """A run in blocks of 0.1 s, longer than the replay's pacing window (0.05 s), replays into fresh analysis nodes
     to the live results with nothing lost (the replay used to wait forever for the first blocks)."""
-    from mb_analysis.campaigns.replay_analysis import analyze_recording
-    from mb_analysis.campaigns.runner import CampaignRunner, load_campaign
-    from mb_analysis.recording.reader import read_recording
+    from mb_campaigns.replay_analysis import analyze_recording
+    from mb_campaigns.runner import CampaignRunner, load_campaign
+    from mb_recording.reader import read_recording
     from mb_interfaces.msg import SampleBlock
     from rclpy.serialization import deserialize_message
     campaign = load_campaign('impulse')

@@ -21,9 +21,9 @@ EXECUTABLES = {
     ('mb_analysis', 'runout_analyzer'): ['runout_analyzer'],
     ('mb_analysis', 'friction_analyzer'): ['friction_analyzer'],
     ('mb_analysis', 'analyses'): ['damping_estimator', 'runout_analyzer', 'friction_analyzer'],
-    ('mb_analysis', 'recorder'): ['recorder'],
-    ('mb_analysis', 'replay'): ['replay'],
-    ('mb_analysis', 'procedures'): ['procedure_server'],
+    ('mb_recording', 'recorder'): ['recorder'],
+    ('mb_recording', 'replay'): ['replay'],
+    ('mb_campaigns', 'procedures'): ['procedure_server'],
 }
 
 
@@ -31,7 +31,7 @@ def slow_recording(folder: Path) -> Path:
     """Two /clock messages 600 s of log time apart: a replay at the recorded rate runs until it is stopped."""
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
-    from mb_analysis.recording.writer import McapRecordingWriter
+    from mb_recording.writer import McapRecordingWriter
     with McapRecordingWriter(folder / 'slow') as writer:
         writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock')
         for t in (1, 601):
@@ -43,7 +43,7 @@ def slow_recording(folder: Path) -> Path:
 
 def test_the_list_covers_every_installed_executable():
     installed = set()
-    for package in ('mb_sim', 'mb_sensors', 'mb_analysis'):
+    for package in ('mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns'):
         installed |= {(package, p.name) for p in executable(package, 'x').parent.iterdir()}
     assert installed == set(EXECUTABLES)
 

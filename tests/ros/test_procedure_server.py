@@ -25,7 +25,7 @@ def send(ros, client, goal, feedback, timeout):
 
 @pytest.fixture
 def server(ros, tmp_path):
-    proc = ros.start('mb_analysis', 'procedures', params={'quick': True, 'out_dir': str(tmp_path / 'runs')})
+    proc = ros.start('mb_campaigns', 'procedures', params={'quick': True, 'out_dir': str(tmp_path / 'runs')})
     client = ActionClient(ros.node, RunProcedure, '/run_procedure')
     yield client
     client.destroy()

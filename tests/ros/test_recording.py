@@ -14,13 +14,13 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
-from mb_analysis.recording.reader import read_recording
-from mb_analysis.recording.recorder import Recorder
-from mb_analysis.recording.replay import Replay
-from mb_analysis.recording.schema import QosProfile
-from mb_analysis.recording.writer import McapRecordingWriter
+from mb_recording.reader import read_recording
+from mb_recording.recorder import Recorder
+from mb_recording.replay import Replay
+from mb_recording.schema import QosProfile
+from mb_recording.writer import McapRecordingWriter
 
-SRC = Path(__file__).resolve().parents[2] / "src" / "mb_analysis"
+SRC = Path(__file__).resolve().parents[2] / "src" / "mb_recording"
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -136,7 +136,7 @@ def test_independent_readers_decode_every_recorded_message(ros, nodes, tmp_path)
 def test_sigkilled_recorder_leaves_a_readable_file(ros, tmp_path):
     from std_msgs.msg import String
     publisher = ros.node.create_publisher(String, "/chatter", RELIABLE)
-    proc = module_process(ros, "mb_analysis.recording.recorder",
+    proc = module_process(ros, "mb_recording.recorder",
                           {"output": str(tmp_path / "bag"), "topics": "[/chatter]"})
     ros.spin_until(lambda: publisher.get_subscription_count() > 0, 20, "the recorder's subscription")
     path = tmp_path / "bag" / "bag_0.mcap"
@@ -162,7 +162,7 @@ def test_sigkilled_recorder_leaves_a_readable_file(ros, tmp_path):
 def test_unwritable_output_is_a_clear_error(ros, tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("")
-    proc = module_process(ros, "mb_analysis.recording.recorder", {"output": str(blocker / "bag")},
+    proc = module_process(ros, "mb_recording.recorder", {"output": str(blocker / "bag")},
                           stderr=subprocess.PIPE, text=True)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 1
@@ -196,7 +196,7 @@ def test_truncated_recording_replays_with_a_warning_naming_the_loss(ros, tmp_pat
     path.write_bytes(path.read_bytes()[: last.chunk_start_offset + last.chunk_length // 2])
     (tmp_path / "bag" / "metadata.yaml").unlink()
     holds = sum(1 for _ in read_recording(path))
-    proc = module_process(ros, "mb_analysis.recording.replay", {"recording": str(path), "rate": "0.0"},
+    proc = module_process(ros, "mb_recording.replay", {"recording": str(path), "rate": "0.0"},
                           stderr=subprocess.PIPE, text=True)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err

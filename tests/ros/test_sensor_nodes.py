@@ -9,7 +9,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mb_interfaces.msg import Progress, SampleBlock
 
-from mb_sim.progress import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
+from mb_rig_common.qos import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
 TRUTH_RATE = 10_000.0
 BLOCK = 100
 TRUTH_CHANNELS = ["laser_x", "laser_y", "accel_x", "accel_y", "cm_x", "cm_y", "cm_z", "tilt_x", "tilt_y",

@@ -4,7 +4,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from mb_analysis.campaigns.runner import RigSession
+from mb_campaigns.runner import RigSession
 
 
 def result_at(t):

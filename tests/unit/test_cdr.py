@@ -7,7 +7,7 @@ from numpy.testing import assert_array_equal
 from rclpy.serialization import serialize_message
 
 from mb_interfaces.msg import SampleBlock
-from mb_analysis.recording.cdr import read_sample_block
+from mb_recording.cdr import read_sample_block
 
 
 @pytest.mark.parametrize('frame_id,sensor', [('', 'x'), ('stator', 'laser_displacement'), ('abc', '')])

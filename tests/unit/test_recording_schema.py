@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from mb_analysis.recording.reader import read_recording
-from mb_analysis.recording.schema import (QosProfile, message_definition, offered_qos_profiles_yaml, type_hash)
-from mb_analysis.recording.writer import McapRecordingWriter, decode_rig_config
+from mb_recording.reader import read_recording
+from mb_recording.schema import (QosProfile, message_definition, offered_qos_profiles_yaml, type_hash)
+from mb_recording.writer import McapRecordingWriter, decode_rig_config
 
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
               "int64", "uint64", "string", "wstring"}

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from mb_analysis.recording.writer import McapRecordingWriter
-from mb_analysis.report import build_report, figures as report_figures, reported_values
+from mb_recording.writer import McapRecordingWriter
+from mb_campaigns.report import build_report, figures as report_figures, reported_values
 from mb_sim.params import PARAMS, default_params
 
 rclpy_serialization = pytest.importorskip("rclpy.serialization")
@@ -317,7 +317,7 @@ def test_sweep_friction_and_run_up_reports(tmp_path):
 
 
 def test_recording_streams_follow_stamps_across_a_reset_and_count_a_gap(tmp_path):
-    from mb_analysis.report.records import load_recording
+    from mb_campaigns.report.records import load_recording
 
     fs = 100.0
     writer = McapRecordingWriter(tmp_path / "bag")

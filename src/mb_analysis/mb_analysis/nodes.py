@@ -32,17 +32,22 @@ import sys
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from std_srvs.srv import Trigger
 
 from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
-from mb_sim.params import PARAMS
-from mb_sim.progress import BLOCK_QOS, ProgressReporter
-from mb_sim.spin import start_and_spin
+from mb_rig_common import topics
+from mb_rig_common.numbers import finite_or_zero as finite
+from mb_rig_common.progress import ProgressReporter
+from mb_rig_common.qos import BLOCK_QOS as INPUT_QOS
+from mb_rig_common.qos import EVENT_QOS, RESULT_QOS
+from mb_rig_common.ros_params import descriptor
+from mb_rig_common.spin import start_and_spin
+from mb_rig_common.stamps import set_stamp_s as set_stamp
+from mb_rig_common.stamps import stamp_s as stamp_seconds
 
 from mb_analysis.blocks import BlockAssembler
 from mb_analysis.damping import DampingStatus, log_decrement
@@ -50,15 +55,6 @@ from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionStatus, fit_fric
 from mb_analysis.frf import h1_estimate, half_power_damping
 from mb_analysis.runout import RunoutStatus, runout_figures
 
-# Blocks must never be lost: reliable, and deep enough for the simulation's pacing window.
-INPUT_QOS = BLOCK_QOS
-# A late subscriber (a procedure runner, a recorder) still gets the latest results.
-RESULT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-EVENT_TOPIC = '/rig/events'
 # Two sample times closer than this are the same instant [s] (stamps are whole nanoseconds).
 TIME_TOLERANCE_S = 1e-9
 
@@ -67,29 +63,12 @@ class AnalysisParameterError(ValueError):
     """A parameter value the node refuses: the message names the parameter, the value and what is allowed."""
 
 
-def stamp_seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
-def set_stamp(stamp, seconds: float) -> None:
-    ns = max(int(round(seconds * 1e9)), 0)
-    stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
-
-
 def event_detail(event: RigEvent, key: str) -> str | None:
     """Value of one of the event's key/value details, or None."""
     for k, v in zip(event.keys, event.values):
         if k == key:
             return v
     return None
-
-
-def finite(value) -> float:
-    """A message field: the number, or 0 when it is None or not finite (messages never carry NaN)."""
-    if value is None:
-        return 0.0
-    value = float(value)
-    return value if math.isfinite(value) else 0.0
 
 
 class InputStream:
@@ -215,16 +194,15 @@ class AnalysisNode(Node):
 
     # --- parameters -------------------------------------------------------------------------------------------
     def _declare(self, name: str, default, description: str, low=None, high=None, read_only: bool = False):
-        descriptor = ParameterDescriptor(description=description, read_only=read_only)
         if isinstance(default, float):
             # dynamic typing so that -p record_s:=2 (an integer) is taken as 2.0; the range is checked here
-            descriptor.dynamic_typing = True
-            descriptor.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high),
-                                                                  step=0.0)]
+            d = descriptor(description, float(low), float(high), read_only=read_only, dynamic_typing=True)
             self._float_ranges[name] = (float(low), float(high))
         elif low is not None and isinstance(default, int) and not isinstance(default, bool):
-            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
-        self.declare_parameter(name, default, descriptor)
+            d = descriptor(description, int(low), int(high), read_only=read_only)
+        else:
+            d = descriptor(description, read_only=read_only)
+        self.declare_parameter(name, default, d)
         self._values[name] = self._checked(name, self.get_parameter(name).value)
 
     def _checked(self, name: str, value):
@@ -240,7 +218,7 @@ class AnalysisNode(Node):
         """Validate the parameters as declared (AnalysisParameterError), then take set-parameter requests."""
         self._validate(self._values)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_subscription(RigEvent, EVENT_TOPIC, self._event_callback, EVENT_QOS)
+        self.create_subscription(RigEvent, topics.EVENTS, self._event_callback, EVENT_QOS)
         self.create_service(Trigger, '~/analyze', self._on_analyze)
         self.create_service(Trigger, '~/clear', self._on_clear)
 
@@ -344,20 +322,19 @@ class DampingEstimator(AnalysisNode):
     """Log-decrement damping of the free decay after each hammer impulse (see the module docstring)."""
 
     result_type = DampingEstimate
-    result_topic = '/analysis/damping'
+    result_topic = topics.DAMPING
 
     def __init__(self, **kwargs):
         super().__init__('damping_estimator', **kwargs)
-        mass = PARAMS['m']
-        self._declare('input_topic', '/sensors/accelerometer', 'response record (SampleBlock) analysed [-]',
+        self._declare('input_topic', topics.sensor('accelerometer'), 'response record (SampleBlock) analysed [-]',
                       read_only=True)
         self._declare('channel', 'x', 'channel of input_topic analysed, e.g. "x" or "y" [-]')
-        self._declare('force_topic', '/sensors/hammer_force', 'hammer force (SampleBlock, channel "force") for '
+        self._declare('force_topic', topics.sensor('hammer_force'), 'hammer force (SampleBlock, channel "force") for '
                       'the H1 half-power cross-check; empty: none [-]', read_only=True)
         self._declare('response_kind', 'acceleration', 'what input_topic measures, for the FRF: "acceleration", '
                       '"velocity" or "displacement" [-]')
-        self._declare('mass_kg', float(mass.default), f'modal mass for k = m wn^2 and c = 2 zeta m wn; 0: none '
-                      f'[kg] (default the rotor mass m, {mass.source})', 0.0, 1000.0)
+        self._declare('mass_kg', 0.0, 'modal mass for k = m wn^2 and c = 2 zeta m wn, e.g. the rotor mass m of '
+                      'the parameter table (the campaigns pass the run\'s); 0: none (no k, c) [kg]', 0.0, 1000.0)
         self._declare('record_s', 2.0, 'record length after each impulse [s]', 0.05, 600.0)
         self._declare('pre_trigger_s', 0.1, 'record kept before each impulse, for the offset and noise [s]',
                       0.0, 10.0)
@@ -492,16 +469,16 @@ class RunoutAnalyzer(AnalysisNode):
     """RRO and order spectrum of the laser target over each record of whole revolutions."""
 
     result_type = RunoutHarmonics
-    result_topic = '/analysis/runout'
+    result_topic = topics.RUNOUT
     # Events after which the rotor is not steady: a new record starts settle_s after them.
     RESTARTS = (RigEvent.RUN_STARTED, RigEvent.SPEED_REACHED, RigEvent.PARAMETER_CHANGED, RigEvent.RESET,
                 RigEvent.IMPULSE_APPLIED)
 
     def __init__(self, **kwargs):
         super().__init__('runout_analyzer', **kwargs)
-        self._declare('input_topic', '/sensors/laser_displacement', 'displacement record (SampleBlock, channels '
+        self._declare('input_topic', topics.sensor('laser_displacement'), 'displacement record (SampleBlock, channels '
                       '"x", "y") [-]', read_only=True)
-        self._declare('tachometer_topic', '/sensors/tachometer', 'shaft angle (SampleBlock, channel "angle", '
+        self._declare('tachometer_topic', topics.sensor('tachometer'), 'shaft angle (SampleBlock, channel "angle", '
                       'unwrapped) [-]', read_only=True)
         self._declare('record_revolutions', 20, 'whole revolutions per record [-]', 1, 100000)
         self._declare('settle_s', 0.5, 'data ignored after a speed or parameter change, run start or impulse '
@@ -628,13 +605,13 @@ class FrictionAnalyzer(AnalysisNode):
     """Mean drive torque per steady speed plateau and the friction line through the plateaus."""
 
     result_type = FrictionCurve
-    result_topic = '/analysis/friction'
+    result_topic = topics.FRICTION
 
     def __init__(self, **kwargs):
         super().__init__('friction_analyzer', **kwargs)
-        self._declare('input_topic', '/sensors/torque_meter', 'drive torque (SampleBlock, channel '
+        self._declare('input_topic', topics.sensor('torque_meter'), 'drive torque (SampleBlock, channel '
                       '"drive_torque") [-]', read_only=True)
-        self._declare('tachometer_topic', '/sensors/tachometer', 'spin speed (SampleBlock, channel "speed" [Hz]); '
+        self._declare('tachometer_topic', topics.sensor('tachometer'), 'spin speed (SampleBlock, channel "speed" [Hz]); '
                       'empty: the speed of the SPEED_REACHED event [-]', read_only=True)
         self._declare('settle_s', 0.5, 'data ignored after SPEED_REACHED [s]', 0.0, 600.0)
         self._declare('plateau_s', 1.0, 'data averaged per speed plateau [s]', 0.001, 600.0)

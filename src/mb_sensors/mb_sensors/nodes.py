@@ -22,14 +22,18 @@ from dataclasses import replace
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from mb_interfaces.msg import SampleBlock
-from mb_sim.progress import BLOCK_QOS, ProgressReporter
-from mb_sim.spin import start_and_spin
+from mb_rig_common import topics
+from mb_rig_common.progress import ProgressReporter
+from mb_rig_common.qos import BLOCK_QOS
+from mb_rig_common.ros_params import descriptor
+from mb_rig_common.spin import start_and_spin
+from mb_rig_common.stamps import set_stamp_ns, stamp_ns
 
 from mb_sensors.models import (
     INSTRUMENTS,
@@ -43,26 +47,9 @@ from mb_sensors.models import (
     validate_settings,
 )
 
-TRUTH_TOPIC = "/rig/truth"
-TRUTH_QOS = SENSOR_QOS = BLOCK_QOS
 
 _CHANNEL_PARAMETERS = ("resolution", "noise_sigma", "range_max")
 
-
-def _float_range(low: float, high: float) -> list[FloatingPointRange]:
-    return [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
-
-
-def _int_range(low: int, high: int) -> list[IntegerRange]:
-    return [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
-
-
-def _stamp_ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def _set_stamp(stamp, ns: int) -> None:
-    stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
 
 
 class InstrumentNode(Node):
@@ -93,11 +80,11 @@ class InstrumentNode(Node):
         self._source_rows: list[int] = []
         self._template: SampleBlock | None = None
         self._template_chain: InstrumentChain | None = None
-        self.publisher = self.create_publisher(SampleBlock, f"/sensors/{instrument}", SENSOR_QOS)
+        self.publisher = self.create_publisher(SampleBlock, topics.sensor(instrument), BLOCK_QOS)
         self.progress = ProgressReporter(self)
         self.progress.watch_output(self.publisher)
         if subscribe:
-            self.progress.watch(self.create_subscription(SampleBlock, TRUTH_TOPIC, self.on_truth, TRUTH_QOS))
+            self.progress.watch(self.create_subscription(SampleBlock, topics.TRUTH, self.on_truth, BLOCK_QOS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"{instrument}: {self.settings.sample_rate_hz:g} Hz, location {self.settings.location!r}, "
@@ -107,41 +94,33 @@ class InstrumentNode(Node):
     def _declare_parameters(self) -> InstrumentSettings:
         spec, defaults = self.spec, InstrumentSettings.defaults(self.spec.name)
         declare = self.declare_parameter
-        declare("sample_rate_hz", defaults.sample_rate_hz, ParameterDescriptor(
-            description="output sample rate [Hz]; must divide the truth sample rate by an integer",
-            floating_point_range=_float_range(1.0, 1e6)))
-        declare("location", defaults.location, ParameterDescriptor(
-            description=f"where the instrument sits, one of {sorted(spec.sources)} [-]"))
-        declare("sensitivity", defaults.sensitivity, ParameterDescriptor(
-            description="gain of the instrument relative to its calibration [-]",
-            floating_point_range=_float_range(0.01, 100.0)))
-        declare("aaf_enabled", defaults.aaf_enabled, ParameterDescriptor(
-            description="anti-alias Butterworth low-pass before decimation on/off [-]"))
-        declare("aaf_cutoff_fraction", defaults.aaf_cutoff_fraction, ParameterDescriptor(
-            description="anti-alias -3 dB cutoff as a fraction of sample_rate_hz [-]",
-            floating_point_range=_float_range(0.01, 0.49)))
-        declare("aaf_order", defaults.aaf_order, ParameterDescriptor(
-            description="anti-alias Butterworth order [-]", integer_range=_int_range(1, 12)))
-        declare("saturation_enabled", defaults.saturation_enabled, ParameterDescriptor(
-            description="clip the output to +-range_max and count the clipped samples [-]"))
-        declare("seed", defaults.seed, ParameterDescriptor(
-            description="seed of the noise generator [-]", integer_range=_int_range(0, 2**31 - 1)))
+        declare("sample_rate_hz", defaults.sample_rate_hz, descriptor(
+            "output sample rate [Hz]; must divide the truth sample rate by an integer", 1.0, 1e6))
+        declare("location", defaults.location, descriptor(
+            f"where the instrument sits, one of {sorted(spec.sources)} [-]"))
+        declare("sensitivity", defaults.sensitivity, descriptor(
+            "gain of the instrument relative to its calibration [-]", 0.01, 100.0))
+        declare("aaf_enabled", defaults.aaf_enabled, descriptor(
+            "anti-alias Butterworth low-pass before decimation on/off [-]"))
+        declare("aaf_cutoff_fraction", defaults.aaf_cutoff_fraction, descriptor(
+            "anti-alias -3 dB cutoff as a fraction of sample_rate_hz [-]", 0.01, 0.49))
+        declare("aaf_order", defaults.aaf_order, descriptor("anti-alias Butterworth order [-]", 1, 12))
+        declare("saturation_enabled", defaults.saturation_enabled, descriptor(
+            "clip the output to +-range_max and count the clipped samples [-]"))
+        declare("seed", defaults.seed, descriptor("seed of the noise generator [-]", 0, 2**31 - 1))
         if "base" in spec.sources:
-            declare("base_mass", defaults.base_mass, ParameterDescriptor(
-                description="mass of the free base for location 'base' (assumed) [kg]",
-                floating_point_range=_float_range(1e-3, 1e3)))
+            declare("base_mass", defaults.base_mass, descriptor(
+                "mass of the free base for location 'base' (assumed) [kg]", 1e-3, 1e3))
         for prefix in spec.param_prefixes:
             channel = next(c for c in spec.channels if c.param_prefix == prefix)
-            declare(prefix + "resolution", channel.resolution, ParameterDescriptor(
-                description=f"quantisation step, 0 = none [{channel.unit}]; {channel.source}",
-                floating_point_range=_float_range(0.0, 1e4 * channel.resolution)))
-            declare(prefix + "noise_sigma", channel.noise_sigma, ParameterDescriptor(
-                description=f"standard deviation of the additive Gaussian noise [{channel.unit}]",
-                floating_point_range=_float_range(0.0, 1e4 * channel.noise_sigma)))
-            declare(prefix + "range_max", channel.range_max, ParameterDescriptor(
-                description=f"full-scale range, output clipped to +-range_max when saturation_enabled "
-                            f"[{channel.unit}]",
-                floating_point_range=_float_range(0.0, 1e3 * max(channel.range_max, 1.0))))
+            declare(prefix + "resolution", channel.resolution, descriptor(
+                f"quantisation step, 0 = none [{channel.unit}]; {channel.source}", 0.0, 1e4 * channel.resolution))
+            declare(prefix + "noise_sigma", channel.noise_sigma, descriptor(
+                f"standard deviation of the additive Gaussian noise [{channel.unit}]", 0.0,
+                1e4 * channel.noise_sigma))
+            declare(prefix + "range_max", channel.range_max, descriptor(
+                f"full-scale range, output clipped to +-range_max when saturation_enabled [{channel.unit}]", 0.0,
+                1e3 * max(channel.range_max, 1.0)))
         self._parameter_names = self._parameters_declared()
         return self._settings_from({name: self.get_parameter(name).value for name in self._parameter_names})
 
@@ -245,8 +224,8 @@ class InstrumentNode(Node):
         if m == 0:
             return
         msg = self._block_message()
-        _set_stamp(msg.header.stamp,
-                   _stamp_ns(truth.header.stamp) + round(out.offset * 1e9 / truth.sample_rate_hz))
+        set_stamp_ns(msg.header.stamp,
+                     stamp_ns(truth.header.stamp) + round(out.offset * 1e9 / truth.sample_rate_hz))
         msg.first_index = out.first_index
         msg.samples_per_channel = m
         msg.data = array.array("d", out.data.tobytes())
@@ -271,7 +250,7 @@ class InstrumentNode(Node):
         return self._template
 
     def _publish_progress(self, truth: SampleBlock, n: int) -> None:
-        end_ns = _stamp_ns(truth.header.stamp) + (round(n * 1e9 / truth.sample_rate_hz) if n else 0)
+        end_ns = stamp_ns(truth.header.stamp) + (round(n * 1e9 / truth.sample_rate_hz) if n else 0)
         self.progress.update(end_ns, self.blocks_processed, self.dropped_samples)
 
 
@@ -289,7 +268,7 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
             def fan_out(truth: SampleBlock) -> None:
                 for node in nodes:
                     node.on_truth(truth)
-            shared = nodes[0].create_subscription(SampleBlock, TRUTH_TOPIC, fan_out, TRUTH_QOS)
+            shared = nodes[0].create_subscription(SampleBlock, topics.TRUTH, fan_out, BLOCK_QOS)
             for node in nodes:
                 node.progress.watch(shared)
 

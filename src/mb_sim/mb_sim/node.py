@@ -30,13 +30,11 @@ import time
 
 import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time as TimeMsg
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
@@ -44,26 +42,18 @@ from mb_interfaces.msg import Progress, RigEvent, RotorState, SampleBlock
 from mb_interfaces.srv import FireHammer
 from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
 from mb_sim.params import PARAMS, ParameterError, check_params
-from mb_sim.progress import BLOCK_QOS, PROGRESS_QOS, PROGRESS_TOPIC
-from mb_sim.spin import start_and_spin
+from mb_rig_common import topics
+from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STATE_QOS
+from mb_rig_common.ros_params import declare_plain, declare_table
+from mb_rig_common.stamps import to_time_msg
+from mb_rig_common.spin import start_and_spin
 
-# Late joiners (a recorder, a runner) still get the run's events.
-EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
-STATE_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
-# As ROS expects of /clock: best effort, depth 1.
-CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1)
 
 MODES = ('realtime', 'fast')
 # How close the spin speed must come to the command for SPEED_REACHED [-, relative] (and at least 0.05 Hz).
 SPEED_TOLERANCE = 0.005
 # Longest run of work in one timer callback [s], so services and parameter changes stay responsive.
 CALLBACK_BUDGET_S = 0.02
-
-
-def to_time_msg(seconds: float) -> TimeMsg:
-    ns = int(round(seconds * 1e9))
-    return TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def float_array(values) -> array.array:
@@ -98,11 +88,11 @@ class RotorSimNode(Node):
         self.touchdown_reported = False
         self.ramp_target_hz = None  # speed_hz target while a speed ramp is under way [Hz]
 
-        self.truth_pub = self.create_publisher(SampleBlock, '/rig/truth', BLOCK_QOS)
-        self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
-        self.state_pub = self.create_publisher(RotorState, '/rig/state', STATE_QOS)
-        self.event_pub = self.create_publisher(RigEvent, '/rig/events', EVENT_QOS)
-        self.create_subscription(Progress, PROGRESS_TOPIC, self._on_progress, PROGRESS_QOS)
+        self.truth_pub = self.create_publisher(SampleBlock, topics.TRUTH, BLOCK_QOS)
+        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
+        self.state_pub = self.create_publisher(RotorState, topics.STATE, STATE_QOS)
+        self.event_pub = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS)
+        self.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
         self.create_service(FireHammer, '~/fire_hammer', self._on_fire_hammer)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -116,13 +106,7 @@ class RotorSimNode(Node):
 
     # --- parameters ---------------------------------------------------------------------------------------------
     def _declare_parameters(self) -> None:
-        for spec in PARAMS.values():
-            descriptor = ParameterDescriptor(
-                description=f'{spec.description} [{spec.unit}] ({spec.source})',
-                floating_point_range=[FloatingPointRange(from_value=float(spec.minimum),
-                                                         to_value=float(spec.maximum), step=0.0)],
-                dynamic_typing=True)  # so that -p k:=800 (an integer) is taken as 800.0
-            self.declare_parameter(spec.name, float(spec.default), descriptor)
+        declare_table(self, PARAMS)
         node_params = [
             ('preset', '', 'name of the preset the parameters came from (recorded with the run) [-]'),
             ('mode', 'realtime', f'pacing: one of {MODES}'),
@@ -138,8 +122,7 @@ class RotorSimNode(Node):
              'fast mode, lock-steps with on /rig/progress'),
             ('pace_window_s', 0.1, 'fast mode: how far simulated time may run ahead of the slowest paced node [s]'),
         ]
-        for name, default, text in node_params:
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+        declare_plain(self, node_params)
 
     def _param(self, name):
         return self.get_parameter(name).value
@@ -244,7 +227,7 @@ class RotorSimNode(Node):
             self.get_logger().info(f'waiting for the ready report of {", ".join(silent)} on /rig/progress',
                                    throttle_duration_sec=5.0)
             return False
-        if self.truth_pub.get_subscription_count() < self.count_subscribers('/rig/truth'):
+        if self.truth_pub.get_subscription_count() < self.count_subscribers(topics.TRUTH):
             self.get_logger().info('waiting for every subscriber of /rig/truth to match', throttle_duration_sec=5.0)
             return False
         self.paced_ready = True

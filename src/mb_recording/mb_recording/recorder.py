@@ -5,7 +5,7 @@ time with ``use_sim_time``), ``publish_time`` the message's header stamp where i
 it publishes ``mb_interfaces/msg/Progress`` on ``/rig/progress``: the simulated time up to which every
 SampleBlock topic it records has been written, and the gaps it found in ``first_index``.
 
-Run: ``python -m mb_analysis.recording.recorder --ros-args -p use_sim_time:=true -p output:=DIR``.
+Run: ``python -m mb_recording.recorder --ros-args -p use_sim_time:=true -p output:=DIR``.
 """
 
 from __future__ import annotations
@@ -27,9 +27,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
-from mb_sim.progress import ProgressReporter
+from mb_rig_common.progress import ProgressReporter
 
-from .ros_support import SAMPLE_BLOCK_TYPE, block_end_ns, message_class, to_bag_qos
+from mb_rig_common.stamps import block_end_ns
+
+from .ros_support import SAMPLE_BLOCK_TYPE, message_class, to_bag_qos
 from .schema import InterfaceNotFoundError, message_definition
 from .writer import COMPRESSIONS, McapRecordingWriter
 

@@ -1,6 +1,6 @@
 """Instrument streams of a recording on the simulation's time axis, for the report's figures.
 
-Sample blocks are read by :func:`mb_analysis.recording.cdr.read_sample_block` (one numpy view per block); other
+Sample blocks are read by :func:`mb_recording.cdr.read_sample_block` (one numpy view per block); other
 messages with the ``ros2msg`` schema stored in the file (mcap_ros2's dynamic decoder, pure Python), and when a
 damaged file has lost its summary, with the installed interface definitions. Sample blocks of
 one topic are joined with :class:`mb_analysis.blocks.BlockAssembler`; a block whose ``first_index`` falls back
@@ -19,9 +19,9 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from mb_analysis.blocks import BlockAssembler
-from mb_analysis.recording.cdr import read_sample_block
-from mb_analysis.recording.reader import read_recording
-from mb_analysis.recording.schema import InterfaceNotFoundError, message_definition
+from mb_recording.cdr import read_sample_block
+from mb_recording.reader import read_recording
+from mb_recording.schema import InterfaceNotFoundError, message_definition
 
 __all__ = ["Stream", "Recording", "load_recording"]
 

@@ -16,16 +16,12 @@ from __future__ import annotations
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-PROGRESS_TOPIC = '/rig/progress'
-# Sample blocks (/rig/truth, /sensors/*), on both ends: reliable, and transient-local with a history deeper than
-# any pacing window, so that a consumer whose reader the publisher matches only after the first blocks were sent
-# (discovery is not symmetric) still receives them: lock-step never waits on a block that was lost.
-BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from mb_rig_common.qos import PROGRESS_QOS
+from mb_rig_common.stamps import set_stamp_ns
+from mb_rig_common.topics import PROGRESS as PROGRESS_TOPIC
+
 READY_PERIOD_S = 0.2
-PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100)
 
 
 class ProgressReporter:
@@ -82,7 +78,7 @@ class ProgressReporter:
         stamp_ns, blocks, dropped = self._state
         msg = self._msg_type(node=self._node.get_fully_qualified_name(), blocks_processed=blocks,
                              dropped_samples=dropped)
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        set_stamp_ns(msg.header.stamp, stamp_ns)
         self._pub.publish(msg)
         self._state = None
         self._last_wall = time.monotonic()

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from mb_analysis.campaigns.runner import (CampaignError, CampaignFailure, CampaignRunner, available_campaigns,
+from mb_campaigns.runner import (CampaignError, CampaignFailure, CampaignRunner, available_campaigns,
                                           load_campaign)
 
 DEMO_CAMPAIGNS = ('impulse', 'runout', 'speed-sweep', 'friction')
@@ -161,7 +161,7 @@ def motor_comparison(campaign: dict, runner: CampaignRunner) -> dict:
     from mb_sim.model.housing import housing_vibration
     from mb_sim.model.motor import friction_torque
     from mb_sim.params import pivot_load
-    from mb_analysis.report.values import CH5_VIBRATION_MG, DISSERTATION
+    from mb_campaigns.report.values import CH5_VIBRATION_MG, DISSERTATION
     settings = dict(campaign.get('housing_vibration') or {})
     if runner.quick:
         settings.update((campaign.get('quick') or {}).get('housing_vibration') or {})
@@ -234,14 +234,14 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
         'runs': [{k: v for k, v in s.items() if k != 'params'} for s in runner.sessions],
     }
     try:
-        from mb_analysis.report import reported_values
+        from mb_campaigns.report import reported_values
         doc['reported_values'] = reported_values(campaign['name'], doc['results'], main_params)
     except ImportError:
         doc['reported_values'] = []
     doc = finite(doc)  # what results.json, --json and the action's result carry: never NaN
     (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
     try:
-        from mb_analysis.report import build_report
+        from mb_campaigns.report import build_report
         say('writing the report')
         build_report(run_dir)
     except ImportError:
@@ -404,7 +404,7 @@ def execute(names: list[str], args) -> int:
 
 
 def analyze_command(argv: list[str]) -> int:
-    from mb_analysis.campaigns.replay_analysis import analyze_recording
+    from mb_campaigns.replay_analysis import analyze_recording
     parser = argparse.ArgumentParser(prog='rig analyze', description='Replay a recording into the analysis nodes '
                                      'and print their results.')
     parser.add_argument('recording', type=Path, help='an .mcap file or a recording folder')

@@ -7,7 +7,7 @@ simulated time ahead of the slowest of them, by their ``/rig/progress``, so noth
 of the recorded blocks (see :meth:`Replay.frontier_ns`). A truncated or damaged recording replays what it holds,
 and a warning says how much was lost.
 
-Run: ``python -m mb_analysis.recording.replay --ros-args -p recording:=BAG -p rate:=0.0 -p pace_with:=[/a]``.
+Run: ``python -m mb_recording.replay --ros-args -p recording:=BAG -p rate:=0.0 -p pace_with:=[/a]``.
 """
 
 from __future__ import annotations
@@ -28,7 +28,11 @@ from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from .reader import RecordingDamage, RecordingReader, read_recording
-from .ros_support import PROGRESS_TOPIC, SAMPLE_BLOCK_TYPE, block_end_ns, from_bag_qos, message_class
+from mb_rig_common import topics
+from mb_rig_common.qos import CLOCK_QOS, PROGRESS_QOS
+from mb_rig_common.stamps import block_end_ns, stamp_ns
+
+from .ros_support import SAMPLE_BLOCK_TYPE, from_bag_qos, message_class
 from .schema import QosProfile
 
 __all__ = ["Replay", "ReplayResult", "RecordingDamage", "read_recording", "main"]
@@ -37,7 +41,6 @@ __all__ = ["Replay", "ReplayResult", "RecordingDamage", "read_recording", "main"
 PUBLISH_DEPTH = 1000
 # recorded topics not replayed by default (the past progress of the consumers, graph chatter)
 DEFAULT_EXCLUDE = r"^/(rig/progress|parameter_events|rosout)$"
-CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 @dataclass
@@ -124,16 +127,16 @@ class Replay(Node):
         self.stopping = False
         self.reader: RecordingReader = read_recording(self.recording)
         self.clock_class = message_class("rosgraph_msgs/msg/Clock")
-        self.clock_publisher = self.create_publisher(self.clock_class, "/clock", CLOCK_QOS) \
+        self.clock_publisher = self.create_publisher(self.clock_class, topics.CLOCK, CLOCK_QOS) \
             if get("publish_clock").value else None
         if self.pace_with:
-            self.create_subscription(message_class("mb_interfaces/msg/Progress"), PROGRESS_TOPIC, self._on_progress,
-                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+            self.create_subscription(message_class("mb_interfaces/msg/Progress"), topics.PROGRESS, self._on_progress,
+                                     PROGRESS_QOS)
         self._prepare_publishers()
 
     def _on_progress(self, message) -> None:
         if message.node in self.pace_with:
-            stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+            stamp = stamp_ns(message.header.stamp)
             self.progress[message.node] = max(stamp, self.progress.get(message.node, 0))
 
     def _prepare_publishers(self) -> None:
@@ -166,7 +169,7 @@ class Replay(Node):
             qos = from_bag_qos(_recorded_qos(channel_metadata), PUBLISH_DEPTH)
             if schema_name == SAMPLE_BLOCK_TYPE:
                 # offered transient-local whatever was recorded: it matches volatile readers and the rig's own
-                # transient-local ones (mb_sim.progress.BLOCK_QOS) alike
+                # transient-local ones (mb_rig_common.progress.BLOCK_QOS) alike
                 qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
             self.publishers_by_topic[topic] = self.create_publisher(msg_class, topic, qos)
         return self.publishers_by_topic[topic]

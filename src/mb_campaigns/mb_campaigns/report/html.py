@@ -16,9 +16,9 @@ import numpy as np
 
 from mb_analysis.damping import log_decrement
 from mb_analysis.friction import fit_friction_curve
-from mb_analysis.report import figures
-from mb_analysis.report.records import Recording, Stream, load_recording
-from mb_analysis.report.values import (CH5_VIBRATION_MG, DISSERTATION, RRO_BY_SPEED, RRO_BY_UNBALANCE, number_or_none,
+from mb_campaigns.report import figures
+from mb_campaigns.report.records import Recording, Stream, load_recording
+from mb_campaigns.report.values import (CH5_VIBRATION_MG, DISSERTATION, RRO_BY_SPEED, RRO_BY_UNBALANCE, number_or_none,
                                        reported_values)
 from mb_analysis.runout import runout_figures
 

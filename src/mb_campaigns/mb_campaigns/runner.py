@@ -31,9 +31,11 @@ from pathlib import Path
 
 import yaml
 
-from mb_analysis.campaigns.graph import launch, stop_all
+from mb_campaigns.graph import launch, stop_all
+from mb_rig_common import topics
+from mb_rig_common.stamps import stamp_s
 
-CAMPAIGN_DIR = Path(__file__).resolve().parent
+CAMPAIGN_DIR = Path(__file__).resolve().parent / 'campaigns'
 INSTRUMENTS = ('accelerometer', 'laser_displacement', 'torque_meter', 'load_cell', 'tachometer', 'hammer_force')
 ANALYSES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
 PROCEDURES = ('impulse', 'runout', 'friction', 'run-up')
@@ -103,10 +105,6 @@ def message_to_dict(msg) -> dict:
     return out
 
 
-def stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 class GraphDriver:
     """A ROS graph of the rig's nodes as processes, driven from an in-process node that hears the rig's events,
     every consumer's progress and the analysis results. Subclasses start the nodes in :meth:`start_nodes`."""
@@ -130,7 +128,7 @@ class GraphDriver:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from mb_rig_common.qos import EVENT_QOS, PROGRESS_QOS
         from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics
         self.RigEvent = RigEvent
         (self.run_dir / 'logs').mkdir(parents=True, exist_ok=True)
@@ -139,14 +137,12 @@ class GraphDriver:
         self.node = rclpy.create_node(f'campaign_runner_{os.getpid()}', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        reliable = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
         self.events, self.progress, self.results = [], {}, {'damping': [], 'runout': [], 'friction': []}
-        self.node.create_subscription(RigEvent, '/rig/events', self.events.append, latched)
-        self.node.create_subscription(Progress, '/rig/progress', self._on_progress, reliable)
+        self.node.create_subscription(RigEvent, topics.EVENTS, self.events.append, EVENT_QOS)
+        self.node.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
+        # results: a reader as deep and as latched as the events' (a late joiner gets every result of the run)
         for key, cls in (('damping', DampingEstimate), ('runout', RunoutHarmonics), ('friction', FrictionCurve)):
-            self.node.create_subscription(cls, f'/analysis/{key}', self.results[key].append, latched)
+            self.node.create_subscription(cls, topics.RESULTS[key], self.results[key].append, EVENT_QOS)
 
     def log_path(self, name: str) -> Path:
         """Where the output of process ``name`` goes."""
@@ -253,7 +249,7 @@ class RigSession(GraphDriver):
         recorder_file.write_text(yaml.safe_dump({'recorder': {'ros__parameters': {
             **sim_time, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
             'config_json': json.dumps(self.config)}}}))
-        self.start('mb_analysis', 'recorder', params_file=recorder_file)
+        self.start('mb_recording', 'recorder', params_file=recorder_file)
         self.paced = [f'/{n}' for n in INSTRUMENTS + ANALYSES + ('recorder',)]
         params_file = self.run_dir / f'params_{self.label}.yaml'
         params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': {
@@ -262,14 +258,14 @@ class RigSession(GraphDriver):
         self.start('mb_sim', 'rotor_sim', params_file=params_file)
         self.wait_for_nodes(INSTRUMENTS + ANALYSES + ('recorder', 'rotor_sim'), 90)
         # the recorder finds topics as they appear: every one of the run must be in the file from its start
-        self.wait_for_subscriptions('recorder', [f'/sensors/{n}' for n in INSTRUMENTS] + ['/rig/events', '/rig/state'],
-                                    60)
+        self.wait_for_subscriptions(topics.RECORDER, [topics.sensor(n) for n in INSTRUMENTS]
+                                    + [topics.EVENTS, topics.STATE], 60)
 
     def before_stop(self) -> None:
         from std_srvs.srv import Trigger
         recorder = next((p for n, p in self.processes if n == 'recorder'), None)
         if recorder is not None and recorder.poll() is None:
-            client = self.node.create_client(Trigger, '/recorder/stop')
+            client = self.node.create_client(Trigger, topics.RECORDER_STOP)
             if client.wait_for_service(timeout_sec=5.0):
                 future = client.call_async(Trigger.Request())
                 # the recorder closes its file and exits as it answers, so its reply can be lost with it: an exit
@@ -309,7 +305,7 @@ class RigSession(GraphDriver):
 
     def reset(self) -> None:
         from std_srvs.srv import Trigger
-        client = self.node.create_client(Trigger, '/rotor_sim/reset')
+        client = self.node.create_client(Trigger, topics.RESET)
         reply = self._call(client, Trigger.Request())
         self.node.destroy_client(client)
         if not reply.success:
@@ -336,7 +332,7 @@ class RigSession(GraphDriver):
 
     def hammer(self, peak_force_n=0.5, duration_s=1e-3, z_body_m=0.0, direction=(1.0, 0.0)) -> float:
         from mb_interfaces.srv import FireHammer
-        client = self.node.create_client(FireHammer, '/rotor_sim/fire_hammer')
+        client = self.node.create_client(FireHammer, topics.FIRE_HAMMER)
         request = FireHammer.Request(peak_force_n=float(peak_force_n), duration_s=float(duration_s),
                                      z_body_m=float(z_body_m))
         request.direction.x, request.direction.y = (float(v) for v in direction)
@@ -401,10 +397,10 @@ class CampaignRunner:
             node_params = {'mode': 'fast', 'start': start, 'preset': preset, 'speed_ramp_hz_per_s': 0.0,
                            'block_duration_s': self.block_duration_s, 'pace_window_s': self.pace_window_s}
             config = {'campaign': self.campaign['name'], 'preset': preset, 'run': label, 'params': params,
-                      'analysis_params': self.analysis_params(run), 'block_duration_s': self.block_duration_s,
+                      'analysis_params': self.analysis_params(run, params), 'block_duration_s': self.block_duration_s,
                       'versions': package_versions()}
             self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')
-            with RigSession(self.run_dir, label, params, node_params, self.analysis_params(run), config,
+            with RigSession(self.run_dir, label, params, node_params, self.analysis_params(run, params), config,
                             self.env) as session:
                 self.say('  graph up')
                 for point in run['points']:
@@ -420,10 +416,11 @@ class CampaignRunner:
                                   'recordings': session.recordings(), 'dropped_samples': dropped})
         return self.points
 
-    def analysis_params(self, run: dict) -> dict:
+    def analysis_params(self, run: dict, params: dict) -> dict:
         c = lambda name, default: self.setting(run, name, default)  # noqa: E731
         return {
-            'damping_estimator': {'record_s': float(c('record_s', 3.0))},
+            # the modal mass of k = m wn^2 and c = 2 zeta m wn: the run's rotor mass, as the dissertation takes it
+            'damping_estimator': {'record_s': float(c('record_s', 3.0)), 'mass_kg': float(params['m'])},
             'runout_analyzer': {'settle_s': float(c('analyzer_settle_s', c('settle_s', 2.0))),
                                 'record_revolutions': int(c('record_revolutions', 30))},
             'friction_analyzer': {'settle_s': float(c('settle_s', 2.0)), 'plateau_s': float(c('plateau_s', 1.0))},
@@ -495,7 +492,7 @@ class CampaignRunner:
 def package_versions() -> dict:
     from importlib import metadata
     out = {}
-    for dist in ('mb_sim', 'mb_sensors', 'mb_analysis', 'ros-rclpy', 'numpy', 'scipy', 'numba', 'mcap'):
+    for dist in ('mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns', 'ros-rclpy', 'numpy', 'scipy', 'numba', 'mcap'):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:

@@ -14,11 +14,13 @@ from pathlib import Path
 
 import yaml
 
-from mb_analysis.campaigns.runner import ANALYSES, CampaignFailure, GraphDriver, message_to_dict, stamp_s
+from mb_campaigns.runner import ANALYSES, CampaignFailure, GraphDriver, message_to_dict
+from mb_rig_common import topics as rig_topics
+from mb_rig_common.stamps import stamp_s
 
 # What the analysis nodes consume; the rest of a recording is not replayed (the replay's own /clock is).
-CONSUMED = ('/sensors/accelerometer', '/sensors/hammer_force', '/sensors/laser_displacement',
-            '/sensors/tachometer', '/sensors/torque_meter', '/rig/events')
+CONSUMED = tuple(rig_topics.sensor(n) for n in ('accelerometer', 'hammer_force', 'laser_displacement', 'tachometer',
+                                                'torque_meter')) + (rig_topics.EVENTS,)
 RESULT_TYPES = {'damping': 'mb_interfaces/msg/DampingEstimate', 'runout': 'mb_interfaces/msg/RunoutHarmonics',
                 'friction': 'mb_interfaces/msg/FrictionCurve'}
 
@@ -27,11 +29,11 @@ def recorded_results(path: Path):
     """The live results recorded on /analysis/*, the rig configuration and the damage report of a recording."""
     import importlib
     from rclpy.serialization import deserialize_message
-    from mb_analysis.recording.reader import read_recording
+    from mb_recording.reader import read_recording
     classes = {}
     for key, type_name in RESULT_TYPES.items():
         pkg, _, name = type_name.split('/')
-        classes[f'/analysis/{key}'] = (key, getattr(importlib.import_module(f'{pkg}.msg'), name))
+        classes[rig_topics.RESULTS[key]] = (key, getattr(importlib.import_module(f'{pkg}.msg'), name))
     reader = read_recording(path)
     live = {key: [] for key in RESULT_TYPES}
     topics = set()
@@ -63,7 +65,7 @@ class ReplaySession(GraphDriver):
         params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
             'recording': str(self.recording), 'rate': 0.0, 'pace_with': self.paced, 'exclude': exclude,
             'wait_for_matched': 1, 'match_timeout': 60.0}}}))
-        self.replay = self.start('mb_analysis', 'replay', params_file=params_file)
+        self.replay = self.start('mb_recording', 'replay', params_file=params_file)
 
     def _subscriptions_of(self, name: str):
         from rclpy.node import NodeNameNonExistentError
@@ -119,7 +121,7 @@ def same(a, b, rel: float = 1e-9) -> bool:
 
 def summarise(messages: dict) -> dict:
     """The results as the CLI's keys: the first OK damping estimate and runout record, the last friction curve."""
-    from mb_analysis.campaigns.cli import runout_entry
+    from mb_campaigns.cli import runout_entry
     out = {}
     damping = [message_to_dict(m) for m in messages['damping']]
     ok = [d for d in damping if d['status'] == 0]
@@ -142,6 +144,16 @@ def summarise(messages: dict) -> dict:
     return out
 
 
+def replay_analysis_params(config: dict) -> dict:
+    """The analysis settings of the live run; a recording made before the campaigns passed the modal mass
+    gets the recorded rotor mass, as its live damping_estimator had."""
+    params = {name: dict(values) for name, values in (config.get('analysis_params') or {}).items()}
+    mass = (config.get('params') or {}).get('m')
+    if mass is not None:
+        params.setdefault('damping_estimator', {}).setdefault('mass_kg', float(mass))
+    return params
+
+
 def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: Path | None = None) -> dict:
     """Replay ``path`` into the analysis nodes; their results beside the live ones, and whether they are equal.
 
@@ -150,10 +162,10 @@ def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: 
     live, config, damage, topics = recorded_results(path)
     say(f'{path}: {damage.summary()}; campaign {config.get("campaign", "?")}, run {config.get("run", "?")}')
     replayed = [t for t in CONSUMED if t in topics]
-    if not any(t.startswith('/sensors/') for t in replayed):
+    if not any(t.startswith(rig_topics.SENSOR_PREFIX) for t in replayed):
         raise CampaignFailure(f'{path} holds none of the instrument topics {CONSUMED[:-1]}')
     with tempfile.TemporaryDirectory(prefix='rig_analyze_') as tmp:
-        with ReplaySession(Path(work_dir or tmp), path, config.get('analysis_params', {}), replayed, env) as session:
+        with ReplaySession(Path(work_dir or tmp), path, replay_analysis_params(config), replayed, env) as session:
             wall = session.wait_for_replay(600.0, {key: len(messages) for key, messages in live.items()})
             replay_msgs = session.results
             dropped = session.dropped_samples

@@ -36,7 +36,7 @@ from rclpy.node import Node
 from mb_interfaces.action import RunProcedure
 
 from mb_sim.params import ParameterError, parse_set_args
-from mb_sim.spin import start_and_spin
+from mb_rig_common.spin import start_and_spin
 
 from .cli import random_domain, run_campaign
 from .runner import CampaignError, CampaignFailure, available_campaigns

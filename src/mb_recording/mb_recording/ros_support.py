@@ -1,4 +1,4 @@
-"""What the recorder and replay nodes share on the ROS side: type classes, QoS conversion, sample-block times."""
+"""What the recorder and replay nodes share on the ROS side: type classes and QoS conversion."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import importlib
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
+
 from .schema import DURATION_INFINITE_NS, QosProfile, split_type_name
 
 SAMPLE_BLOCK_TYPE = "mb_interfaces/msg/SampleBlock"
-from mb_sim.progress import PROGRESS_TOPIC  # noqa: E402,F401 (one definition for every node)
 
 
 def message_class(type_name: str):
@@ -53,11 +53,3 @@ def from_bag_qos(profile: QosProfile, depth: int) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if profile.durability == "transient_local"
         else DurabilityPolicy.VOLATILE,
         liveliness=LivelinessPolicy.AUTOMATIC)
-
-
-def block_end_ns(block) -> int:
-    """Simulated time just past the last sample of a SampleBlock [ns]."""
-    start = block.header.stamp.sec * 1_000_000_000 + block.header.stamp.nanosec
-    if block.sample_rate_hz <= 0:
-        return start
-    return start + int(round(block.samples_per_channel / block.sample_rate_hz * 1e9))

@@ -1,0 +1,12 @@
+"""mb_rig_common: the small ROS layer every node of the rig shares, and nothing physical.
+
+topics      every topic and service name of the rig, one definition each
+qos         the QoS profiles, chosen once per kind of stream
+stamps      simulated time in seconds / nanoseconds <-> ``builtin_interfaces/Time``
+progress    ``ProgressReporter``: the ``/rig/progress`` lock-step (ready handshake, throttled reports)
+ros_params  ``ParameterDescriptor`` from a description and a range; declaring a node's parameters
+spin        ``start_and_spin``: start-up, refused parameters (exit 2), Ctrl-C, clean shut-down
+numbers     ``finite_or_none`` / ``finite_or_zero``: one rule for NaN in JSON and in messages
+
+``numbers`` and ``topics`` import no rclpy; the others do.
+"""

@@ -1,0 +1,22 @@
+"""The rig's QoS profiles, one per kind of stream (each chosen on purpose; see the comments)."""
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Sample blocks (/rig/truth, /sensors/*), on both ends: reliable, and transient-local with a history deeper than
+# any pacing window, so that a consumer whose reader the publisher matches only after the first blocks were sent
+# (discovery is not symmetric) still receives them: lock-step never waits on a block that was lost.
+BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /rig/progress: reliable, volatile (a late joiner needs only the next report).
+PROGRESS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100)
+# /rig/events: late joiners (a recorder, a runner) still get the run's events.
+EVENT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /rig/state: a low-rate status stream.
+STATE_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
+# /clock, as ROS expects of it: best effort, depth 1.
+CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1)
+# /analysis/*: a result published once per record; a late reader still gets the last ones.
+RESULT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
