@@ -57,10 +57,10 @@ def model_rtf(duration_s=6.0, repeats=3, baseline_span_s=0.05):
 
 def batch_speedup(n_scenarios=256, duration_s=0.5):
     """Throughput of one batch of ``n_scenarios`` against the same scenarios run one by one."""
+    import numba
+
     from mb_sim.model import kernel, simulate, simulate_batch
     from mb_sim.params import resolve_params
-
-    import numba
 
     base = resolve_params("wang2005")
     rng = np.random.default_rng(1)

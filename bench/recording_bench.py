@@ -1,5 +1,6 @@
 """Recorder figures for ``./rig bench``: sustained recording rate with nothing lost, beside the rate of
-writing the same bytes with mcap's writer directly, in the same run (``replay_rtf`` is in ``ros_bench``)."""
+writing the same bytes with mcap's writer directly, in the same run (``replay_rtf`` is in ``ros_bench``).
+"""
 from __future__ import annotations
 
 import array
@@ -34,6 +35,7 @@ def _blocks(count: int, samples: int = 100):
 def _direct_write_rate(blocks, folder: Path) -> tuple[float, float]:
     """Messages/s and MB/s of mcap's Writer taking the same bytes in-process (uncompressed, chunked)."""
     from mcap.writer import CompressionType, Writer
+
     from mb_recording.schema import message_definition
     start = time.perf_counter()
     with open(folder / "direct.mcap", "wb") as stream:
@@ -52,13 +54,15 @@ def _direct_write_rate(blocks, folder: Path) -> tuple[float, float]:
 
 def recorder_figures(count: int = 5000, window_blocks: int = 200) -> list[dict]:
     """``recorder_msgs_per_s`` and ``recorder_mb_per_s``: SampleBlocks published as fast as the recorder's
-    ``/rig/progress`` lets a publisher run ahead by ``window_blocks``; the figure counts only when none is lost."""
+    ``/rig/progress`` lets a publisher run ahead by ``window_blocks``; the figure counts only when none is lost.
+    """
     import rclpy
+    from mb_interfaces.msg import Progress, SampleBlock
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from mb_interfaces.msg import Progress, SampleBlock
+
     from mb_recording.recorder import Recorder
 
     blocks = _blocks(count)

@@ -52,14 +52,16 @@ class SensorConsumer:
     """Takes every block of the instrument topics on the harness node, counts the samples missing in each
     stream, and reports on ``/rig/progress`` (as the harness's name) the time up to which every stream it has
     heard from has arrived, so that a fast-mode run paced with it never outruns it. It also keeps the truth gaps
-    the instruments themselves report."""
+    the instruments themselves report.
+    """
 
     def __init__(self, ros, topics, instrument_nodes=()):
+        from harness import RELIABLE_DEEP
         from mb_interfaces.msg import Progress, SampleBlock
-        from mb_sensors.models import TruthStreamTracker
+
         from mb_rig_common.progress import ProgressReporter
         from mb_rig_common.qos import BLOCK_QOS
-        from harness import RELIABLE_DEEP
+        from mb_sensors.models import TruthStreamTracker
         self.ros = ros
         self.trackers = {topic: TruthStreamTracker() for topic in topics}
         self.end_s = {topic: None for topic in topics}
@@ -108,8 +110,9 @@ def _instrument_names():
 
 
 def _start_graph(ros, mode: str, extra_paced=(), **sim_params):
-    """instruments (one process) and rotor_sim on wang2005, gated on (fast: paced with) the instruments, the
-    consumer and ``extra_paced``. Returns (consumer, rotor_sim process, instruments process)."""
+    """Instruments (one process) and rotor_sim on wang2005, gated on (fast: paced with) the instruments, the
+    consumer and ``extra_paced``. Returns (consumer, rotor_sim process, instruments process).
+    """
     names = _instrument_names()
     consumer = SensorConsumer(ros, [f'/sensors/{n}' for n in names], [f'/{n}' for n in names])
     instruments = ros.start('mb_sensors', 'instruments', params={'use_sim_time': True})
@@ -136,7 +139,8 @@ def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 1e4, block_s: f
 def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 1.0,
                  timeout_s: float | None = None) -> list[dict]:
     """``ros_fast_rtf`` and ``ros_fast_dropped_samples`` over ``rotor_s`` of rotor time in fast mode, in truth
-    blocks of ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer."""
+    blocks of ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer.
+    """
     baseline = model_rtf_same_blocks(min(rotor_s, 10.0), block_s=block_s)
     ros = _harness()
     try:
@@ -166,7 +170,7 @@ def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 
 
 
 def _cpu_seconds(pids) -> float:
-    """utime + stime of the processes so far [s]."""
+    """Utime + stime of the processes so far [s]."""
     total = 0
     for pid in pids:
         fields = Path(f'/proc/{pid}/stat').read_text().rpartition(')')[2].split()
@@ -176,7 +180,8 @@ def _cpu_seconds(pids) -> float:
 
 def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0) -> list[dict]:
     """``ros_realtime_rtf``, ``ros_realtime_dropped_samples`` and ``ros_realtime_cpu_percent`` over ``wall_s``
-    of steady time, measured from the first ``/clock`` after the first instrument block."""
+    of steady time, measured from the first ``/clock`` after the first instrument block.
+    """
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
     ros = _harness()
@@ -216,6 +221,7 @@ def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
     """Blocks per topic in the recording, the start of its first block and the end of each topic's last [s]."""
     from mb_interfaces.msg import SampleBlock
     from rclpy.serialization import deserialize_message
+
     from mb_recording.reader import read_recording
     counts, start, ends = {t: 0 for t in topics}, math.inf, {}
     for message in read_recording(recording):
@@ -231,7 +237,8 @@ def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
 
 def _read_alone_rtf(recording: Path, span_s: float, repeats: int = 3) -> float:
     """Rotor-s per wall-s of reading every message of the recording with the rig's MCAP reader alone (what the
-    replay node reads it with), no ROS; the best of ``repeats`` reads."""
+    replay node reads it with), no ROS; the best of ``repeats`` reads.
+    """
     from mb_recording.reader import read_recording
     best = math.inf
     for _ in range(repeats):
@@ -249,8 +256,10 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
 
     Rotor seconds of the recording per wall second, from the first replayed block to the moment every paced node
     has processed the last; 0 when a sample is lost (gaps seen by the consumer or reported by the analysis nodes,
-    or a block not received). Baseline: the same file read with the rig's MCAP reader alone, in the same run."""
+    or a block not received). Baseline: the same file read with the rig's MCAP reader alone, in the same run.
+    """
     import yaml
+
     from mb_campaigns.runner import BLOCK_DURATION_S, PACE_WINDOW_S
     block_s = BLOCK_DURATION_S if block_s is None else block_s
     folder = Path(tempfile.mkdtemp(prefix='mb_rig_bench_replay_'))

@@ -18,7 +18,7 @@ from pathlib import Path
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mb_campaigns.graph import executable, launch, stop  # noqa: F401 (executable: for the tests)
 
@@ -97,6 +97,7 @@ class RosHarness:
         """Subscribe to SampleBlocks and report progress on /rig/progress, so a fast-mode simulation paced with
         this harness (``self.name``) never outruns the test."""
         from mb_interfaces.msg import SampleBlock
+
         from mb_rig_common.progress import ProgressReporter
         from mb_rig_common.qos import BLOCK_QOS
         if self._reporter is None:

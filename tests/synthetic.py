@@ -4,9 +4,8 @@ import array
 import math
 
 import numpy as np
-from scipy import signal
-
 from mb_interfaces.msg import RigEvent, SampleBlock
+from scipy import signal
 
 
 def to_stamp(header, seconds: float) -> None:

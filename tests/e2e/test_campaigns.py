@@ -9,8 +9,8 @@ import subprocess
 from pathlib import Path
 
 import pytest
-
 from harness import ROOT, next_domain_id
+
 from mb_sim.linear import critical_speeds
 from mb_sim.model import simulate
 from mb_sim.params import resolve_params
@@ -201,11 +201,12 @@ def test_mmb_beside_the_ball_bearing_motor(tmp_path_factory):
 def test_analyze_replays_a_recording_in_blocks_of_0_1_s(tmp_path):
     """A run in blocks of 0.1 s, longer than the replay's pacing window (0.05 s), replays into fresh analysis nodes
     to the live results with nothing lost (the replay used to wait forever for the first blocks)."""
+    from mb_interfaces.msg import SampleBlock
+    from rclpy.serialization import deserialize_message
+
     from mb_campaigns.replay_analysis import analyze_recording
     from mb_campaigns.runner import CampaignRunner, load_campaign
     from mb_recording.reader import read_recording
-    from mb_interfaces.msg import SampleBlock
-    from rclpy.serialization import deserialize_message
     campaign = load_campaign('impulse')
     campaign['runs'] = [dict(campaign['runs'][0], points=campaign['runs'][0]['points'][:1])]
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))

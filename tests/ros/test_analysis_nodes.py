@@ -1,6 +1,5 @@
 """The analysis nodes on a live graph: synthetic instrument blocks with known answers, gaps, services, bad
 parameters, and the impulse test end to end (rotor_sim, instruments, damping_estimator) against the linear model."""
-import array
 import math
 from pathlib import Path
 
@@ -8,15 +7,14 @@ import numpy as np
 import pytest
 import yaml
 from geometry_msgs.msg import Vector3
+from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics, SampleBlock
+from mb_interfaces.srv import FireHammer
 from numpy.testing import assert_allclose
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from scipy import signal
 from std_srvs.srv import Trigger
 
-from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics, SampleBlock
-from mb_interfaces.srv import FireHammer
 from mb_sim.linear import modal
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -25,9 +23,21 @@ RESULT_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from synthetic import (  # noqa: E402,F401
+    FN,
+    FS,
+    MASS,
+    ZETA,
+    blocks_of,
+    damping_items,
+    rig_event,
+    sample_block,
+    sdof_hammer_test,
+    stamp_s,
+    to_stamp,
+)
+
 from mb_rig_common.qos import BLOCK_QOS  # noqa: E402 (the rig's block QoS)
-from synthetic import (FN, FS, MASS, ZETA, blocks_of, damping_items, rig_event, sample_block,  # noqa: E402,F401
-                       sdof_hammer_test, stamp_s, to_stamp)
 
 
 class Feeder:

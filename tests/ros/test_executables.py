@@ -3,7 +3,6 @@ SIGINT, through the same launcher `ros2 run` uses."""
 from pathlib import Path
 
 import pytest
-
 from harness import executable
 
 # executable -> node names it brings up
@@ -31,6 +30,7 @@ def slow_recording(folder: Path) -> Path:
     """Two /clock messages 600 s of log time apart: a replay at the recorded rate runs until it is stopped."""
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
+
     from mb_recording.writer import McapRecordingWriter
     with McapRecordingWriter(folder / 'slow') as writer:
         writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock')

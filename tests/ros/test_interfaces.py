@@ -3,9 +3,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
-
 from interface_samples import as_plain, fill, message_types, msg_dir
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

@@ -4,7 +4,6 @@ import json
 from pathlib import Path
 
 import pytest
-
 from mb_interfaces.action import RunProcedure
 from rclpy.action import ActionClient
 

@@ -3,13 +3,13 @@ import math
 
 import numpy as np
 import pytest
+from mb_interfaces.msg import RigEvent, SampleBlock
+from mb_interfaces.srv import FireHammer
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from mb_interfaces.msg import RigEvent, SampleBlock
-from mb_interfaces.srv import FireHammer
 from mb_analysis.damping import log_decrement
 from mb_sim import linear
 from mb_sim.params import resolve_params

@@ -2,14 +2,14 @@
 import array
 
 import numpy as np
-from numpy.testing import assert_allclose
-from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
 from mb_interfaces.msg import Progress, SampleBlock
+from numpy.testing import assert_allclose
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 
 from mb_rig_common.qos import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
+
 TRUTH_RATE = 10_000.0
 BLOCK = 100
 TRUTH_CHANNELS = ["laser_x", "laser_y", "accel_x", "accel_y", "cm_x", "cm_y", "cm_z", "tilt_x", "tilt_y",

@@ -6,15 +6,15 @@ import subprocess
 import sys
 
 import pytest
+from mb_interfaces.msg import DampingEstimate
 from numpy.testing import assert_allclose
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from synthetic import FN, MASS, ZETA, damping_items
 
-from mb_interfaces.msg import DampingEstimate
 from mb_recording.reader import read_recording
 from mb_recording.schema import QosProfile
 from mb_recording.writer import McapRecordingWriter
-from synthetic import FN, MASS, ZETA, damping_items
 
 RESULT_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BLOCKS = QosProfile(depth=200, reliability='reliable', durability='transient_local')

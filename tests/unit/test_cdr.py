@@ -3,10 +3,10 @@ import array
 
 import numpy as np
 import pytest
+from mb_interfaces.msg import SampleBlock
 from numpy.testing import assert_array_equal
 from rclpy.serialization import serialize_message
 
-from mb_interfaces.msg import SampleBlock
 from mb_recording.cdr import read_sample_block
 
 

@@ -8,8 +8,16 @@ from numpy.testing import assert_allclose
 
 from mb_sim.magnets_cli import magnets_command
 from mb_sim.model import magnets
-from mb_sim.model.magnets import (MU0, ParameterError, axial_force, force_on_inner_ring, force_table,
-                                  radial_force, ring_geometry, stiffness_from_geometry)
+from mb_sim.model.magnets import (
+    MU0,
+    ParameterError,
+    axial_force,
+    force_on_inner_ring,
+    force_table,
+    radial_force,
+    ring_geometry,
+    stiffness_from_geometry,
+)
 
 CHAPTER2 = dict(magnets.DEFAULT_RING_GEOMETRY)
 

@@ -4,8 +4,16 @@ import math
 
 import pytest
 
-from mb_sim.params import (PARAMS, ParameterError, default_params, list_presets, load_preset, parse_set_args,
-                           resolve_params, validate_value)
+from mb_sim.params import (
+    PARAMS,
+    ParameterError,
+    default_params,
+    list_presets,
+    load_preset,
+    parse_set_args,
+    resolve_params,
+    validate_value,
+)
 
 MODEL_MD_NAMES = ["m", "Ip", "It", "speed_hz", "mu", "Fa", "clearance", "k_c", "k", "c", "U", "l_up", "l_low", "l3",
                   "r_f", "l_e", "h_laser", "a_c", "b_v", "g", "ring_inner_id", "ring_inner_od", "ring_outer_id",

@@ -1,6 +1,5 @@
 """Recording formats without ROS: schema text as rosbag2 builds it, QoS text, writer and damage-tolerant reader."""
 import errno
-import io
 import json
 import os
 import re
@@ -10,7 +9,7 @@ import pytest
 import yaml
 
 from mb_recording.reader import read_recording
-from mb_recording.schema import (QosProfile, message_definition, offered_qos_profiles_yaml, type_hash)
+from mb_recording.schema import QosProfile, message_definition, offered_qos_profiles_yaml, type_hash
 from mb_recording.writer import McapRecordingWriter, decode_rig_config
 
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",

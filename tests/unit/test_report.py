@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from mb_campaigns.report import build_report, reported_values
+from mb_campaigns.report import figures as report_figures
 from mb_recording.writer import McapRecordingWriter
-from mb_campaigns.report import build_report, figures as report_figures, reported_values
 from mb_sim.params import PARAMS, default_params
 
 rclpy_serialization = pytest.importorskip("rclpy.serialization")

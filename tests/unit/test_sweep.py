@@ -7,8 +7,17 @@ import pytest
 
 from mb_sim.model import simulate
 from mb_sim.params import ParameterError, resolve_params
-from mb_sim.sweep import (MonteCarloSpec, Tolerance, build_scenarios, draw_monte_carlo, expand_grid, parse_grid,
-                          parse_tolerance, run_sweep, sweep_command)
+from mb_sim.sweep import (
+    MonteCarloSpec,
+    Tolerance,
+    build_scenarios,
+    draw_monte_carlo,
+    expand_grid,
+    parse_grid,
+    parse_tolerance,
+    run_sweep,
+    sweep_command,
+)
 
 DURATION_S = 0.5
 

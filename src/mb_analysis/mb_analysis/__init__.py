@@ -9,8 +9,8 @@ blocks    BlockAssembler: sample blocks -> contiguous arrays, gaps and dropped s
 
 from mb_analysis.blocks import BlockAssembler
 from mb_analysis.damping import DampingResult, DampingStatus, log_decrement
-from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionCurve, FrictionStatus, fit_friction_curve
 from mb_analysis.frf import FRFResult, HalfPower, h1_estimate, half_power_damping
+from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionCurve, FrictionStatus, fit_friction_curve
 from mb_analysis.runout import OrderSpectrum, RunoutResult, RunoutStatus, order_spectrum, runout_figures
 
 __all__ = [

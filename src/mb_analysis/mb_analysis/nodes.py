@@ -32,13 +32,18 @@ import sys
 
 import numpy as np
 import rclpy
+from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 from std_srvs.srv import Trigger
 
-from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
+from mb_analysis.blocks import BlockAssembler
+from mb_analysis.damping import DampingStatus, log_decrement
+from mb_analysis.frf import h1_estimate, half_power_damping
+from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionStatus, fit_friction_curve
+from mb_analysis.runout import RunoutStatus, runout_figures
 from mb_rig_common import topics
 from mb_rig_common.numbers import finite_or_zero as finite
 from mb_rig_common.progress import ProgressReporter
@@ -48,12 +53,6 @@ from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_s as set_stamp
 from mb_rig_common.stamps import stamp_s as stamp_seconds
-
-from mb_analysis.blocks import BlockAssembler
-from mb_analysis.damping import DampingStatus, log_decrement
-from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionStatus, fit_friction_curve
-from mb_analysis.frf import h1_estimate, half_power_damping
-from mb_analysis.runout import RunoutStatus, runout_figures
 
 # Two sample times closer than this are the same instant [s] (stamps are whole nanoseconds).
 TIME_TOLERANCE_S = 1e-9
@@ -411,7 +410,8 @@ class DampingEstimator(AnalysisNode):
 
     def analyze(self, t_start: float, t_end: float, t_impulse: float | None = None) -> DampingEstimate:
         """Fit the decay recorded in [t_start, t_end) after the impulse at t_impulse (None: the largest sample
-        is the trigger) and fill the message (numbers 0 unless OK)."""
+        is the trigger) and fill the message (numbers 0 unless OK).
+        """
         channel = self.value('channel')
         response = self.streams['response']
         times, arrays = response.window(t_start, t_end)

@@ -338,7 +338,8 @@ class RunoutResult:
 
 def synchronous_average(signal: np.ndarray, theta: np.ndarray, sample_rate: float, speed_hz: float) -> np.ndarray:
     """The record averaged over its revolutions: the mean of the samples in each of ``floor(samples per
-    revolution)`` equal bins of shaft angle (a bin narrower than a sample step would be left empty)."""
+    revolution)`` equal bins of shaft angle (a bin narrower than a sample step would be left empty).
+    """
     bins = max(4, int(sample_rate / speed_hz)) if speed_hz > 0 else 4
     phase = np.mod(theta - theta[0], 2.0 * math.pi)
     index = np.minimum((phase * (bins / (2.0 * math.pi))).astype(int), bins - 1)

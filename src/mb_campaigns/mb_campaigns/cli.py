@@ -14,8 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from mb_campaigns.runner import (CampaignError, CampaignFailure, CampaignRunner, available_campaigns,
-                                          load_campaign)
+from mb_campaigns.runner import CampaignError, CampaignFailure, CampaignRunner, available_campaigns, load_campaign
 
 DEMO_CAMPAIGNS = ('impulse', 'runout', 'speed-sweep', 'friction')
 UM = 1e6
@@ -157,11 +156,12 @@ def assemble(campaign: dict, runner: CampaignRunner) -> dict:
 
 def motor_comparison(campaign: dict, runner: CampaignRunner) -> dict:
     """Per run (motor): housing vibration (model alone, mb_sim.model.housing), RRO and friction through the graph,
-    the Palmgren / pivot model loss at each friction speed; and the MMB-vs-MBB percentages."""
+    the Palmgren / pivot model loss at each friction speed; and the MMB-vs-MBB percentages.
+    """
+    from mb_campaigns.report.values import CH5_VIBRATION_MG, DISSERTATION
     from mb_sim.model.housing import housing_vibration
     from mb_sim.model.motor import friction_torque
     from mb_sim.params import pivot_load
-    from mb_campaigns.report.values import CH5_VIBRATION_MG, DISSERTATION
     settings = dict(campaign.get('housing_vibration') or {})
     if runner.quick:
         settings.update((campaign.get('quick') or {}).get('housing_vibration') or {})
@@ -331,7 +331,8 @@ def random_domain(avoid: int | None = None) -> int:
 
 def choose_domain(requested: int | None) -> int:
     """The ROS domain of the run: ``--domain``, else ROS_DOMAIN_ID, else a random one in 100-199, so that two
-    runs on one machine never drive each other's nodes. It is set for every process the run starts."""
+    runs on one machine never drive each other's nodes. It is set for every process the run starts.
+    """
     if requested is None:
         requested = int(os.environ['ROS_DOMAIN_ID']) if os.environ.get('ROS_DOMAIN_ID') else random_domain()
     if not 0 <= requested <= 232:

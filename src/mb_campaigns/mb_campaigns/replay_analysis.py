@@ -28,7 +28,9 @@ RESULT_TYPES = {'damping': 'mb_interfaces/msg/DampingEstimate', 'runout': 'mb_in
 def recorded_results(path: Path):
     """The live results recorded on /analysis/*, the rig configuration and the damage report of a recording."""
     import importlib
+
     from rclpy.serialization import deserialize_message
+
     from mb_recording.reader import read_recording
     classes = {}
     for key, type_name in RESULT_TYPES.items():
@@ -146,7 +148,8 @@ def summarise(messages: dict) -> dict:
 
 def replay_analysis_params(config: dict) -> dict:
     """The analysis settings of the live run; a recording made before the campaigns passed the modal mass
-    gets the recorded rotor mass, as its live damping_estimator had."""
+    gets the recorded rotor mass, as its live damping_estimator had.
+    """
     params = {name: dict(values) for name, values in (config.get('analysis_params') or {}).items()}
     mass = (config.get('params') or {}).get('m')
     if mass is not None:

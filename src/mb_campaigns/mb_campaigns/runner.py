@@ -107,7 +107,8 @@ def message_to_dict(msg) -> dict:
 
 class GraphDriver:
     """A ROS graph of the rig's nodes as processes, driven from an in-process node that hears the rig's events,
-    every consumer's progress and the analysis results. Subclasses start the nodes in :meth:`start_nodes`."""
+    every consumer's progress and the analysis results. Subclasses start the nodes in :meth:`start_nodes`.
+    """
 
     def __init__(self, run_dir: Path, label: str, env: dict | None = None):
         self.run_dir, self.label = run_dir, label
@@ -126,10 +127,11 @@ class GraphDriver:
 
     def _open(self) -> None:
         import rclpy
+        from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
+
         from mb_rig_common.qos import EVENT_QOS, PROGRESS_QOS
-        from mb_interfaces.msg import DampingEstimate, FrictionCurve, Progress, RigEvent, RunoutHarmonics
         self.RigEvent = RigEvent
         (self.run_dir / 'logs').mkdir(parents=True, exist_ok=True)
         self.context = Context()
@@ -192,7 +194,8 @@ class GraphDriver:
     # --- waiting ----------------------------------------------------------------------------------------------
     def spin_until(self, predicate, timeout: float, what: str, may_have_ended=(), required: bool = True) -> bool:
         """Spin until ``predicate()``; a CampaignFailure when a node process ends (other than those named in
-        ``may_have_ended``) and after ``timeout`` s, or, when not ``required``, False after ``timeout`` s."""
+        ``may_have_ended``) and after ``timeout`` s, or, when not ``required``, False after ``timeout`` s.
+        """
         deadline = time.monotonic() + timeout
         while not predicate():
             for name, proc in self.processes:
@@ -285,8 +288,8 @@ class RigSession(GraphDriver):
     # --- driving the simulation -------------------------------------------------------------------------------
     def set(self, node: str = '/rotor_sim', **values) -> None:
         """Set parameters of a node; a refusal is a CampaignError naming the parameter and the reason."""
-        from rclpy.parameter import Parameter
         from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
         client = self.node.create_client(SetParameters, f'{node}/set_parameters')
         request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
                                                     for k, v in values.items()])
@@ -383,8 +386,8 @@ class CampaignRunner:
         return default
 
     def run(self) -> list[PointResult]:
-        from mb_sim.params import resolve_params
         from mb_sim.model import STARTS
+        from mb_sim.params import resolve_params
         total = sum(len(r['points']) for r in self.campaign['runs'])
         done = 0
         for i, run in enumerate(self.campaign['runs']):

@@ -27,16 +27,15 @@ import threading
 from pathlib import Path
 
 import rclpy
+from mb_interfaces.action import RunProcedure
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
-from mb_interfaces.action import RunProcedure
-
-from mb_sim.params import ParameterError, parse_set_args
 from mb_rig_common.spin import start_and_spin
+from mb_sim.params import ParameterError, parse_set_args
 
 from .cli import random_domain, run_campaign
 from .runner import CampaignError, CampaignFailure, available_campaigns

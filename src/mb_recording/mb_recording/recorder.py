@@ -28,7 +28,6 @@ from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from mb_rig_common.progress import ProgressReporter
-
 from mb_rig_common.stamps import block_end_ns
 
 from .ros_support import SAMPLE_BLOCK_TYPE, message_class, to_bag_qos

@@ -23,15 +23,15 @@ import rclpy
 import rclpy.executors
 import yaml
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
-from .reader import RecordingDamage, RecordingReader, read_recording
 from mb_rig_common import topics
 from mb_rig_common.qos import CLOCK_QOS, PROGRESS_QOS
 from mb_rig_common.stamps import block_end_ns, stamp_ns
 
+from .reader import RecordingDamage, RecordingReader, read_recording
 from .ros_support import SAMPLE_BLOCK_TYPE, from_bag_qos, message_class
 from .schema import QosProfile
 
@@ -188,7 +188,8 @@ class Replay(Node):
 
     def _matched(self) -> bool:
         """Every replayed topic has ``wait_for_matched`` subscriptions matched, and every subscription the graph
-        knows of on it (a message sent before a reader matches reaches it late, or not at all)."""
+        knows of on it (a message sent before a reader matches reaches it late, or not at all).
+        """
         return all(p.get_subscription_count() >= max(self.wait_for_matched, self.count_subscribers(topic))
                    for topic, p in self.publishers_by_topic.items())
 
@@ -205,7 +206,8 @@ class Replay(Node):
         topic, which a consumer of another topic cannot reach before that topic's first block is out, and the
         replay waited for it until it timed out whenever a block was longer than the window (0.1 s blocks, window
         0.05 s). For the same reason the first block of a topic is never held back (:meth:`run`), which covers
-        files without a summary, whose topics are known only as they come."""
+        files without a summary, whose topics are known only as they come.
+        """
         if not last_block_end or not self.block_topics <= last_block_end.keys():
             return None
         return min(last_block_end.values())

@@ -7,7 +7,6 @@ import importlib
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
-
 from .schema import DURATION_INFINITE_NS, QosProfile, split_type_name
 
 SAMPLE_BLOCK_TYPE = "mb_interfaces/msg/SampleBlock"
@@ -45,7 +44,8 @@ def to_bag_qos(profile: QoSProfile) -> QosProfile:
 
 def from_bag_qos(profile: QosProfile, depth: int) -> QoSProfile:
     """An rclpy profile offering what a recorded publisher offered (reliability and durability), keep-last
-    ``depth``; deadline and liveliness stay at their defaults, which match any subscriber."""
+    ``depth``; deadline and liveliness stay at their defaults, which match any subscriber.
+    """
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=depth,
         reliability=ReliabilityPolicy.BEST_EFFORT if profile.reliability == "best_effort"

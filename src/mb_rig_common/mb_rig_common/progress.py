@@ -54,7 +54,8 @@ class ProgressReporter:
 
     def watch_output(self, publisher) -> None:
         """An output that must have matched every subscriber the graph knows of before this node says it is
-        ready (a reader that sees the writer before the writer sees it would miss the first blocks)."""
+        ready (a reader that sees the writer before the writer sees it would miss the first blocks).
+        """
         self._outputs.append(publisher)
 
     def _ready(self) -> bool:

@@ -22,19 +22,18 @@ from dataclasses import replace
 
 import numpy as np
 import rclpy
+from mb_interfaces.msg import SampleBlock
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
-from mb_interfaces.msg import SampleBlock
 from mb_rig_common import topics
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS
 from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_ns, stamp_ns
-
 from mb_sensors.models import (
     INSTRUMENTS,
     InstrumentChain,
@@ -46,7 +45,6 @@ from mb_sensors.models import (
     instrument_defaults,
     validate_settings,
 )
-
 
 _CHANNEL_PARAMETERS = ("resolution", "noise_sigma", "range_max")
 

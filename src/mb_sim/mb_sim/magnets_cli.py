@@ -6,8 +6,7 @@ import argparse
 import json
 import sys
 
-from mb_sim.model.magnets import (DEFAULT_RING_GEOMETRY, METHODS, ParameterError, force_table,
-                                  stiffness_from_geometry)
+from mb_sim.model.magnets import DEFAULT_RING_GEOMETRY, METHODS, ParameterError, force_table, stiffness_from_geometry
 
 
 def _resolve(preset: str | None, overrides: list[str]) -> dict:
@@ -80,7 +79,7 @@ def magnets_command(argv: list[str] | None = None) -> int:
         print("  Dz mm  " + " ".join(f"dx={d * 1e3:5.3f}mm" for d in table.displacements_m))
         for i, dz in enumerate(table.dz_values_m):
             print(f"  {dz * 1e3:5.2f} Fx " + " ".join(f"{f:11.4f}" for f in table.fx_n[i]))
-            print(f"        Fz " + " ".join(f"{f:11.4f}" for f in table.fz_n[i]))
+            print("        Fz " + " ".join(f"{f:11.4f}" for f in table.fz_n[i]))
     return 0
 
 

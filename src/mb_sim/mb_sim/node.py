@@ -30,6 +30,8 @@ import time
 
 import numpy as np
 import rclpy
+from mb_interfaces.msg import Progress, RigEvent, RotorState, SampleBlock
+from mb_interfaces.srv import FireHammer
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -38,16 +40,13 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
-from mb_interfaces.msg import Progress, RigEvent, RotorState, SampleBlock
-from mb_interfaces.srv import FireHammer
-from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
-from mb_sim.params import PARAMS, ParameterError, check_params
 from mb_rig_common import topics
 from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STATE_QOS
 from mb_rig_common.ros_params import declare_plain, declare_table
-from mb_rig_common.stamps import to_time_msg
 from mb_rig_common.spin import start_and_spin
-
+from mb_rig_common.stamps import to_time_msg
+from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
+from mb_sim.params import PARAMS, ParameterError, check_params
 
 MODES = ('realtime', 'fast')
 # How close the spin speed must come to the command for SPEED_REACHED [-, relative] (and at least 0.05 Hz).
@@ -219,7 +218,8 @@ class RotorSimNode(Node):
 
     def _pacing_ready(self) -> bool:
         """The run starts once every paced node has reported (its ready report: inputs matched) and every
-        subscriber of /rig/truth the graph knows of is matched, so none misses the first blocks."""
+        subscriber of /rig/truth the graph knows of is matched, so none misses the first blocks.
+        """
         if self.paced_ready:
             return True
         silent = [n for n in self._paced_nodes() if n not in self.progress]

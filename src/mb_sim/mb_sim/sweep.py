@@ -452,8 +452,8 @@ class _Progress:
 
 
 def _run_local(jobs, duration_s, start, workers, progress):
-    from concurrent.futures import ProcessPoolExecutor, as_completed
     import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     results = [None] * len(jobs)
     # spawn: the parent may already hold numba's thread pool, which a fork would copy half-initialised

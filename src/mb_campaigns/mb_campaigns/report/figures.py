@@ -153,7 +153,8 @@ def friction_figure(curve, path: Path, *, title: str) -> Path:
 def motor_comparison_figure(motors: dict, path: Path, *, title: str, friction_limit_nm=None,
                             reported_pkpk_mg=None) -> Path:
     """Two panels: friction torque loss against speed of each motor (rig points, model line) and the housing
-    vibration of each motor (pk-pk, 1X 0-pk, RMS) beside the dissertation's pk-pk."""
+    vibration of each motor (pk-pk, 1X 0-pk, RMS) beside the dissertation's pk-pk.
+    """
     fig = _figure(11.0, 4.5)
     left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     for label, motor in motors.items():

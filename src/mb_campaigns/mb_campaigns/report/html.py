@@ -16,11 +16,17 @@ import numpy as np
 
 from mb_analysis.damping import log_decrement
 from mb_analysis.friction import fit_friction_curve
+from mb_analysis.runout import runout_figures
 from mb_campaigns.report import figures
 from mb_campaigns.report.records import Recording, Stream, load_recording
-from mb_campaigns.report.values import (CH5_VIBRATION_MG, DISSERTATION, RRO_BY_SPEED, RRO_BY_UNBALANCE, number_or_none,
-                                       reported_values)
-from mb_analysis.runout import runout_figures
+from mb_campaigns.report.values import (
+    CH5_VIBRATION_MG,
+    DISSERTATION,
+    RRO_BY_SPEED,
+    RRO_BY_UNBALANCE,
+    number_or_none,
+    reported_values,
+)
 
 __all__ = ["build_report"]
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 
-
 from .rotor import OMEGA, QUAT, SPEED_INTEGRAL, quaternion_matrix
 
 

@@ -5,13 +5,23 @@ from __future__ import annotations
 import numpy as np
 
 from .absorber import absorber_energy, absorber_forces
+from .bearing import bearing_forces, bearing_plane_offsets
 from .hammer import hammer_force
 from .magnetic_force import magnetic_force
 from .motor import motor_torque
 from .pivot import pivot_contact
-from .bearing import bearing_forces, bearing_plane_offsets
-from .rotor import (ABSORBER_POS, OMEGA, POS, QUAT, SPEED_INTEGRAL, VEL, body_point, gravity_and_preload, quaternion_matrix,
-                    rigid_body_rhs)
+from .rotor import (
+    ABSORBER_POS,
+    OMEGA,
+    POS,
+    QUAT,
+    SPEED_INTEGRAL,
+    VEL,
+    body_point,
+    gravity_and_preload,
+    quaternion_matrix,
+    rigid_body_rhs,
+)
 from .unbalance import unbalance_force
 
 
