@@ -30,11 +30,26 @@ COMMANDS = {
 }
 
 
+def lint() -> int:
+    """The lint of the ROS 2 anchors (ament_flake8, ament_pep257) as the pinned ruff of ruff.toml."""
+    print('[rig] ruff check (ruff.toml)', file=sys.stderr, flush=True)
+    return subprocess.call([sys.executable, '-m', 'ruff', 'check', '--no-cache', str(ROOT)], cwd=ROOT)
+
+
 def test_command(argv: list[str]) -> int:
-    """Run the whole test suite (what .ci/run calls); extra arguments go to pytest."""
+    """Run the whole test suite (what .ci/run calls): the lint, then pytest; extra arguments go to pytest.
+
+    With test paths among the arguments only those run, without the lint. The exit status is pytest's, or 1
+    when pytest passed and the lint did not.
+    """
     paths = [a for a in argv if not a.startswith('-') and Path(a.split('::')[0]).exists()]
+    lint_status = 0 if paths else lint()
     cmd = [sys.executable, '-m', 'pytest', '-q'] + ([] if paths else [str(ROOT / 'tests')]) + argv
-    return subprocess.call(cmd, cwd=ROOT)
+    status = subprocess.call(cmd, cwd=ROOT)
+    if status == 0 and lint_status != 0:
+        print('[rig] the tests passed but ruff found the problems above', file=sys.stderr)
+        return 1
+    return status
 
 
 def run_command(argv: list[str]) -> int:

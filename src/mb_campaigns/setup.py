@@ -1,27 +1,36 @@
-"""mb_campaigns: The test procedures of the bench through the ROS graph, one module per procedure, the runner, the campaign API, the command line, the action server and the reports."""
+"""The ament_python set-up of mb_campaigns; its name and description come from package.xml."""
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from setuptools import find_packages, setup
 
-package_name = 'mb_campaigns'
 here = Path(__file__).parent
+manifest = ET.parse(here / 'package.xml').getroot()
+package_name = manifest.findtext('name')
 scripts = here / 'scripts'
+config = here / 'config'
+
+
+def relative(paths) -> list[str]:
+    return sorted(str(p.relative_to(here)) for p in paths)
+
 
 setup(
     name=package_name,
-    version='0.1.0',
+    version=manifest.findtext('version'),
     packages=find_packages(exclude=['test']),
     package_data={package_name: ['py.typed', 'campaigns/*.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', relative(config.glob('*.yaml'))),
         # ros2 run finds executables in lib/<package>; these are sh launchers (see scripts/).
-        ('lib/' + package_name, sorted(str(p.relative_to(here)) for p in scripts.iterdir()) if scripts.is_dir() else []),
+        ('lib/' + package_name, relative(scripts.iterdir()) if scripts.is_dir() else []),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
-    maintainer='mb-rig maintainers',
-    maintainer_email='maintainers@mb-rig.dev',
-    description='The test procedures of the bench through the ROS graph: one module per procedure, the runner, the campaign API, the command line, the /run_procedure action server and the reports.',
-    license='Apache-2.0',
+    maintainer=manifest.findtext('maintainer'),
+    maintainer_email=manifest.find('maintainer').get('email'),
+    description=' '.join(manifest.findtext('description').split()),
+    license=manifest.findtext('license'),
 )

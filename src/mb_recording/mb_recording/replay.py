@@ -113,7 +113,8 @@ class Replay(Node):
             raise ValueError("recording is empty: name a .mcap file or a bag folder")
         self.rate = float(get("rate").value)
         if self.rate < 0:
-            raise ValueError(f"rate={self.rate} is not allowed: use 1 (recorded), >0 (scaled) or 0 (as fast as allowed)")
+            raise ValueError(f"rate={self.rate} is not allowed: use 1 (recorded), >0 (scaled) or 0 (as fast as "
+                             "allowed)")
         self.pace_with = [n for n in get("pace_with").value if n]
         self.window_ns = int(float(get("window").value) * 1e9)
         matched = int(get("wait_for_matched").value)
@@ -187,8 +188,10 @@ class Replay(Node):
             time.sleep(0.002)
 
     def _matched(self) -> bool:
-        """Every replayed topic has ``wait_for_matched`` subscriptions matched, and every subscription the graph
-        knows of on it (a message sent before a reader matches reaches it late, or not at all).
+        """Whether every replayed topic has matched its subscribers.
+
+        That is ``wait_for_matched`` subscriptions, and every subscription the graph knows of on it (a message sent
+        before a reader matches reaches it late, or not at all).
         """
         return all(p.get_subscription_count() >= max(self.wait_for_matched, self.count_subscribers(topic))
                    for topic, p in self.publishers_by_topic.items())
@@ -197,8 +200,10 @@ class Replay(Node):
         return min(self.progress.get(n, 0) for n in self.pace_with)
 
     def frontier_ns(self, last_block_end: dict[str, int]) -> int | None:
-        """How far the consumers can get with the blocks already out: the earliest, over the block topics, of the
-        end of the last block published; None while a block topic of the recording has had none out yet.
+        """How far the consumers can get with the blocks already out.
+
+        The earliest, over the block topics, of the end of the last block published; None while a block topic of
+        the recording has had none out yet.
 
         A consumer reports the time up to which every input it has heard from has arrived, and one that has heard
         from none of its inputs stays at its ready report (0). So the frontier may only count once every block
@@ -275,18 +280,25 @@ class Replay(Node):
 def main(args: list[str] | None = None) -> int:
     """Replay a recording once, then exit (0, or 1 when it could not be replayed)."""
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    signalled = []
+
+    def on_signal(signum, frame):
+        signalled.append(signum)
+        if node is not None:
+            node.stopping = True
+
+    # before the node exists: a Ctrl-C while it starts up (it is on the graph before its constructor returns)
+    # ends the replay cleanly instead of interrupting the constructor
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
     try:
         node = Replay()
     except (OSError, ValueError, ImportError) as error:
         print(f"replay: {error}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2 if isinstance(error, ValueError) else 1
-
-    def on_signal(signum, frame):
-        node.stopping = True
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    node.stopping = bool(signalled)
     executor = rclpy.executors.SingleThreadedExecutor()
     executor.add_node(node)
     done = threading.Event()

@@ -43,8 +43,9 @@ def to_bag_qos(profile: QoSProfile) -> QosProfile:
 
 
 def from_bag_qos(profile: QosProfile, depth: int) -> QoSProfile:
-    """An rclpy profile offering what a recorded publisher offered (reliability and durability), keep-last
-    ``depth``; deadline and liveliness stay at their defaults, which match any subscriber.
+    """An rclpy profile offering what a recorded publisher offered (reliability and durability).
+
+    Keep-last ``depth``; deadline and liveliness stay at their defaults, which match any subscriber.
     """
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=depth,

@@ -53,8 +53,9 @@ class ProgressReporter:
         self._watched.append(subscription)
 
     def watch_output(self, publisher) -> None:
-        """An output that must have matched every subscriber the graph knows of before this node says it is
-        ready (a reader that sees the writer before the writer sees it would miss the first blocks).
+        """Watch an output: it must have matched every subscriber the graph knows of before the node is ready.
+
+        A reader that sees the writer before the writer sees it would miss the first blocks.
         """
         self._outputs.append(publisher)
 
