@@ -159,3 +159,38 @@ def test_hammer_at_rest_decays_at_the_linear_model_frequency(ros):
     nearest = min(modes, key=lambda m: abs(m.frequency_hz - result.fn_hz))
     assert result.fn_hz == pytest.approx(nearest.frequency_hz, rel=0.01)
     assert result.zeta == pytest.approx(nearest.zeta, rel=0.05)
+
+
+def test_touchdown_is_an_event_and_reset_goes_on(ros):
+    """A touchdown (U large enough that the steady orbit reaches the clearance) is reported on /rig/events with
+    the plane and the radial displacement, as the model alone reports it; the node stays up, takes a smaller
+    unbalance, and ~/reset restarts the rotor (simulated time and sample indices go on)."""
+    from rcl_interfaces.srv import SetParameters
+    from std_srvs.srv import Trigger
+
+    from mb_sim.model import simulate
+    params = resolve_params('wang2005', {'U': 5e-5})
+    alone = simulate(params, duration_s=0.05, start='steady').touchdown
+    assert alone is not None
+    events = ros.subscribe(RigEvent, '/rig/events', EVENTS_QOS)
+    truth = ros.subscribe_blocks('/rig/truth')
+    proc = start_sim(ros, pace_instruments=False, U=5e-5, start='steady')
+    ros.spin_until(lambda: any(e.type == RigEvent.TOUCHDOWN for e in events), 60, 'a TOUCHDOWN event')
+    td = next(e for e in events if e.type == RigEvent.TOUCHDOWN)
+    details = dict(zip(td.keys, td.values))
+    assert details['plane'] == alone.plane
+    assert float(details['time_s']) == pytest.approx(alone.time_s, abs=2e-4)
+    assert td.value == pytest.approx(float(details['radial_m'])) and td.value_unit == 'm'
+    assert float(details['radial_m']) >= float(details['clearance_m']) == params['clearance']
+    assert proc.poll() is None, ros.log_of(proc)
+    blocks_before = len(truth)
+    setter = ros.node.create_client(SetParameters, '/rotor_sim/set_parameters')
+    reply = ros.call(setter, SetParameters.Request(parameters=[Parameter('U', value=1e-6).to_parameter_msg()]), 30)
+    assert reply.results[0].successful, reply.results[0].reason
+    client = ros.node.create_client(Trigger, '/rotor_sim/reset')
+    reply = ros.call(client, Trigger.Request(), timeout=30)
+    assert reply.success, reply.message
+    ros.spin_until(lambda: any(e.type == RigEvent.RESET for e in events), 30, 'a RESET event')
+    ros.spin_until(lambda: len(truth) > blocks_before + 2, 30, 'truth blocks after the reset')
+    samples(truth, 'laser_x')  # sample indices stay continuous across the touchdown and the reset
+    assert proc.poll() is None, ros.log_of(proc)

@@ -314,8 +314,10 @@ class RotorSimNode(Node):
             self.touchdown_reported = True
             td = block.touchdown
             t_td = self.time_offset_s + td.time_s
+            # the value: the radial displacement of the bearing point that reached the clearance
             self._event(RigEvent.TOUCHDOWN, f'touchdown: {td.message()}; the simulation stopped (reset to go on)',
-                        td.gap_m, 'm', stamp=t_td, plane=td.plane, time_s=f'{t_td:.9f}')
+                        td.radial_m, 'm', stamp=t_td, plane=td.plane, time_s=f'{t_td:.9f}',
+                        radial_m=f'{td.radial_m:.9g}', clearance_m=f'{td.clearance_m:.9g}')
             self.get_logger().error(f'touchdown at {t_td:.6f} s: {td.message()}; stopped')
 
     def _check_speed(self) -> None:
