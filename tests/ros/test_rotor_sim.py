@@ -194,3 +194,18 @@ def test_touchdown_is_an_event_and_reset_goes_on(ros):
     ros.spin_until(lambda: len(truth) > blocks_before + 2, 30, 'truth blocks after the reset')
     samples(truth, 'laser_x')  # sample indices stay continuous across the touchdown and the reset
     assert proc.poll() is None, ros.log_of(proc)
+
+
+def test_realtime_that_cannot_keep_up_reports_realtime_lag_once(ros):
+    """A real-time factor far beyond what the machine integrates: one REALTIME_LAG event with the achieved factor
+    (positive, below the commanded one), and the run goes on (it slips instead of piling up a backlog)."""
+    events = ros.subscribe(RigEvent, '/rig/events', EVENTS_QOS)
+    truth = ros.subscribe_blocks('/rig/truth')
+    proc = start_sim(ros, fast=False, pace_instruments=None, start='steady', real_time_factor=1e5, max_lag_s=0.2)
+    ros.spin_until(lambda: any(e.type == RigEvent.REALTIME_LAG for e in events), 60, 'a REALTIME_LAG event')
+    lag = next(e for e in events if e.type == RigEvent.REALTIME_LAG)
+    assert 0.0 < lag.value < 1e5 and dict(zip(lag.keys, lag.values))['commanded'] == '100000'
+    seen = len(truth)
+    ros.spin_until(lambda: len(truth) > seen + 20, 30, 'blocks after the lag was reported')
+    assert sum(e.type == RigEvent.REALTIME_LAG for e in events) == 1  # once per episode, not once per tick
+    assert proc.poll() is None, ros.log_of(proc)

@@ -9,6 +9,8 @@ uint8 PARAMETER_CHANGED = 5
 uint8 RESET = 6
 uint8 STEP_STARTED = 7
 uint8 ERROR = 8
+# real-time mode fell behind the wall clock (value: the real-time factor achieved); once per episode
+uint8 REALTIME_LAG = 9
 
 # stamp: simulated time of the event.
 std_msgs/Header header

@@ -10,7 +10,9 @@ an invalid value is refused with the reason and the node carries on.
 Two modes (parameter ``mode``):
 
 ``realtime``
-    paced by the wall clock (steady time) at ``real_time_factor``.
+    paced by the wall clock (steady time) at ``real_time_factor``. A run that cannot keep up (more than
+    ``max_lag_s`` of wall time behind) reports a ``REALTIME_LAG`` event with the factor it achieves and a warning,
+    once per episode, and slips: the time lost is not made up later in a burst.
 In both, the run starts only once every node named in ``pace_with`` is on the graph with its subscriptions.
 
 ``fast``
@@ -82,6 +84,8 @@ class RotorSimNode(Node):
         self.paced_ready = False
         self.running_since_wall = None
         self.running_since_sim = 0.0
+        self.lagging = False  # a REALTIME_LAG episode is under way
+        self.lag_marks: list[tuple[float, float]] = []  # (wall, simulated) time of recent ticks [s]
         self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
         self.finished_reported = False
         self.touchdown_reported = False
@@ -110,6 +114,8 @@ class RotorSimNode(Node):
             ('preset', '', 'name of the preset the parameters came from (recorded with the run) [-]'),
             ('mode', 'realtime', f'pacing: one of {MODES}'),
             ('real_time_factor', 1.0, 'simulated seconds per wall second in realtime mode [-]'),
+            ('max_lag_s', 0.5, 'realtime mode: wall time the run may fall behind before it reports REALTIME_LAG '
+             'and slips [s]'),
             ('truth_rate_hz', 10000.0, 'sample rate of /rig/truth; a whole number of steps dt per sample [Hz]'),
             ('block_duration_s', 0.01, 'simulated time per published block [s]'),
             ('state_rate_hz', 50.0, 'rate of /rig/state [Hz]'),
@@ -140,7 +146,7 @@ class RotorSimNode(Node):
                 return SetParametersResult(successful=False, reason=f'start = {p.value!r}: one of {STARTS}')
             elif p.name in ('truth_rate_hz', 'block_duration_s', 'dt') and self.blocks_published:
                 return SetParametersResult(successful=False, reason=f'{p.name} cannot change once the run has begun')
-            elif p.name in ('real_time_factor', 'state_rate_hz', 'pace_window_s') and not (
+            elif p.name in ('real_time_factor', 'state_rate_hz', 'pace_window_s', 'max_lag_s') and not (
                     isinstance(p.value, (int, float)) and math.isfinite(p.value) and p.value > 0):
                 return SetParametersResult(successful=False, reason=f'{p.name} = {p.value!r}: must be a number > 0')
             elif p.name == 'run_until_s' and not (isinstance(p.value, (int, float)) and p.value >= 0):
@@ -275,6 +281,31 @@ class RotorSimNode(Node):
             self._step(n)
             if self.sim.touchdown is not None:
                 return
+        if self._param('mode') == 'realtime':
+            self._check_lag()
+
+    def _check_lag(self) -> None:
+        """Report a run that falls behind real time (once per episode) and let it slip instead of bursting."""
+        now = self.steady.now().nanoseconds * 1e-9
+        self.lag_marks = [m for m in self.lag_marks if now - m[0] <= 1.0] + [(now, self.sim_time)]
+        factor = self._param('real_time_factor')
+        behind_s = (self._allowed_until() - self.sim_time) / factor  # wall time behind the schedule
+        limit = self._param('max_lag_s')
+        if behind_s > limit:
+            (w0, s0), (w1, s1) = self.lag_marks[0], self.lag_marks[-1]
+            achieved = (s1 - s0) / (w1 - w0) if w1 > w0 else 0.0
+            if not self.lagging:
+                self.lagging = True
+                text = (f'real time not kept: {behind_s:.2f} s behind the wall clock, achieved factor '
+                        f'{achieved:.3g} of {factor:g}; the run slips')
+                self._event(RigEvent.REALTIME_LAG, text, achieved, '-', commanded=f'{factor:g}',
+                            behind_s=f'{behind_s:.3f}')
+                self.get_logger().warning(text)
+            # slip: keep the schedule at most max_lag_s ahead, so a slow stretch is not made up in a burst
+            self.running_since_wall, self.running_since_sim = now - limit, self.sim_time
+        elif self.lagging and behind_s < 0.25 * limit:
+            self.lagging = False
+            self.get_logger().info(f'real time kept again at {self.sim_time:.3f} s')
 
     def _ramp_command(self, duration_s: float) -> None:
         """Move the speed command toward the ramp target by at most the ramp rate over this block."""
