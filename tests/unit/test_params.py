@@ -79,3 +79,30 @@ def test_presets_layering_and_contents():
                                                                                       7.85e-3, 2e-6)
     with pytest.raises(ParameterError, match="not found"):
         load_preset("no_such_preset")
+
+
+def test_dt_is_bounded_for_cost_and_for_rk4_stability_of_the_pivot_contact():
+    from mb_sim.params import RK4_STABILITY_LIMIT, check_run_cost
+    with pytest.raises(ParameterError, match=r"'dt': value 1e-12 is out of range"):
+        resolve_params("wang2005", {"dt": 1e-12})
+    p = resolve_params("wang2005", {})
+    omega = math.sqrt(p["pivot_stiffness"] / p["m"])  # the axial contact mode [rad/s]
+    resolve_params("wang2005", {"dt": 0.99 * RK4_STABILITY_LIMIT / omega})
+    with pytest.raises(ParameterError, match="beyond RK4's stability for the pivot contact mode"):
+        resolve_params("wang2005", {"dt": 1.01 * RK4_STABILITY_LIMIT / omega})
+    assert check_run_cost(p, 6.0) == round(6.0 / p["dt"])
+    with pytest.raises(ParameterError, match=r"--duration 100000 s at dt = 1e-08 s is 1e\+13 RK4 steps"):
+        check_run_cost({**p, "dt": 1e-8}, 1e5)
+
+
+def test_rk4_stability_limit_is_that_of_the_method():
+    """The limit is where RK4's amplification of an undamped oscillator x' = i w x reaches 1 (independent check:
+    the RK4 polynomial of z = i w dt, scanned numerically)."""
+    import numpy as np
+
+    from mb_sim.params import RK4_STABILITY_LIMIT
+    y = np.linspace(2.0, 3.5, 150001)
+    z = 1j * y
+    gain = np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+    edge = y[np.argmax(gain > 1.0 + 1e-12)]
+    assert RK4_STABILITY_LIMIT == pytest.approx(edge, abs=1e-4)

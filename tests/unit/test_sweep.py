@@ -153,3 +153,27 @@ def test_bad_input_exits_2_naming_it(argv, named, capsys):
 def test_parse_tolerance_default_law():
     assert parse_tolerance("Dz=0.1") == Tolerance("Dz", 0.1, "normal")
     assert parse_tolerance("l3=0.02,uniform") == Tolerance("l3", 0.02, "uniform")
+
+
+@pytest.mark.parametrize("argv,named", [
+    (["--grid", "k=1:2:1000000000"], "N = 1000000000 points; a sweep has at most 100000"),
+    (["--grid", "k=800:1600:1000", "--grid", "mu=0:0.01:1000"], "the grid is 1000000 scenarios"),
+    (["--grid", "k=800:1600:1000", "--monte-carlo", "1000", "--tol", "mu=0.1"],
+     "the grid times the draws is 1000000 scenarios"),
+])
+def test_a_sweep_too_large_for_memory_is_refused_before_it_is_built(argv, named, capsys):
+    import tracemalloc
+    tracemalloc.start()
+    assert sweep_command(argv + ["--duration", "0.1", "--workers", "1"]) == 2
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert named in capsys.readouterr().err
+    assert peak < 50e6  # refused from the counts, not after building a billion points [bytes]
+
+
+def test_a_sweep_beyond_the_step_limit_is_refused_naming_the_cost(capsys):
+    from mb_sim.params import MAX_STEPS
+    # two scenarios at dt 1e-8 and 2e-8 over 100 s: 1e10 + 5e9 steps
+    assert sweep_command(["--grid", "dt=1e-8,2e-8", "--duration", "100", "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "1.5e+10 RK4 steps" in err and f"{MAX_STEPS:.0e}" in err

@@ -10,7 +10,7 @@ import argparse
 import json
 import sys
 
-from .params import ParameterError, parse_set_args, resolve_params
+from .params import ParameterError, check_run_cost, parse_set_args, resolve_params
 
 
 def _common(parser):
@@ -53,6 +53,7 @@ def _simulate(argv):
     params = resolve_params(args.preset, parse_set_args(args.overrides))
     if not (args.duration > 0 and args.duration < 1e5):
         raise ParameterError(f"--duration {args.duration!r}: must be a positive number of seconds below 1e5")
+    check_run_cost(params, args.duration)
     result = simulate(params, duration_s=args.duration, start=args.start)
     summary = result.to_dict()
     summary["preset"] = args.preset

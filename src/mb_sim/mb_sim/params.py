@@ -192,8 +192,10 @@ _TABLE = [
     ("Dz", "m", 0.0, -0.01, 0.01, True, True,
      "axial offset of the inner versus the outer ring (stable zone 0 to 3e-4 m)", "Table 2-2", False),
     # numerical and model parameters
-    ("dt", "s", 1e-4, 0.0, 1e-3, False, True,
-     "fixed RK4 integration step (chosen from the dt study in bench/model_bench.py)", "numerical", True),
+    ("dt", "s", 1e-4, 1e-8, 1e-3, True, True,
+     "fixed RK4 integration step (chosen from the dt study in bench/model_bench.py; from 1e-8 s, below which a "
+     "second of rotor time costs more than ten minutes, to 1e-3 s, with dt sqrt(pivot_stiffness / m) within RK4's "
+     "stability limit)", "numerical", True),
     ("pivot_stiffness", "N/m", 1e6, 1e5, 1e10, True, True,
      "penalty stiffness of the unilateral pivot contact with the thrust plate", "assumed: numerical", True),
     ("pivot_damping", "N s/m", 20.0, 0.0, 1e6, True, True,
@@ -277,8 +279,12 @@ def validate_value(name: str, value) -> float:
     return number
 
 
+# |lambda dt| of a purely oscillatory mode at the edge of the classical RK4 stability region (2 sqrt(2))
+RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
+
+
 def _cross_check(p: dict[str, float]) -> None:
-    """Refuse combinations that are geometrically impossible."""
+    """Refuse combinations that are geometrically impossible or numerically unstable."""
     checks = [
         ("r_f", p["r_f"] <= p["l3"], f"r_f = {p['r_f']:g} m must not exceed l3 = {p['l3']:g} m"),
         ("ring_inner_od", p["ring_inner_id"] < p["ring_inner_od"],
@@ -290,6 +296,12 @@ def _cross_check(p: dict[str, float]) -> None:
         ("bias_force", p["bias_force"] == 0.0 or p["bias_force"] < p["m"] * p["g"] + p["Fa"],
          f"bias_force = {p['bias_force']:g} N must stay below m g + Fa = {p['m'] * p['g'] + p['Fa']:g} N "
          "(the rotor would lift off the pivot)"),
+        # the stiffest mode every run has, the axial pivot contact: RK4 is stable for |lambda dt| < 2.78 on the
+        # imaginary axis; beyond it the contact oscillation grows without bound
+        ("dt", p["dt"] * math.sqrt(p["pivot_stiffness"] / p["m"]) < RK4_STABILITY_LIMIT,
+         f"dt = {p['dt']:g} s is beyond RK4's stability for the pivot contact mode: dt sqrt(pivot_stiffness / m) "
+         f"= {p['dt'] * math.sqrt(p['pivot_stiffness'] / p['m']):.3g} must stay below {RK4_STABILITY_LIMIT:.3g}; use "
+         f"dt < {RK4_STABILITY_LIMIT / math.sqrt(p['pivot_stiffness'] / p['m']):.3g} s"),
     ]
     for name, ok, message in checks:
         if not ok:
@@ -409,6 +421,26 @@ def geometry_stiffness(*geometry: float) -> float:
 def check_params(params: dict) -> dict[str, float]:
     """Validate a complete or partial parameter dict, completing it with defaults."""
     return resolve_params(None, params)
+
+
+# The most RK4 steps one command may ask for (scenarios x duration / dt): about six minutes of one core at the
+# scalar kernel's 181 ns per step (bench/model_bench.py); more is refused before anything is allocated.
+MAX_STEPS = 2e9
+
+
+def check_run_cost(params: dict, duration_s: float, scenarios: int = 1, what: str = "--duration") -> int:
+    """The number of RK4 steps of ``scenarios`` runs of ``duration_s``; ParameterError beyond :data:`MAX_STEPS`.
+
+    >>> check_run_cost({"dt": 1e-4}, 6.0)
+    60000
+    """
+    steps = int(math.ceil(duration_s / params["dt"])) * int(scenarios)
+    if steps > MAX_STEPS:
+        raise ParameterError(
+            f"{what} {duration_s:g} s at dt = {params['dt']:g} s" + (f" for {scenarios} scenarios" if scenarios > 1
+                                                                      else "")
+            + f" is {steps:.3g} RK4 steps; the limit is {MAX_STEPS:.0e} (raise dt, shorten the run or split it)")
+    return steps
 
 
 def parse_set_args(items) -> dict[str, float]:

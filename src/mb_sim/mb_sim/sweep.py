@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .cli import _Parser, _run
-from .params import PARAMS, ParameterError, check_params, parse_set_args, resolve_params, validate_value
+from .params import MAX_STEPS, PARAMS, ParameterError, check_params, parse_set_args, resolve_params, validate_value
 
 __all__ = ["Tolerance", "MonteCarloSpec", "SweepScenario", "SweepResult", "parse_grid", "parse_tolerance",
            "expand_grid", "draw_monte_carlo", "build_scenarios", "make_chunks", "run_chunk", "run_sweep",
@@ -291,6 +291,10 @@ def _parameter_spec(item: str, what: str, expected: str) -> tuple[str, str]:
     return name, spec
 
 
+# The most scenarios one sweep may hold (grid points times draws): their parameter sets and results stay in memory.
+MAX_SCENARIOS = 100_000
+
+
 def parse_grid(item: str) -> tuple[str, list]:
     """Parse ``NAME=START:STOP:N`` (N points, ends included) or ``NAME=v1,v2,...`` into (name, values).
 
@@ -310,6 +314,8 @@ def parse_grid(item: str) -> tuple[str, list]:
             count = int(parts[2])
         except ValueError:
             raise ParameterError(f"{what}: N = {parts[2]!r} must be a whole number of points >= 1") from None
+        if count > MAX_SCENARIOS:
+            raise ParameterError(f"{what}: N = {count} points; a sweep has at most {MAX_SCENARIOS} scenarios")
         if count < 1 or (count == 1 and start != stop):
             raise ParameterError(f"{what}: N = {count} points cannot span {start:g} to {stop:g}; use N >= 2")
         values = [float(v) for v in np.linspace(start, stop, count)]
@@ -378,6 +384,10 @@ def build_scenarios(base: dict, grid: dict, monte_carlo: MonteCarloSpec | None) 
         A tolerance on a parameter that is also on the grid, or whose nominal value is 0 (a relative spread of 0
         draws nothing).
     """
+    total = math.prod(len(values) for values in grid.values()) * (monte_carlo.n if monte_carlo is not None else 1)
+    if total > MAX_SCENARIOS:
+        raise ParameterError(f"the grid{' times the draws' if monte_carlo else ''} is {total} scenarios; a sweep has "
+                             f"at most {MAX_SCENARIOS} (coarsen the grid or draw fewer)")
     draws = [{}]
     if monte_carlo is not None:
         for tol in monte_carlo.tolerances:
@@ -535,6 +545,12 @@ def run_sweep(preset="wang2005", overrides=None, grid=None, monte_carlo=None, du
     grid = dict(grid or {})
     base = resolve_params(preset, overrides)
     scenarios = build_scenarios(base, grid, monte_carlo)
+    valid = [s for s in scenarios if s.error is None]
+    steps = sum(math.ceil(duration_s / s.params["dt"]) for s in valid)
+    if steps > MAX_STEPS:  # the grid may hold dt: the cost of every scenario at its own step
+        raise ParameterError(f"--duration {duration_s:g} s for {len(valid)} scenarios (dt from "
+                             f"{min(s.params['dt'] for s in valid):g} s) is {steps:.3g} RK4 steps; the limit is "
+                             f"{MAX_STEPS:.0e} (raise dt, shorten the run or sweep fewer scenarios)")
     invalid = [s for s in scenarios if s.error is not None]
     if invalid and not skip_invalid:
         listed = "; ".join(f"scenario {s.index} {s.changed}: {s.error}" for s in invalid[:5])
