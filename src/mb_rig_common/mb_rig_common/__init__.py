@@ -5,6 +5,7 @@ qos         the QoS profiles, chosen once per kind of stream
 stamps      simulated time in seconds / nanoseconds <-> ``builtin_interfaces/Time``
 progress    ``ProgressReporter``: the ``/rig/progress`` lock-step (ready handshake, throttled reports)
 ros_params  ``ParameterDescriptor`` from a description and a range; declaring a node's parameters
+diagnostics ``Health``: a node's status on ``/diagnostics`` at 1 Hz of wall time
 spin        ``start_and_spin``: start-up, refused parameters (exit 2), Ctrl-C, clean shut-down
 numbers     ``finite_or_none`` / ``finite_or_zero``: one rule for NaN in JSON and in messages
 

@@ -20,3 +20,5 @@ CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=Histor
 # /analysis/*: a result published once per record; a late reader still gets the last ones.
 RESULT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /diagnostics: as diagnostic_updater publishes it (reliable, volatile, a short history).
+DIAGNOSTICS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)

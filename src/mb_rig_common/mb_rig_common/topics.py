@@ -9,6 +9,7 @@ TRUTH = '/rig/truth'          # mb_interfaces/SampleBlock, the simulation's exac
 STATE = '/rig/state'          # mb_interfaces/RotorState, at a low rate
 EVENTS = '/rig/events'        # mb_interfaces/RigEvent
 PROGRESS = '/rig/progress'    # mb_interfaces/Progress, the lock-step of fast mode
+DIAGNOSTICS = '/diagnostics'  # diagnostic_msgs/DiagnosticArray, every node's health at 1 Hz of wall time
 
 SENSOR_PREFIX = '/sensors/'
 ANALYSIS_PREFIX = '/analysis/'
