@@ -209,3 +209,36 @@ def test_realtime_that_cannot_keep_up_reports_realtime_lag_once(ros):
     ros.spin_until(lambda: len(truth) > seen + 20, 30, 'blocks after the lag was reported')
     assert sum(e.type == RigEvent.REALTIME_LAG for e in events) == 1  # once per episode, not once per tick
     assert proc.poll() is None, ros.log_of(proc)
+
+
+def diagnostics_of(arrays, name: str):
+    """The statuses named ``name`` in the DiagnosticArrays received, in order."""
+    return [s for a in arrays for s in a.status if s.name == name]
+
+
+SIM_HEALTH = 'rotor_sim: rotor simulation'
+
+
+def test_diagnostics_report_a_touchdown_as_error(ros):
+    """rotor_sim's health on /diagnostics: OK while running, ERROR at a touchdown (as the event says)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    arrays = ros.subscribe(DiagnosticArray, '/diagnostics')
+    ros.subscribe_blocks('/rig/truth')
+    start_sim(ros, pace_instruments=False, U=5e-5, start='steady')
+    name = SIM_HEALTH
+    ros.spin_until(lambda: any(s.level == b'\x02' for s in diagnostics_of(arrays, name)), 30, 'an ERROR status')
+    error = next(s for s in diagnostics_of(arrays, name) if s.level == b'\x02')
+    assert 'touchdown' in error.message and {kv.key: kv.value for kv in error.values}['plane'] in ('upper', 'lower')
+
+
+def test_diagnostics_report_real_time_not_kept_as_warn(ros):
+    """WARN with the achieved factor when real time is not kept."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    arrays = ros.subscribe(DiagnosticArray, '/diagnostics')
+    ros.subscribe_blocks('/rig/truth')
+    name = SIM_HEALTH
+    start_sim(ros, fast=False, pace_instruments=None, start='steady', real_time_factor=1e5, max_lag_s=0.2)
+    ros.spin_until(lambda: any(s.level == b'\x01' for s in diagnostics_of(arrays, name)), 30, 'a WARN status')
+    warn = next(s for s in diagnostics_of(arrays, name) if s.level == b'\x01')
+    values = {kv.key: kv.value for kv in warn.values}
+    assert 'real time not kept' in warn.message and 0.0 < float(values['real_time_factor_achieved']) < 1e5

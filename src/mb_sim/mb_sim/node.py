@@ -43,6 +43,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
 from mb_rig_common import topics
+from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STATE_QOS
 from mb_rig_common.ros_params import declare_plain, declare_table
 from mb_rig_common.spin import start_and_spin
@@ -102,6 +103,8 @@ class RotorSimNode(Node):
         # The node owns simulated time, so it paces itself on the steady clock whatever use_sim_time says.
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.timer = self.create_timer(0.001, self._tick, clock=self.steady)
+        self._health_mark = (time.monotonic(), 0.0)  # (wall, simulated) time of the last health report [s]
+        self.health = Health(self, 'rotor simulation', self._health_status)
         self._publish_clock()
         self.get_logger().info(
             f"{self._param('mode')} mode, truth {self.truth_rate_hz:g} Hz in blocks of {self.block_samples}, "
@@ -283,6 +286,36 @@ class RotorSimNode(Node):
                 return
         if self._param('mode') == 'realtime':
             self._check_lag()
+
+    def _health_status(self) -> Status:
+        """The node's health for /diagnostics.
+
+        Mode, the real-time factor achieved since the last report, the pacing lag, and touchdown (ERROR) or a
+        real-time run that does not keep up (WARN).
+        """
+        wall, sim = time.monotonic(), self.sim_time
+        achieved = (sim - self._health_mark[1]) / (wall - self._health_mark[0]) if wall > self._health_mark[0] else 0.0
+        self._health_mark = (wall, sim)
+        mode = self._param('mode')
+        values = {'mode': mode, 'sim_time_s': sim, 'real_time_factor_achieved': achieved,
+                  'blocks_published': self.blocks_published, 'running': self._param('running')}
+        paced = self._paced_nodes()
+        if mode == 'fast' and paced:
+            slowest = min(self.progress.get(n, 0.0) for n in paced)
+            values['pacing_lag_s'] = max(sim - slowest, 0.0)
+        elif mode == 'realtime':
+            values['real_time_factor'] = self._param('real_time_factor')
+            values['behind_s'] = max((self._allowed_until() - sim) / self._param('real_time_factor'), 0.0) \
+                if self.running_since_wall is not None else 0.0
+        if self.sim.touchdown is not None:
+            td = self.sim.touchdown
+            return Status.error(f'touchdown: {td.message()}; stopped until ~/reset', plane=td.plane, **values)
+        if self.lagging:
+            return Status.warn(f'real time not kept: achieved factor {achieved:.3g} of '
+                               f"{self._param('real_time_factor'):g}", **values)
+        if paced and not self.paced_ready:
+            return Status.ok('waiting for the paced consumers', **values)
+        return Status.ok(f'{mode} mode' + ('' if self._param('running') else ', paused'), **values)
 
     def _check_lag(self) -> None:
         """Report a run that falls behind real time (once per episode) and let it slip instead of bursting."""
