@@ -252,3 +252,28 @@ def test_lock_step_replay_of_blocks_longer_than_the_window(ros, nodes, tmp_path)
     assert [b.first_index for b in accel] == [k * 1000 for k in range(30)]
     ros.spin_until(lambda: recorder.blocks_processed == 30, 10, "30 laser blocks recorded")
     assert recorder.dropped_samples() == 0
+
+
+def test_recorder_health_counts_messages_and_bytes_and_warns_on_a_gap(ros, nodes, tmp_path):
+    """The recorder on /diagnostics: messages and bytes as written (the records of what was published),
+    the file, and a WARN naming the samples missing when a block stream has a gap."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    arrays = ros.subscribe(DiagnosticArray, "/diagnostics")
+    publisher = ros.node.create_publisher(type(sample_block(0)), "/sensors/laser", RELIABLE)
+    recorder = nodes(Recorder, output=str(tmp_path / "bag"), topics=["/sensors/laser"])
+    ros.spin_until(lambda: publisher.get_subscription_count(), 10, "the recorder's subscription")
+    blocks = [sample_block(k) for k in (0, 1, 3)]  # block 2 (100 samples) lost
+    for block in blocks:
+        publisher.publish(block)
+    ros.spin_until(lambda: recorder.blocks_processed == 3, 10, "three blocks recorded")
+
+    def latest():
+        mine = [s for a in arrays for s in a.status if s.name == "recorder: recorder"]
+        return mine[-1] if mine else None
+    ros.spin_until(lambda: latest() is not None and latest().level == b"\x01", 10, "a WARN from the recorder")
+    values = {kv.key: kv.value for kv in latest().values}
+    assert values["messages"] == "3" and values["dropped_samples"] == "100"
+    payload = sum(len(serialize_message(b)) for b in blocks)
+    assert payload < int(values["bytes"]) < payload + 3 * 100  # the message records: CDR bytes and a short header
+    assert values["file"].startswith(str(tmp_path / "bag")) and values["files"] == "1"
+    assert "100 samples missing" in latest().message

@@ -27,6 +27,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
+from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.stamps import block_end_ns
 
@@ -132,6 +133,7 @@ class Recorder(Node):
         self.progress_timer = self.create_timer(0.5, self.publish_progress, clock=wall)
         from std_srvs.srv import Trigger  # std_srvs ships with common_interfaces
         self.stop_service = self.create_service(Trigger, "~/stop", self._stop_callback)
+        self.health = Health(self, "recorder", self._health_status)
         self.discover()
         self.get_logger().info(f"recording to {output}")
 
@@ -245,6 +247,22 @@ class Recorder(Node):
             return self.writer.paths
         self.get_logger().info(f"recording closed: {', '.join(map(str, paths))}")
         return paths
+
+    def _health_status(self) -> Status:
+        """The recorder's health for /diagnostics.
+
+        Messages, bytes, the file being written and how many the bag split into; a write error is an ERROR, a gap
+        in a recorded SampleBlock stream a WARN.
+        """
+        files = self.writer.files
+        values = {"messages": sum(f.message_count for f in files), "bytes": sum(f.bytes_written for f in files),
+                  "file": str(self.writer.path), "files": len(files), "topics": len(self.writer.topics),
+                  "dropped_samples": self.dropped_samples()}
+        if self.failed is not None:
+            return Status.error(f"recording failed: {self.failed}", **values)
+        if values["dropped_samples"]:
+            return Status.warn(f"{values['dropped_samples']} samples missing in the recorded blocks", **values)
+        return Status.ok("closed" if self.finished else "recording", **values)
 
     def _stop_callback(self, request, response):
         paths = self.finish()
