@@ -118,6 +118,24 @@ def test_damping_estimator_gap_gives_status_gap(ros):
     assert proc.poll() is None
 
 
+def test_damping_estimator_health_warns_of_the_gap_and_its_result(ros):
+    """/diagnostics: OK with a good result; WARN naming the missing samples after a gap, with the GAP status."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    arrays = ros.subscribe(DiagnosticArray, '/diagnostics')
+    start_node(ros, 'damping_estimator', record_s=1.0)
+    feeder = Feeder(ros, '/damping_estimator', ['/sensors/accelerometer', '/sensors/hammer_force'])
+    feeder.feed(damping_items(duration_s=1.5, skip={10}))
+
+    def latest():
+        mine = [st for a in arrays for st in a.status if st.name == 'damping_estimator: analysis']
+        return mine[-1] if mine else None
+    ros.spin_until(lambda: latest() is not None and latest().level == b'\x01'
+                   and 'last_status' in {kv.key for kv in latest().values}, 20, 'a WARN with the last result')
+    values = {kv.key: kv.value for kv in latest().values}
+    assert values['dropped_samples'] == '500' and values['last_status'] == str(DampingEstimate.GAP)
+    assert '500 input samples missing' in latest().message
+
+
 def test_damping_estimator_services_analyze_and_clear(ros):
     start_node(ros, 'damping_estimator', record_s=2)  # an integer is taken as seconds too
     results = ros.subscribe(DampingEstimate, '/analysis/damping', RESULT_QOS)

@@ -35,3 +35,9 @@ def test_health_publishes_each_status_and_logs_a_change_to_warn_or_error(ros):
 def test_worst_of_two_statuses_keeps_the_details_of_both():
     combined = Status.ok('rate', rate_hz=1.0).worst(Status.warn('clipped', clipped=3))
     assert (combined.level, combined.message, combined.values) == (WARN, 'clipped', {'rate_hz': 1.0, 'clipped': 3})
+
+
+def test_two_problems_of_one_level_are_both_said():
+    both = Status.warn('gap', dropped=5).worst(Status.warn('clipped', clipped=3))
+    assert (both.level, both.message) == (WARN, 'gap; clipped')
+    assert Status.ok('a').worst(Status.ok('b')).message == 'a'

@@ -45,6 +45,7 @@ from mb_analysis.frf import h1_estimate, half_power_damping
 from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionStatus, fit_friction_curve
 from mb_analysis.runout import RunoutStatus, runout_figures
 from mb_rig_common import topics
+from mb_rig_common.diagnostics import OK, WARN, Health, Status
 from mb_rig_common.numbers import finite_or_zero as finite
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS as INPUT_QOS
@@ -190,6 +191,8 @@ class AnalysisNode(Node):
         self.results_published = 0
         self.result_pub = self.create_publisher(self.result_type, self.result_topic, RESULT_QOS)
         self.progress = ProgressReporter(self)
+        self.last_result = None
+        self.health = Health(self, 'analysis', self._health_status)
 
     # --- parameters -------------------------------------------------------------------------------------------
     def _declare(self, name: str, default, description: str, low=None, high=None, read_only: bool = False):
@@ -290,9 +293,22 @@ class AnalysisNode(Node):
         response.success, response.message = True, 'cleared: a new record starts with the next data'
         return response
 
+    def _health_status(self) -> Status:
+        """The node's health for /diagnostics: its last result's status (WARN when not OK) and input gaps (WARN)."""
+        dropped = sum(s.dropped_samples for s in self.streams.values())
+        values = {'blocks': self.blocks_processed, 'results': self.results_published, 'dropped_samples': dropped}
+        last = self.last_result
+        status = Status.ok('no result yet', **values) if last is None else \
+            Status(OK if last.status == 0 else WARN, f'last result: {last.status_text}',
+                   {'last_status': int(last.status), **values})
+        if dropped:
+            status = status.worst(Status.warn(f'{dropped} input samples missing', **values))
+        return status
+
     def publish_result(self, msg) -> None:
         self.result_pub.publish(msg)
         self.results_published += 1
+        self.last_result = msg
         # (rclpy refuses two severities from one call site)
         if msg.status == 0:
             self.get_logger().info(self.summary(msg))

@@ -43,9 +43,12 @@ class Status:
         return cls(ERROR, message, values)
 
     def worst(self, other: Status) -> Status:
-        """The more severe of two statuses (the first when equal), with the details of both."""
+        """The more severe of two statuses, with the details of both; two problems of one level say both."""
         first, second = (self, other) if self.level >= other.level else (other, self)
-        return Status(first.level, first.message, {**second.values, **first.values})
+        message = first.message
+        if first.level == second.level != OK:
+            message = f'{first.message}; {second.message}'
+        return Status(first.level, message, {**second.values, **first.values})
 
 
 class Health:
