@@ -26,8 +26,10 @@ class DomainBusy(RuntimeError):
 
 
 def nodes_on_domain(domain: int, wait_s: float = DISCOVERY_S) -> list[str]:
-    """The fully qualified names of the nodes discovery finds on ``domain`` within ``wait_s`` of wall time
-    (a private context and a listening node, removed afterwards)."""
+    """The fully qualified names of the nodes discovery finds on ``domain`` within ``wait_s`` of wall time.
+
+    The look is through a private context and a listening node, both removed afterwards.
+    """
     import rclpy
     from rclpy.context import Context
     context = Context()
