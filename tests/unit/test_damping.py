@@ -146,8 +146,9 @@ def test_bad_records_give_status_not_nan(case):
         x = accelerometer(0.5 * np.sin(2 * math.pi * 23.5 * t), rng)
         expected = DampingStatus.NO_DECAY
     else:
-        # Heavy damping and a tiny hit: the decay sinks into the noise after one or two peaks.
-        _, x = hammer_record([(23.5, 0.4, 0.071)], 2.0, rng, accel_0pk=0.2)
+        # Heavy damping and a tiny hit: the decay sinks into the noise within its first peak (with two peaks the
+        # damped-sinusoid fit takes it: see test_heavy_damping_by_the_damped_sinusoid_fit)
+        _, x = hammer_record([(23.5, 0.4, 0.071)], 2.0, rng, accel_0pk=0.05)
         expected = DampingStatus.NOT_ENOUGH_PEAKS
     res = log_decrement(x, FS, mass_kg=0.071)
     expected = expected if isinstance(expected, tuple) else (expected,)
@@ -182,3 +183,68 @@ def test_to_dict_and_plots(tmp_path):
     res.plot_fit()
     ax.figure.savefig(tmp_path / "decay.png")
     assert (tmp_path / "decay.png").stat().st_size > 0
+
+
+def unit_decay(fn, zeta, fs, noise, seed, duration_s=2.0):
+    """A hammer test of one mode, its response scaled to 1 at its largest, with white noise of ``noise`` RMS."""
+    n = int(duration_s * fs)
+    a = modal_response([(fn, zeta, 0.071)], hammer_force(n, fs), fs)
+    return a / np.max(np.abs(a)) + np.random.default_rng(seed).normal(0.0, noise, n)
+
+
+@pytest.mark.parametrize("fn,zeta", [(56.6, 0.2258), (56.6, 0.286), (23.5, 0.15)])
+def test_heavy_damping_by_the_damped_sinusoid_fit(fn, zeta):
+    """Decays with three or four peaks above 0.5 % noise, at the accelerometer's 10 kHz: the time-domain fit
+    gives zeta within 3 % and fn within 0.5 % (the issue-5 tolerances) for every seed; the log decrement alone
+    missed fn by 0.51 % at zeta 0.2258 and refused zeta 0.286."""
+    for seed in range(10):
+        res = log_decrement(unit_decay(fn, zeta, 10_000.0, 0.005, seed), 10_000.0)
+        assert res.ok and res.method == "damped_sinusoid_fit", res.status_text
+        assert_allclose(res.zeta, zeta, rtol=0.03)
+        assert_allclose(res.fn_hz, fn, rtol=0.005)
+
+
+def test_damped_sinusoid_fit_uncertainty_matches_its_scatter():
+    """The fit's 1-sigma (from its Jacobian, widened for the filtered noise's correlation) is the scatter of its
+    estimates over independent noise, within a factor 1.6 either way."""
+    fn, zeta = 56.6, 0.2258
+    results = [log_decrement(unit_decay(fn, zeta, 10_000.0, 0.005, seed), 10_000.0) for seed in range(30)]
+    scatter = np.std([r.zeta for r in results])
+    stated = np.mean([r.zeta_uncertainty for r in results])
+    assert 1 / 1.6 < stated / scatter < 1.6
+    scatter_fn = np.std([r.fn_hz for r in results])
+    stated_fn = np.mean([r.fn_hz_uncertainty for r in results])
+    assert 1 / 1.6 < stated_fn / scatter_fn < 1.6 * 1.25  # fn's is a little conservative
+
+
+def coulomb_decay(fn, friction_accel, x0, fs, duration_s):
+    """Free decay of an oscillator with dry friction only: x'' + wn^2 x = -a_f sign(x'), from rest at x0.
+
+    Piecewise exact: each half-cycle is a cosine about +-a_f / wn^2, its amplitude falling by 2 a_f / wn^2;
+    it sticks when the amplitude is below a_f / wn^2."""
+    wn = 2.0 * math.pi * fn
+    d = friction_accel / wn**2
+    t = np.arange(int(duration_s * fs)) / fs
+    x = np.full(t.size, 0.0)
+    amp, t0, side = x0, 0.0, 1.0
+    while amp > d:
+        centre = side * d  # moving toward -side: friction pushes toward +side
+        t1 = t0 + math.pi / wn
+        inside = (t >= t0) & (t < t1)
+        x[inside] = centre + (side * amp - centre) * np.cos(wn * (t[inside] - t0))
+        amp, t0, side = amp - 2.0 * d, t1, -side
+    x[t >= t0] = side * amp
+    return x
+
+
+def test_a_linear_envelope_is_not_presented_as_viscous_damping():
+    """Dry friction (the pivot's stick-slip) gives peaks on a straight line: status NOT_EXPONENTIAL, no zeta;
+    a viscous decay with the same peak count stays OK."""
+    fs = 10_000.0
+    x = coulomb_decay(23.5, 2.0, 3e-3, fs, 2.0)  # 16 half-cycles before it sticks
+    x = np.concatenate([np.zeros(2000), x]) + np.random.default_rng(1).normal(0.0, 1e-7, x.size + 2000)
+    res = log_decrement(x, fs, trigger_index=2000)
+    assert res.status == DampingStatus.NOT_EXPONENTIAL, res.status_text
+    assert res.zeta is None and "straight line" in res.status_text
+    viscous = log_decrement(unit_decay(23.5, 0.02, fs, 1e-4, 0), fs)
+    assert viscous.ok and viscous.method == "log_decrement"

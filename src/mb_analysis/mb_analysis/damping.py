@@ -22,6 +22,18 @@ low-pass well above it removes broadband noise, by the same argument without dis
 would do the same job but is nonlinear and needs a starting guess per mode; the filter keeps the dissertation's
 peak-based method and its uncertainty readable.
 
+Heavy damping. Above zeta of about 0.15 a decay has few peaks above the noise (zeta 0.29 leaves three or four),
+and the peak regressions lose their precision. Where fewer than ``fit_below_peaks`` peaks (but two at least) are
+usable, the decay is fitted in the time domain instead: ``A exp(-sigma t) cos(omega_d t + phi) + c`` over the band-limited record by
+nonlinear least squares (``scipy.optimize.least_squares``), started from the spectrum's peak and the decrement
+of the peaks there are; zeta and f_n follow from sigma and omega_d exactly, the uncertainties from the fit's
+Jacobian. ``DampingResult.method`` says which estimate was used.
+
+Envelope. Viscous damping gives an exponential envelope (ln|peak| linear in time); Coulomb friction, as the pivot's
+stick-slip at rest, gives a linear one (|peak| linear in time, falling by 4 F / k per cycle). When a straight line
+fits the peaks much better than an exponential does, the status is NOT_EXPONENTIAL: no zeta is presented as if the
+decay were linear.
+
 Bad records (gaps, too short, no decay, too few peaks) return a result with a status and zeros/None, never NaN
 and never an exception; bad arguments raise ``ValueError`` naming the argument.
 """
@@ -33,7 +45,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import optimize
 from scipy import signal as sps
+
+from mb_rig_common.numbers import finite_or_none
 
 __all__ = ["DampingStatus", "DampingResult", "log_decrement", "zeta_from_delta"]
 
@@ -46,19 +61,12 @@ class DampingStatus(enum.IntEnum):
     NO_DECAY = 2
     GAP = 3
     NOT_ENOUGH_PEAKS = 4
+    NOT_EXPONENTIAL = 5
 
 
 def zeta_from_delta(delta: float) -> float:
     """Damping ratio from the logarithmic decrement per cycle, exactly: ``delta / sqrt(4 pi^2 + delta^2)``."""
     return float(delta / math.sqrt(4.0 * math.pi**2 + delta**2))
-
-
-def finite_or_none(value):
-    """The value as a float, or None when it is None, NaN or infinite (JSON has no NaN)."""
-    if value is None:
-        return None
-    value = float(value)
-    return value if math.isfinite(value) else None
 
 
 @dataclass
@@ -71,6 +79,7 @@ class DampingResult:
 
     status: DampingStatus
     status_text: str
+    method: str = "log_decrement"
     zeta: float | None = None
     zeta_uncertainty: float | None = None
     fn_hz: float | None = None
@@ -107,6 +116,7 @@ class DampingResult:
             "status": self.status.name,
             "status_code": int(self.status),
             "status_text": self.status_text,
+            "method": self.method,
             "peaks_used": int(self.peaks_used),
             "span_s": float(self.span_s),
             "band_hz": None if self.band_hz is None else [float(b) for b in self.band_hz],
@@ -226,7 +236,7 @@ def _weighted_line(x: np.ndarray, y: np.ndarray, w: np.ndarray):
 def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, trigger_index: int | None = None,
                   isolate: str = "auto", band_hz: tuple[float, float] | None = None, noise_rms: float | None = None,
                   noise_factor: float = 8.0, min_peaks: int = 4, second_mode_ratio: float = 0.1,
-                  gaps: int = 0) -> DampingResult:
+                  gaps: int = 0, fit_below_peaks: int = 8) -> DampingResult:
     """Damping ratio and natural frequency of the dominant mode of a free decay (impulse test).
 
     Parameters
@@ -255,6 +265,8 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
         Spectral peak prominence, relative to the dominant peak, above which another mode counts as present.
     gaps : int
         Gaps already detected in the record by the caller (any gap gives status GAP).
+    fit_below_peaks : int
+        With fewer usable peaks than this (heavy damping), the damped-sinusoid fit replaces the peak regressions.
 
     Returns
     -------
@@ -330,8 +342,10 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
     if use_band:
         sos = sps.butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
         band = (lo, hi)
+        bandwidth = hi - lo
     else:
-        sos = sps.butter(4, min(5.0 * f_dom, 0.8 * nyq), btype="lowpass", fs=fs, output="sos")
+        bandwidth = min(5.0 * f_dom, 0.8 * nyq)
+        sos = sps.butter(4, bandwidth, btype="lowpass", fs=fs, output="sos")
         band = None
     ya = sps.sosfiltfilt(sos, y)
     settle = settling_samples(sos, fs)
@@ -374,6 +388,17 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
     base = dict(signal=x, analysed_signal=ya, sample_rate_hz=fs, mass_kg=mass, peak_times_s=times,
                 peak_values=values, dominant_hz=f_dom, band_hz=band, noise_floor=threshold,
                 peaks_used=int(times.size), span_s=float(times[-1] - times[0]) if times.size else 0.0)
+    linear = _linear_envelope(times, values, noise)
+    if linear is not None:
+        return DampingResult(status=DampingStatus.NOT_EXPONENTIAL,
+                             status_text=f"the peaks fall on a straight line ({linear:.3g} per second of the first "
+                                         "peak), not an exponential: Coulomb friction (stick-slip), no linear zeta",
+                             **base)
+    if 2 <= times.size < fit_below_peaks:  # a decay seen over at least one half-cycle above the noise
+        # the filtered noise is correlated over nyq / bandwidth samples: that many fewer independent ones
+        fitted = _fit_damped_sinusoid(seg, fs, start, f_dom, times, values, threshold, noise, nyq / bandwidth)
+        if fitted is not None:
+            return _from_rates(fitted, base, mass, f"ok: damped-sinusoid fit ({times.size} peaks above the noise)")
     if times.size < min_peaks:
         return DampingResult(status=DampingStatus.NOT_ENOUGH_PEAKS,
                              status_text=f"{times.size} peaks above the noise floor ({threshold:.3g}), "
@@ -396,6 +421,26 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
 
     fd = 1.0 / (2.0 * half_td)
     fd_unc = fd * math.sqrt(max(cov_t[1, 1], 0.0)) / half_td
+    return _from_rates(_Rates(sigma, sigma_unc, fd, fd_unc, float(times[0]), (float(a0), float(slope))), base,
+                       mass, "ok")
+
+
+@dataclass
+class _Rates:
+    """A decay's rate sigma [1/s] and damped frequency [Hz] with their 1-sigma uncertainties."""
+
+    sigma: float
+    sigma_unc: float
+    fd: float
+    fd_unc: float
+    start_s: float
+    log_amplitude: tuple[float, float]
+    method: str = "log_decrement"
+
+
+def _from_rates(rates: _Rates, base: dict, mass, text: str) -> DampingResult:
+    """The result of a decay rate and a damped frequency: delta, the exact zeta, f_n, k and c."""
+    sigma, sigma_unc, fd, fd_unc = rates.sigma, rates.sigma_unc, rates.fd, rates.fd_unc
     delta = sigma / fd
     delta_unc = math.hypot(sigma_unc / fd, sigma * fd_unc / fd**2)
     zeta = zeta_from_delta(delta)
@@ -403,9 +448,10 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
     root = math.sqrt(1.0 - zeta**2)
     fn = fd / root
     fn_unc = math.hypot(fd_unc / root, fd * zeta / root**3 * zeta_unc)
-    result = DampingResult(status=DampingStatus.OK, status_text="ok", zeta=zeta, zeta_uncertainty=zeta_unc,
-                           fn_hz=fn, fn_hz_uncertainty=fn_unc, fd_hz=fd, delta=delta, delta_uncertainty=delta_unc,
-                           fit_start_s=float(times[0]), fit_log_amplitude=(float(a0), float(slope)), **base)
+    result = DampingResult(status=DampingStatus.OK, status_text=text, method=rates.method, zeta=zeta,
+                           zeta_uncertainty=zeta_unc, fn_hz=fn, fn_hz_uncertainty=fn_unc, fd_hz=fd, delta=delta,
+                           delta_uncertainty=delta_unc, fit_start_s=rates.start_s,
+                           fit_log_amplitude=rates.log_amplitude, **base)
     if mass is not None:
         wn = 2.0 * math.pi * fn
         result.k_n_per_m = mass * wn**2
@@ -413,3 +459,73 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
         result.c_ns_per_m = 2.0 * mass * wn * zeta
         result.c_uncertainty = result.c_ns_per_m * math.hypot(zeta_unc / zeta, fn_unc / fn)
     return result
+
+
+def _fit_damped_sinusoid(seg: np.ndarray, fs: float, start: int, f_dom: float, times: np.ndarray,
+                         values: np.ndarray, threshold: float, noise: float, correlated: float) -> _Rates | None:
+    """Fit ``A exp(-sigma t) cos(omega_d t + phi) + c`` to a band-limited decay by nonlinear least squares.
+
+    ``seg`` starts at sample ``start`` of the record; ``correlated`` is the number of samples over which the
+    filtered noise is correlated, which widens the covariance by that factor. None when the fit does not
+    converge to a decay.
+    """
+    loud = np.nonzero(np.abs(seg) > threshold)[0]
+    if loud.size == 0:
+        return None
+    n = min(seg.size, int(loud[-1]) + 1 + int(round(fs / f_dom)))  # one more cycle past the last loud sample
+    t = np.arange(n) / fs
+    y = seg[:n]
+    wd0 = 2.0 * math.pi * f_dom
+    if times.size >= 2:
+        sigma0 = max(math.log(abs(values[0] / values[1])) / (times[1] - times[0]), 1e-3 * wd0)
+        t_peak = times[0] - start / fs
+        amp0 = abs(values[0]) * math.exp(sigma0 * t_peak)
+        phi0 = -wd0 * t_peak + (0.0 if values[0] > 0 else math.pi)
+    else:
+        sigma0, amp0 = 0.3 * wd0, float(np.max(np.abs(y)))
+        phi0 = 0.0 if y[int(np.argmax(np.abs(y)))] > 0 else math.pi
+
+    def residual(p):
+        amp, sigma, wd, phi, c = p
+        return amp * np.exp(-sigma * t) * np.cos(wd * t + phi) + c - y
+    try:
+        fit = optimize.least_squares(residual, [amp0, sigma0, wd0, phi0, 0.0], x_scale="jac",
+                                     bounds=([0.0, 0.0, 0.3 * wd0, -np.inf, -np.inf],
+                                             [np.inf, 10.0 * wd0, 3.0 * wd0, np.inf, np.inf]))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    amp, sigma, wd, phi, _ = fit.x
+    if not (fit.success and amp > 0.0 and sigma > 0.0):
+        return None
+    dof = max(n - 5, 1)
+    scale = max(float(fit.fun @ fit.fun) / dof, (noise * noise))
+    try:
+        cov = np.linalg.inv(fit.jac.T @ fit.jac) * scale * max(correlated, 1.0)
+    except np.linalg.LinAlgError:
+        return None
+    sigma_unc, wd_unc = math.sqrt(max(cov[1, 1], 0.0)), math.sqrt(max(cov[2, 2], 0.0))
+    if not sigma > 2.0 * sigma_unc:
+        return None
+    t0 = start / fs
+    return _Rates(float(sigma), sigma_unc, float(wd / (2.0 * math.pi)), wd_unc / (2.0 * math.pi), t0,
+                  (float(math.log(amp) + sigma * t0), float(-sigma)), method="damped_sinusoid_fit")
+
+
+def _linear_envelope(times: np.ndarray, values: np.ndarray, noise: float) -> float | None:
+    """The slope of |peak| against time relative to the first peak [1/s] when the envelope is a straight line.
+
+    That is when a straight line fits the peaks much better than an exponential does and the exponential misses
+    them by more than the noise; else None.
+    """
+    if times.size < 5:
+        return None
+    amplitude = np.abs(values)
+    b, a = np.polyfit(times, np.log(amplitude), 1)
+    exp_rss = float(np.sum((amplitude - np.exp(a + b * times)) ** 2))
+    slope, intercept = np.polyfit(times, amplitude, 1)
+    lin_rss = float(np.sum((amplitude - (intercept + slope * times)) ** 2))
+    significant = exp_rss > 9.0 * times.size * noise * noise
+    if slope < 0.0 and significant and lin_rss < 0.2 * exp_rss:
+        return float(-slope / amplitude[0])
+    return None
+

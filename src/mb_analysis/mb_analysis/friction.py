@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mb_analysis.damping import axes_or_new, finite_or_none
+from mb_analysis.damping import axes_or_new
+from mb_rig_common.numbers import finite_or_none
 
 __all__ = ["FrictionStatus", "ReferenceCurve", "BALL_BEARING_FIG_2_16", "FrictionCurve", "fit_friction_curve"]
 

@@ -1,10 +1,13 @@
-# Damping identified from a free decay (log decrement), as the dissertation's impulse test does.
+# Damping identified from a free decay (log decrement, or a damped-sinusoid fit of a heavily damped one), as the
+# dissertation's impulse test does.
 
 uint8 OK = 0
 uint8 TOO_SHORT = 1
 uint8 NO_DECAY = 2
 uint8 GAP = 3
 uint8 NOT_ENOUGH_PEAKS = 4
+# the peaks fall on a straight line, not an exponential (Coulomb friction: stick-slip at the pivot): no linear zeta
+uint8 NOT_EXPONENTIAL = 5
 
 # stamp: simulated time of the end of the analysed record.
 std_msgs/Header header
