@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+_STAMP = struct.Struct('<iI')
+
 
 @dataclass
 class Stamp:
@@ -76,6 +78,17 @@ class _Cursor:
         values = np.frombuffer(self.buffer[self.pos:end], dtype='<f8' if self.little else '>f8')
         self.pos = end
         return values
+
+
+def leading_stamp_ns(payload: bytes) -> int | None:
+    """The stamp leading a message's little-endian CDR bytes [ns]: a ``std_msgs/Header`` or ``Clock`` first.
+
+    None when the payload is too short or big-endian.
+    """
+    if len(payload) < 12 or payload[1] != 1:
+        return None
+    sec, nanosec = _STAMP.unpack_from(payload, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def read_sample_block(payload: bytes) -> SampleBlockView:

@@ -14,7 +14,6 @@ import datetime
 import json
 import re
 import signal
-import struct
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,20 +22,19 @@ import rclpy
 import rclpy.executors
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.stamps import block_end_ns
 
-from .ros_support import SAMPLE_BLOCK_TYPE, message_class, to_bag_qos
+from .cdr import leading_stamp_ns
+from .ros_support import SAMPLE_BLOCK_TYPE, matching_qos, message_class, to_bag_qos
 from .schema import InterfaceNotFoundError, message_definition
 from .writer import COMPRESSIONS, McapRecordingWriter
 
 #: History depth of reliable subscriptions: room for bursts between executor turns.
 RELIABLE_DEPTH = 1000
-_STAMP = struct.Struct("<iI")
 
 
 def default_output(now: datetime.datetime | None = None) -> Path:
@@ -168,14 +166,9 @@ class Recorder(Node):
         except (ImportError, InterfaceNotFoundError, ValueError) as error:
             self._warn_once(topic, f"not recording {topic} ({type_name}): {error}")
             return
-        offered = [p.qos_profile for p in publishers]
-        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-        transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-        qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=RELIABLE_DEPTH if reliable else 10,
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
-        self.writer.add_topic(topic, type_name, [to_bag_qos(q) for q in offered], definition=definition)
+        qos = matching_qos(publishers, RELIABLE_DEPTH)
+        self.writer.add_topic(topic, type_name, [to_bag_qos(p.qos_profile) for p in publishers],
+                              definition=definition)
         if header_first(definition):
             self.header_topics.add(topic)
         if type_name == SAMPLE_BLOCK_TYPE:
@@ -194,10 +187,8 @@ class Recorder(Node):
         if self.finished:
             return
         log_ns = self.get_clock().now().nanoseconds
-        publish_ns = log_ns
-        if topic in self.header_topics and len(data) >= 12 and data[1] == 1:  # CDR little-endian
-            sec, nanosec = _STAMP.unpack_from(data, 4)
-            publish_ns = sec * 1_000_000_000 + nanosec
+        stamp_ns = leading_stamp_ns(data) if topic in self.header_topics else None
+        publish_ns = log_ns if stamp_ns is None else stamp_ns
         try:
             self.writer.write(topic, data, log_ns, publish_ns)
         except OSError as error:

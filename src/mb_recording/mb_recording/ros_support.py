@@ -42,6 +42,30 @@ def to_bag_qos(profile: QoSProfile) -> QosProfile:
         avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions))
 
 
+def matching_qos(publishers, reliable_depth: int) -> QoSProfile:
+    """A subscription profile every current publisher matches, as rosbag2 adapts it.
+
+    Parameters
+    ----------
+    publishers : list of rclpy.topic_endpoint_info.TopicEndpointInfo
+        The publishers of the topic (``Node.get_publishers_info_by_topic``).
+    reliable_depth : int
+        History depth when every publisher is reliable (room for bursts between executor turns); 10 otherwise.
+
+    Returns
+    -------
+    QoSProfile
+        Reliable when every publisher is, transient-local when every publisher is, keep-last.
+    """
+    offered = [p.qos_profile for p in publishers]
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=reliable_depth if reliable else 10,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
 def from_bag_qos(profile: QosProfile, depth: int) -> QoSProfile:
     """An rclpy profile offering what a recorded publisher offered (reliability and durability).
 
