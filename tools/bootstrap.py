@@ -28,7 +28,7 @@ VENV = Path(os.environ.get('MB_RIG_VENV', ROOT / '.venv'))
 PY = VENV / 'bin' / 'python'
 STAMPS = VENV / '.mb_rig_stamps.json'
 LOGS = VENV / 'logs'
-PY_PACKAGES = ('mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns')
+PY_PACKAGES = ('mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns', 'mb_view')
 SUPPORTED_PYTHON = ((3, 10), (3, 13))
 
 
@@ -59,7 +59,7 @@ def step_inputs() -> dict[str, str]:
     for name in PY_PACKAGES:
         pkg = ROOT / 'src' / name
         packages += files_under(pkg, ['setup.py', 'setup.cfg', 'package.xml', 'resource/*', 'scripts/*',
-                                      'config/*.yaml'])
+                                      'config/*.yaml', 'layouts/*.json'])
     stamps = {'venv': sys.version, 'wheels': digest([ROOT / 'tools' / 'requirements.txt'])}
     stamps['interfaces'] = stamps['wheels'] + digest(files_under(interfaces, ['CMakeLists.txt', 'package.xml',
                                                                               'msg/*', 'srv/*', 'action/*']))

@@ -27,6 +27,8 @@ COMMANDS = {
                 'replay a recording into the analysis nodes and print their results'),
     'sweep': ('mb_sim.sweep', 'sweep_command', 'parameter grids and Monte Carlo tolerances on the batch integrator'),
     'bench': ('bench.run', 'bench_command', 'performance figures, each beside its baseline measured in the same run'),
+    'view': ('mb_view.foxglove_view', 'view_command',
+             'the Foxglove WebSocket server over the running rig (default 127.0.0.1:8765), until Ctrl-C'),
 }
 
 

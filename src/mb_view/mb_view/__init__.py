@@ -1,0 +1,1 @@
+"""Watching a running rig: the Foxglove live view and topic tools for installs without ros2cli."""
