@@ -29,6 +29,8 @@ COMMANDS = {
     'bench': ('bench.run', 'bench_command', 'performance figures, each beside its baseline measured in the same run'),
     'view': ('mb_view.foxglove_view', 'view_command',
              'the Foxglove WebSocket server over the running rig (default 127.0.0.1:8765), until Ctrl-C'),
+    'topic': ('mb_view.topic_tools', 'topic_command', 'ros2 topic list|echo|hz without ros2cli'),
+    'node': ('mb_view.topic_tools', 'node_command', 'ros2 node list without ros2cli'),
 }
 
 
