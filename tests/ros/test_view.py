@@ -172,9 +172,10 @@ def test_foxglove_check_script_decodes_every_channel(ros, tmp_path):
                                text=True, timeout=600)
     if installed.returncode != 0:
         pytest.skip(f'npm install failed (offline?): {installed.stderr[-500:]}')
+    blocks = ros.subscribe_blocks(LASER)
     view, url = start_view(ros)
     start_rig(ros)
-    ros.subscribe_blocks(LASER)
+    ros.spin_until(lambda: blocks, 120, 'the first laser block')
     out = subprocess.run(['node', 'check-ws.mjs', url, '5'], cwd=check, capture_output=True, text=True, timeout=120)
     report = json.loads(out.stdout)
     assert report['ok'], report

@@ -35,13 +35,28 @@ def test_run_unknown_executable_lists_the_real_ones():
     assert "no executable 'no_such_exe'" in out.stderr and 'rotor_sim' in out.stderr
 
 
+def test_watching_commands_refuse_bad_input_with_2():
+    assert rig('topic').returncode == 2
+    assert rig('node', 'info').returncode == 2
+    bad_topic = rig('topic', 'hz', '/rig/state/', '--timeout', '1')
+    assert bad_topic.returncode == 2 and 'not a valid topic name' in bad_topic.stderr
+    bad_port = rig('view', '--port', '70000')
+    assert bad_port.returncode == 2 and 'port=70000' in bad_port.stderr
+
+
+def test_layout_is_installed_with_mb_view():
+    from ament_index_python.packages import get_package_share_directory
+    assert (Path(get_package_share_directory('mb_view')) / 'layouts' / 'mb_rig.json').is_file()
+
+
 def test_up_to_date_tree_spends_little_on_set_up():
     out = rig('--help')
     assert out.returncode == 0
     assert '[rig] installing' not in out.stderr and '[rig] building' not in out.stderr
 
 
-@pytest.mark.parametrize('package', ['mb_interfaces', 'mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns'])
+@pytest.mark.parametrize('package', ['mb_interfaces', 'mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis',
+                                     'mb_recording', 'mb_campaigns', 'mb_view'])
 def test_packages_resolve_in_the_venv(package):
     from ament_index_python.packages import get_package_prefix, get_package_share_directory
     prefix = Path(get_package_prefix(package)).resolve()

@@ -118,47 +118,40 @@ def _run(session: _Session, work) -> int:
         session.close()
 
 
-def topic_list(argv: list[str]) -> int:
-    """``ros2 topic list -t``: every topic of the graph with its type, once discovery has settled."""
-    parser = _parser('rig topic list', topic_list.__doc__)
+def _listing(argv: list[str], prog: str, text: str, what: str, lines) -> int:
+    """Print ``lines(node)`` (sorted) once it is not empty and has not changed for ``--spin-time`` seconds."""
+    parser = _parser(prog, text)
     parser.add_argument('--spin-time', type=float, default=1.0,
-                        help='seconds without a new topic before the list is printed (default 1)')
+                        help=f'seconds without a new {what} before the list is printed (default 1)')
     args = parser.parse_args(argv)
     session = _Session(args.domain, args.timeout)
 
     def work() -> int:
-        topics = session.settled(lambda: {t: tuple(types) for t, types in session.node.get_topic_names_and_types()
-                                          if session.node.count_publishers(t) + session.node.count_subscribers(t)
-                                          > 0}, args.spin_time)
-        if not topics:
-            print(f'rig topic list: no topic {session.where()} within {args.timeout:g} s', file=sys.stderr)
+        found = session.settled(lambda: lines(session.node), args.spin_time)
+        if not found:
+            print(f'{prog}: no {what} {session.where()} within {args.timeout:g} s', file=sys.stderr)
             return 1
-        for topic, types in sorted(topics.items()):
-            print(f"{topic} [{', '.join(types)}]")
+        print('\n'.join(sorted(found)))
         return 0
     return _run(session, work)
+
+
+def topic_list(argv: list[str]) -> int:
+    """``ros2 topic list -t``: every topic of the graph with its type, once discovery has settled."""
+    def topics(node) -> set[str]:
+        def used(topic) -> bool:  # by a node other than this tool's own
+            endpoints = node.get_publishers_info_by_topic(topic) + node.get_subscriptions_info_by_topic(topic)
+            return any(e.node_name != node.get_name() for e in endpoints)
+        return {f"{topic} [{', '.join(types)}]" for topic, types in node.get_topic_names_and_types() if used(topic)}
+    return _listing(argv, 'rig topic list', topic_list.__doc__, 'topic', topics)
 
 
 def node_list(argv: list[str]) -> int:
     """``ros2 node list``: the fully qualified name of every node of the graph, once discovery has settled."""
-    parser = _parser('rig node list', node_list.__doc__)
-    parser.add_argument('--spin-time', type=float, default=1.0,
-                        help='seconds without a new node before the list is printed (default 1)')
-    args = parser.parse_args(argv)
-    session = _Session(args.domain, args.timeout)
-    own = session.node.get_fully_qualified_name()
-
-    def names() -> set[str]:
-        return {(ns.rstrip('/') + '/' + name) for name, ns in session.node.get_node_names_and_namespaces()} - {own}
-
-    def work() -> int:
-        nodes = session.settled(names, args.spin_time)
-        if not nodes:
-            print(f'rig node list: no node {session.where()} within {args.timeout:g} s', file=sys.stderr)
-            return 1
-        print('\n'.join(sorted(nodes)))
-        return 0
-    return _run(session, work)
+    def nodes(node) -> set[str]:
+        return {(ns.rstrip('/') + '/' + name) for name, ns in node.get_node_names_and_namespaces()} - {
+            node.get_fully_qualified_name()}
+    return _listing(argv, 'rig node list', node_list.__doc__, 'node', nodes)
 
 
 def _subscribe(prog: str, session: _Session, name: str, callback, history: bool = True):
