@@ -25,9 +25,9 @@ peak-based method and its uncertainty readable.
 Heavy damping. Above zeta of about 0.15 a decay has few peaks above the noise (zeta 0.29 leaves three or four),
 and the peak regressions lose their precision. Where fewer than ``fit_below_peaks`` peaks (but two at least) are
 usable, the decay is fitted in the time domain instead: ``A exp(-sigma t) cos(omega_d t + phi) + c`` over the
-band-limited record by nonlinear least squares (``scipy.optimize.least_squares``), started from the spectrum's peak and the decrement
-of the peaks there are; zeta and f_n follow from sigma and omega_d exactly, the uncertainties from the fit's
-Jacobian. ``DampingResult.method`` says which estimate was used.
+band-limited record by nonlinear least squares (``scipy.optimize.least_squares``), started from the spectrum's
+peak and the decrement of the peaks there are; zeta and f_n follow from sigma and omega_d exactly, the
+uncertainties from the fit's Jacobian. ``DampingResult.method`` says which estimate was used.
 
 Envelope. Viscous damping gives an exponential envelope (ln|peak| linear in time); Coulomb friction, as the pivot's
 stick-slip at rest, gives a linear one (|peak| linear in time, falling by 4 F / k per cycle). When a straight line
