@@ -1,4 +1,7 @@
-"""mb_campaigns: The test procedures of the bench through the ROS graph, one module per procedure, the runner, the campaign API, the command line, the action server and the reports."""
+"""mb_campaigns: the test procedures of the bench through the ROS graph.
+
+One module per procedure, the runner, the campaign API, the command line, the action server and the reports.
+"""
 from pathlib import Path
 
 from setuptools import find_packages, setup
@@ -16,12 +19,14 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         # ros2 run finds executables in lib/<package>; these are sh launchers (see scripts/).
-        ('lib/' + package_name, sorted(str(p.relative_to(here)) for p in scripts.iterdir()) if scripts.is_dir() else []),
+        ('lib/' + package_name,
+         sorted(str(p.relative_to(here)) for p in scripts.iterdir()) if scripts.is_dir() else []),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='mb-rig maintainers',
     maintainer_email='maintainers@mb-rig.dev',
-    description='The test procedures of the bench through the ROS graph: one module per procedure, the runner, the campaign API, the command line, the /run_procedure action server and the reports.',
+    description='The test procedures of the bench through the ROS graph: one module per procedure, the runner, '
+                'the campaign API, the command line, the /run_procedure action server and the reports.',
     license='Apache-2.0',
 )

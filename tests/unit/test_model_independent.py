@@ -16,7 +16,7 @@ def skew(v):
 
 
 def matrix_formulation_rhs(t, z, p, commanded_rate):
-    """State: r(3), v(3), R(9, row-major), H(3, inertial angular momentum about the CM), spin integral, speed integral."""
+    """State: r(3), v(3), R(9, row-major), H(3, inertial angular momentum about the CM), spin and speed integrals."""
     r, v, rot, h = z[0:3], z[3:6], z[6:15].reshape(3, 3), z[15:18]
     inertia_inv = np.diag([1 / p["It"], 1 / p["It"], 1 / p["Ip"]])
     omega = rot @ inertia_inv @ rot.T @ h
