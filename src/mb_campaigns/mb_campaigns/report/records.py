@@ -22,15 +22,12 @@ from mb_analysis.blocks import BlockAssembler
 from mb_recording.cdr import read_sample_block
 from mb_recording.reader import read_recording
 from mb_recording.schema import InterfaceNotFoundError, message_definition
+from mb_rig_common.stamps import stamp_s
 
 __all__ = ["Stream", "Recording", "load_recording"]
 
 SAMPLE_BLOCK = "mb_interfaces/msg/SampleBlock"
 RIG_EVENT = "mb_interfaces/msg/RigEvent"
-
-
-def _stamp_s(msg) -> float:
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 @dataclass
@@ -75,7 +72,7 @@ class _TopicBlocks:
 
     def add(self, msg) -> None:
         fs = float(msg.sample_rate_hz)
-        stamp = _stamp_s(msg)
+        stamp = stamp_s(msg.header.stamp)
         current = self.segments[-1] if self.segments else None
         if current is not None and current.assembler.next_index is not None and fs > 0:
             expected = current.start_s + (int(msg.first_index) - current.assembler.start_index) / fs
@@ -159,7 +156,7 @@ def load_recording(path: str | Path, topics: set[str] | None = None) -> Recordin
         try:
             msg = decode(message.data)
             if message.schema_name == RIG_EVENT:
-                recording.events.append({"t_s": _stamp_s(msg), "type": int(msg.type), "source": msg.source,
+                recording.events.append({"t_s": stamp_s(msg.header.stamp), "type": int(msg.type), "source": msg.source,
                                          "description": msg.description, "value": float(msg.value),
                                          "value_unit": msg.value_unit})
             else:
