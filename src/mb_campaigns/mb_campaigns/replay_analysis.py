@@ -14,6 +14,7 @@ from pathlib import Path
 
 import yaml
 
+from mb_campaigns.procedures.points import runout_entry
 from mb_campaigns.runner import ANALYSES, CampaignFailure, GraphDriver, message_to_dict
 from mb_rig_common import topics as rig_topics
 from mb_rig_common.stamps import stamp_s
@@ -123,7 +124,6 @@ def same(a, b, rel: float = 1e-9) -> bool:
 
 def summarise(messages: dict) -> dict:
     """The results as the CLI's keys: the first OK damping estimate and runout record, the last friction curve."""
-    from mb_campaigns.cli import runout_entry
     out = {}
     damping = [message_to_dict(m) for m in messages['damping']]
     ok = [d for d in damping if d['status'] == 0]
@@ -147,8 +147,10 @@ def summarise(messages: dict) -> dict:
 
 
 def replay_analysis_params(config: dict) -> dict:
-    """The analysis settings of the live run; a recording made before the campaigns passed the modal mass
-    gets the recorded rotor mass, as its live damping_estimator had.
+    """The analysis settings of the live run.
+
+    A recording made before the campaigns passed the modal mass gets the recorded rotor mass, as its live
+    damping_estimator had.
     """
     params = {name: dict(values) for name, values in (config.get('analysis_params') or {}).items()}
     mass = (config.get('params') or {}).get('m')

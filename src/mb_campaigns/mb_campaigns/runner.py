@@ -2,19 +2,8 @@
 
 A campaign is a data file (``campaigns/<name>.yaml``): the preset, the runs (one ROS graph each: rotor_sim, the
 instruments, the three analysis nodes and the recorder, started through their ``ros2 run`` launchers) and, per
-run, the points of the procedure. A point names its procedure and its settings:
-
-``impulse``
-    rotor at rest; ``settle_s``; hammer (``hammer``: peak force, duration, body height, direction); ``record_s``
-    of free decay. The damping_estimator's result is the point's.
-``runout``
-    rotor reset to ``start`` at the point's speed; ``settle_s``; ``record_revolutions`` whole revolutions. The
-    runout_analyzer's record over them is the point's.
-``friction``
-    the same, for ``plateau_s``; the friction_analyzer's curve after the last point is the campaign's.
-``run-up``
-    from ``from_hz``, a speed ramp of ``ramp_hz_per_s`` to ``to_hz``; the runout_analyzer's short records on the
-    way give the 1X amplitude against speed.
+run, the points. Its procedure (:mod:`mb_campaigns.procedures`) says which point kinds it holds and drives each
+point on the session (:mod:`mb_campaigns.procedures.points`); the runner loops over the runs and their points.
 
 Simulated time drives everything: the runner advances the simulation with ``run_until_s`` and waits until every
 consumer reports on ``/rig/progress`` that it has processed up to there, so a result is never read early and, in
@@ -23,7 +12,6 @@ fast mode, no sample is dropped (the rotor_sim lock-steps with all of them).
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -32,13 +20,14 @@ from pathlib import Path
 import yaml
 
 from mb_campaigns.graph import launch, stop_all
+from mb_campaigns.procedures import procedure_for
 from mb_rig_common import topics
+from mb_rig_common.numbers import finite_or_none
 from mb_rig_common.stamps import stamp_s
 
 CAMPAIGN_DIR = Path(__file__).resolve().parent / 'campaigns'
 INSTRUMENTS = ('accelerometer', 'laser_displacement', 'torque_meter', 'load_cell', 'tachometer', 'hammer_force')
 ANALYSES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
-PROCEDURES = ('impulse', 'runout', 'friction', 'run-up')
 EXCLUDED_FROM_RECORDING = r'^/rig/truth$'  # the exact simulation output: 1.5 MB per simulated second
 # rotor_sim in campaigns: as fast as the slowest consumer takes it (fast mode), in blocks of BLOCK_DURATION_S, at
 # most PACE_WINDOW_S ahead of the slowest consumer; the cost of a run is per message, so larger blocks run faster
@@ -55,6 +44,7 @@ class CampaignFailure(RuntimeError):
 
 
 def available_campaigns() -> list[str]:
+    """The campaign names: the stems of the campaign files."""
     return sorted(p.stem for p in CAMPAIGN_DIR.glob('*.yaml'))
 
 
@@ -67,11 +57,15 @@ def load_campaign(name: str) -> dict:
         raise CampaignError(f"campaign {name!r} not found; available: {', '.join(available_campaigns())}")
     campaign = yaml.safe_load(path.read_text())
     campaign.setdefault('name', path.stem)
+    try:
+        kinds = tuple(procedure_for(campaign).POINTS)
+    except ValueError as error:
+        raise CampaignError(f'{path.name}: {error}') from None
     for i, run in enumerate(campaign.get('runs') or []):
         for j, point in enumerate(run.get('points') or []):
-            if point.get('procedure') not in PROCEDURES:
+            if point.get('procedure') not in kinds:
                 raise CampaignError(f"{path.name}: runs[{i}].points[{j}].procedure = {point.get('procedure')!r}: "
-                                    f"one of {PROCEDURES}")
+                                    f"one of {kinds}")
     if not campaign.get('runs'):
         raise CampaignError(f'{path.name}: no runs')
     return campaign
@@ -99,15 +93,15 @@ def message_to_dict(msg) -> dict:
             value = message_to_dict(value)
         elif not isinstance(value, (str, bool, int, float)):
             value = [float(v) if isinstance(v, float) else v for v in list(value)]
-        if isinstance(value, float) and not math.isfinite(value):
-            value = None
-        out[name] = value
+        out[name] = finite_or_none(value) if isinstance(value, float) else value
     return out
 
 
 class GraphDriver:
-    """A ROS graph of the rig's nodes as processes, driven from an in-process node that hears the rig's events,
-    every consumer's progress and the analysis results. Subclasses start the nodes in :meth:`start_nodes`.
+    """A ROS graph of the rig's nodes as processes, driven from an in-process node.
+
+    The node hears the rig's events, every consumer's progress and the analysis results. Subclasses start the
+    nodes in :meth:`start_nodes`.
     """
 
     def __init__(self, run_dir: Path, label: str, env: dict | None = None):
@@ -193,8 +187,10 @@ class GraphDriver:
 
     # --- waiting ----------------------------------------------------------------------------------------------
     def spin_until(self, predicate, timeout: float, what: str, may_have_ended=(), required: bool = True) -> bool:
-        """Spin until ``predicate()``; a CampaignFailure when a node process ends (other than those named in
-        ``may_have_ended``) and after ``timeout`` s, or, when not ``required``, False after ``timeout`` s.
+        """Spin until ``predicate()``.
+
+        A CampaignFailure when a node process ends (other than those named in ``may_have_ended``) and after
+        ``timeout`` s, or, when not ``required``, False after ``timeout`` s.
         """
         deadline = time.monotonic() + timeout
         while not predicate():
@@ -374,6 +370,7 @@ class CampaignRunner:
         # on_point(index, total, label, sim_time_s): called as each point starts (the action server's feedback)
         self.on_point = on_point
         self.block_duration_s, self.pace_window_s = float(block_duration_s), float(pace_window_s)
+        self.procedure = procedure_for(campaign)
         self.points: list[PointResult] = []
         self.sessions: list[dict] = []
 
@@ -430,72 +427,16 @@ class CampaignRunner:
         }
 
     def run_point(self, session: RigSession, point: dict, params: dict, preset: str, run_label: str) -> PointResult:
-        procedure = point['procedure']
-        settings = dict(point.get('set') or {})
-        label = point.get('label', procedure)
-        if settings:
-            session.set(**{k: float(v) for k, v in settings.items()})
-        t0 = session.t
-        settle = float(self.setting(point, 'settle_s', 2.0))
-        if procedure == 'impulse':
-            session.reset()
-            session.run(float(self.setting(point, 'pre_s', 0.2)))
-            hammer = self.setting(point, 'hammer', {}) or {}
-            t_hit = session.hammer(**hammer)
-            record = float(self.setting(point, 'record_s', 3.0))
-            session.run(record + 0.05)
-            found = session.wait_for_results('damping', t_hit)
-            result = message_to_dict(found[-1]) if found else None
-            result = result and {**result, 'impulse_time_s': t_hit}
-            return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label, **hammer},
-                               t_hit, t_hit + record, result)
-        if procedure in ('runout', 'friction'):
-            if procedure == 'friction' and not session.friction_started:
-                # the curve is of this campaign's friction points only, not of plateaus met on other procedures
-                session.clear('/friction_analyzer')
-                session.friction_started = True
-            seen = len(session.events)
-            session.reset()
-            session.run(settle)
-            # the analyzers start their record settle_s after the last RESET / SPEED_REACHED, which comes at the
-            # end of the first block after the reset: count from there, not from the reset
-            restarts = [stamp_s(e.header.stamp) for e in session.events[seen:]
-                        if e.type in (session.RigEvent.RESET, session.RigEvent.SPEED_REACHED)]
-            record_start = max(restarts, default=t0) + settle
-            margin = 0.05 + session.node_params.get('block_duration_s', 0.01)
-            if procedure == 'runout':
-                speed = float(settings.get('speed_hz', params['speed_hz']))
-                length = int(self.setting(point, 'record_revolutions', 30)) / max(speed, 1e-9)
-                session.run(record_start + length * 1.02 + margin - session.t)
-                found = session.wait_for_results('runout', record_start, lambda m: m.status == 0)
-            else:
-                plateau = float(self.setting(point, 'plateau_s', 1.0))
-                session.run(record_start + plateau + margin - session.t)
-                found = session.wait_for_results('friction', record_start)[-1:]
-            result = message_to_dict(found[0]) if found else None
-            return PointResult(label, procedure, {**settings, 'preset': preset, 'run': run_label},
-                               record_start, session.t, result)
-        # run-up: a speed ramp; every short record of the runout analyzer on the way is a point of the curve
-        from_hz, to_hz = float(self.setting(point, 'from_hz')), float(self.setting(point, 'to_hz'))
-        ramp = float(self.setting(point, 'ramp_hz_per_s'))
-        session.set(speed_hz=from_hz)
-        session.reset()
-        session.run(settle)
-        session.set(speed_ramp_hz_per_s=ramp)
-        session.set(speed_hz=to_hz)
-        t_ramp = session.t
-        session.run(abs(to_hz - from_hz) / ramp + 0.1)
-        session.set(speed_ramp_hz_per_s=0.0)
-        stream = [message_to_dict(m) for m in session.results_between('runout', t_ramp, session.t)
-                  if m.status == 0]
-        return PointResult(label, procedure, {**settings, 'from_hz': from_hz, 'to_hz': to_hz, 'ramp_hz_per_s': ramp,
-                                              'preset': preset, 'run': run_label}, t_ramp, session.t, None, stream)
+        """One point, driven by its procedure's driver of its kind."""
+        drive = self.procedure.POINTS[point['procedure']]
+        return drive(self, session, point, params, preset, run_label)
 
 
 def package_versions() -> dict:
     from importlib import metadata
     out = {}
-    for dist in ('mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns', 'ros-rclpy', 'numpy', 'scipy', 'numba', 'mcap'):
+    for dist in ('mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns',
+                 'ros-rclpy', 'numpy', 'scipy', 'numba', 'mcap'):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:

@@ -37,8 +37,8 @@ from rclpy.node import Node
 from mb_rig_common.spin import start_and_spin
 from mb_sim.params import ParameterError, parse_set_args
 
-from .cli import random_domain, run_campaign
-from .runner import CampaignError, CampaignFailure, available_campaigns
+from .api import available_campaigns, random_domain, run_campaign
+from .runner import CampaignError, CampaignFailure
 
 ACTION_NAME = "run_procedure"
 

@@ -2,7 +2,6 @@
 name: speed-sweep
 description: RRO against speed at 3000, 4500, 6000 rpm
 start: steady          # on the linear steady-state orbit: no start-up transient to wait out
-sweep: speed
 defaults:
   settle_s: 1.0
   record_revolutions: 60

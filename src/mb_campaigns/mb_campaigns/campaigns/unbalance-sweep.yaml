@@ -2,7 +2,6 @@
 name: unbalance-sweep
 description: RRO against mass unbalance at 3000 rpm
 start: steady          # on the linear steady-state orbit: no start-up transient to wait out
-sweep: unbalance
 defaults:
   settle_s: 1.0
   record_revolutions: 60

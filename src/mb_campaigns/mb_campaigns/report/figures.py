@@ -19,8 +19,8 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 __all__ = ["amplitude_spectrum", "decay_figure", "spectrum_figure", "runout_time_orbit_figure",
-           "trajectory_figure", "order_spectrum_figure", "sweep_figure", "friction_figure", "run_up_figure",
-           "campbell_figure", "timeline_figure"]
+           "trajectory_figure", "order_spectrum_figure", "sweep_figure", "friction_figure", "motor_comparison_figure",
+           "run_up_figure", "campbell_figure", "timeline_figure", "runout_comparison_figure", "order_bars_figure"]
 
 
 def _figure(width: float = 8.0, height: float = 4.5) -> Figure:
@@ -152,8 +152,9 @@ def friction_figure(curve, path: Path, *, title: str) -> Path:
 
 def motor_comparison_figure(motors: dict, path: Path, *, title: str, friction_limit_nm=None,
                             reported_pkpk_mg=None) -> Path:
-    """Two panels: friction torque loss against speed of each motor (rig points, model line) and the housing
-    vibration of each motor (pk-pk, 1X 0-pk, RMS) beside the dissertation's pk-pk.
+    """Two panels: friction torque loss against speed, and housing vibration, of each motor.
+
+    Left: rig points and model line of each motor; right: pk-pk, 1X 0-pk and RMS beside the dissertation's pk-pk.
     """
     fig = _figure(11.0, 4.5)
     left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
@@ -234,4 +235,48 @@ def timeline_figure(panels: list[tuple[str, np.ndarray, dict[str, np.ndarray]]],
         ax.legend(fontsize="x-small", loc="upper right")
     axes[-1].set_xlabel("simulated time [s] (shaded: analysis windows; lines: rig events)")
     fig.suptitle(title)
+    return _save(fig, path)
+
+
+def _order_bars(ax, groups: dict, ylabel: str, orders=("1X", "2X", "3X")) -> None:
+    """Grouped bars: one group per order, one bar per entry of ``groups`` (label -> order -> value); log scale."""
+    width = 0.8 / max(len(groups), 1)
+    for i, (label, values) in enumerate(groups.items()):
+        heights = [values.get(order) for order in orders]
+        ax.bar([j + (i - (len(groups) - 1) / 2) * width for j in range(len(orders))],
+               [h if h is not None and h > 0 else np.nan for h in heights], width, label=label)
+    ax.set_xticks(range(len(orders)), orders)
+    ax.set_yscale("log")
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize="small")
+
+
+def runout_comparison_figure(analysed: dict, harmonics: dict, path: Path, *, title: str) -> Path:
+    """The orbits of several runout records on one axes (left) and their 1X-3X radial amplitudes (right).
+
+    ``analysed`` maps a label to its RunoutResult (the recorded laser target), ``harmonics`` a label to the
+    analyzer's ``harmonics_um``.
+    """
+    fig = _figure(11.0, 4.5)
+    orbit, bars = fig.subplots(1, 2)
+    for label, result in analysed.items():
+        orbit.plot(result.x * 1e6, result.y * 1e6, lw=0.7,
+                   label=f"{label}: RRO {result.rro_pkpk * 1e6:.1f} um pk-pk")
+    orbit.set_aspect("equal", adjustable="datalim")
+    orbit.set_xlabel("X [um] (instantaneous)")
+    orbit.set_ylabel("Y [um] (instantaneous)")
+    orbit.legend(fontsize="small")
+    orbit.set_title("orbits")
+    _order_bars(bars, harmonics, "radial amplitude 0-pk [um]")
+    bars.set_title("orders")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def order_bars_figure(groups: dict, path: Path, *, title: str, ylabel: str) -> Path:
+    """1X, 2X, 3X amplitudes of several sources side by side (``groups``: label -> order -> value)."""
+    fig = _figure()
+    ax = fig.add_subplot()
+    _order_bars(ax, groups, ylabel)
+    ax.set_title(title)
     return _save(fig, path)
