@@ -222,3 +222,42 @@ def test_analyze_replays_a_recording_in_blocks_of_0_1_s(tmp_path):
     assert replayed['replay_equals_live'] == {'damping': True, 'runout': True, 'friction': True}
     assert replayed['dropped_samples'] == 0
     assert replayed['results']['damping']['zeta'] == point.result['zeta']
+
+
+OWN_SECTIONS = {  # campaign -> (section id, figures of its own)
+    'bias-magnet': ('bias-magnet', ('bias_magnet_runout.png', 'runout_1_orders.png', 'runout_2_orders.png')),
+    'fan': ('fan', ('fan_axial_force.png', 'runout_orders.png')),
+    'umf-4x4': ('umf-4x4', ('umf_orders.png', 'runout_orders.png')),
+    'mmb': ('mmb', ('motors.png', 'mmb_runout.png')),
+}
+
+
+@pytest.mark.parametrize('name', sorted(OWN_SECTIONS))
+def test_report_has_the_procedures_own_section_and_figures(name, tmp_path_factory):
+    doc = campaign(name, tmp_path_factory)
+    html, figures = check_common(doc, name)
+    anchor, own = OWN_SECTIONS[name]
+    assert f'<h2 id="{anchor}">' in html
+    assert 'not one the report knows' not in html
+    report_dir = Path(doc['report']).parent
+    for fig in own:
+        assert f'figures/{fig}' in figures, fig
+        assert (report_dir / 'figures' / fig).stat().st_size > 1000, fig
+    # the section lies between the reported values and the Campbell diagram, as every procedure's does
+    assert html.index('Reported values') < html.index(f'id="{anchor}"') < html.index('Campbell diagram')
+
+
+def test_bias_magnet_ratio_is_of_the_two_runs(tmp_path_factory):
+    doc = campaign('bias-magnet', tmp_path_factory)
+    with_magnet, without = doc['results']['runout']['points']
+    ratio = doc['results']['bias_magnet']['ratio_pct']
+    assert ratio == pytest.approx(100.0 * with_magnet['rro_um'] / without['rro_um'])
+    row = next(r for r in doc['reported_values'] if r['dissertation'] == 89.0)
+    assert row['rig'] == pytest.approx(ratio)
+
+
+def test_umf_model_alone_in_the_results_is_what_the_bench_measures(tmp_path_factory):
+    doc = campaign('umf-4x4', tmp_path_factory)
+    bench, model = doc['results']['runout']['harmonics_x_um'], doc['results']['umf_model']['harmonics_x_um']
+    for order in ('2X', '3X'):
+        assert bench[order] == pytest.approx(model[order], rel=0.10)

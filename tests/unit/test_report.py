@@ -341,3 +341,71 @@ def test_recording_streams_follow_stamps_across_a_reset_and_count_a_gap(tmp_path
     assert_allclose(stream.times_s[finite], x[finite], atol=1e-9)
     times, channels = stream.window(5.0, 5.2)
     assert_allclose(times, 5.0 + np.arange(20) / fs, atol=1e-9)
+
+
+def whirl_bag(folder, speed_hz, streams=None, fs=5000.0, duration_s=2.0):
+    """A laser target whirling at ``speed_hz`` (30 um 1X) with its tachometer, and any further ``streams``."""
+    t = np.arange(int(duration_s * fs)) / fs
+    theta = 2 * math.pi * speed_hz * t
+    return write_bag(folder, {
+        "/sensors/laser_displacement": (fs, ["x", "y"], np.vstack([R1 * np.cos(theta), R1 * np.sin(theta)])),
+        "/sensors/tachometer": (fs, ["speed", "angle"], np.vstack([np.full_like(t, speed_hz), theta])),
+        **(streams or {})})
+
+
+def runout_point(label, speed_hz, rro_um, harmonics, t_start_s=1.0, t_end_s=2.0):
+    return {"label": label, "speed_rpm": 60.0 * speed_hz, "U_kg_m": 1e-6, "rro_um": rro_um, "rro_x_um": rro_um / 1.41,
+            "rro_y_um": rro_um / 1.41, "harmonics_um": harmonics, "harmonics_x_um": harmonics,
+            "t_start_s": t_start_s, "t_end_s": t_end_s}
+
+
+@pytest.mark.parametrize("load_cell_hz, resolved", [(5000.0, True), (500.0, False)])
+def test_fan_report_reads_6x_from_the_load_cell_where_its_rate_reaches_it(tmp_path, load_cell_hz, resolved):
+    speed_hz, ripple_n, mean_n = 50.0, 2e-3, 0.05   # 6X at 300 Hz: above the Nyquist frequency of a 500 Hz load cell
+    t = np.arange(int(2.0 * load_cell_hz)) / load_cell_hz
+    force = mean_n + ripple_n * np.cos(6 * 2 * math.pi * speed_hz * t)
+    if load_cell_hz < 2 * 6 * speed_hz:
+        force = np.full_like(t, mean_n)   # what an anti-alias filter leaves of a line above the Nyquist frequency
+    bag = whirl_bag(tmp_path / "bag", speed_hz, {"/sensors/load_cell": (load_cell_hz, ["axial_force"], force[None])})
+    point = runout_point("rated", speed_hz, 60.0, {"1X": 30.0, "2X": 0.01, "3X": 0.01})
+    results = {"campaign": "fan", "params": default_params() | {"speed_hz": speed_hz, "axial_6x": ripple_n},
+               "results": {"runout": point}, "recording": str(bag)}
+    (tmp_path / "results.json").write_text(json.dumps(results))
+    html = build_report(tmp_path).read_text()
+    assert '<h2 id="fan">' in html and "not one the report knows" not in html
+    names = figure_names(html)
+    assert {"fan_axial_force.png", "runout_orders.png"} <= set(names)
+    assert_pngs(tmp_path, names)
+    measured = re.search(r"<td>6X at 300 Hz, load cell \(0-pk\)</td><td class=\"num\">([^<]+)</td>", html)
+    if resolved:
+        assert_allclose(float(measured.group(1)), ripple_n, rtol=0.02)
+    else:
+        assert measured is None and "above its Nyquist frequency 250 Hz" in html
+        alias = re.search(r"<td>6X alias at 200 Hz, load cell [^<]*</td><td class=\"num\">([^<]+)</td>", html)
+        assert float(alias.group(1)) < 0.01 * ripple_n   # the filtered line leaves nothing at its alias
+    assert f">{mean_n:.4g}<" in html   # the mean axial force of the window
+
+
+def test_bias_magnet_and_umf_reports_have_their_own_sections(tmp_path):
+    bag = whirl_bag(tmp_path / "bias" / "bag", 62.0, duration_s=3.0)
+    with_magnet = runout_point("with", 62.0, 50.0, {"1X": 25.0, "2X": 0.01, "3X": 0.01}, 1.0, 2.0)
+    without = runout_point("without", 62.0, 55.0, {"1X": 27.5, "2X": 0.01, "3X": 0.01}, 2.0, 3.0)
+    bias = {"campaign": "bias-magnet", "params": default_params() | {"speed_hz": 62.0}, "recording": str(bag),
+            "results": {"runout": {**with_magnet, "points": [with_magnet, without]}}}
+    (tmp_path / "bias" / "results.json").write_text(json.dumps(bias))
+    html = build_report(tmp_path / "bias").read_text()
+    names = figure_names(html)
+    assert '<h2 id="bias-magnet">' in html and {"bias_magnet_runout.png", "runout_2_orders.png"} <= set(names)
+    assert_pngs(tmp_path / "bias", names)
+    assert ">90.91<" in html and ">89<" in html   # 100 x 50 / 55 beside the dissertation's 89 %
+
+    bag = whirl_bag(tmp_path / "umf" / "bag", 60.5)
+    point = runout_point("umf", 60.5, 60.0, {"1X": 20.0, "2X": 1.1, "3X": 0.9})
+    umf = {"campaign": "umf-4x4", "params": default_params(), "recording": str(bag),
+           "results": {"runout": point, "umf_model": {"harmonics_x_um": {"1X": 20.0, "2X": 1.0, "3X": 1.0}}}}
+    (tmp_path / "umf" / "results.json").write_text(json.dumps(umf))
+    html = build_report(tmp_path / "umf").read_text()
+    names = figure_names(html)
+    assert '<h2 id="umf-4x4">' in html and "umf_orders.png" in names
+    assert_pngs(tmp_path / "umf", names)
+    assert re.search(r"<td>2X</td><td class=\"num\">1.1</td><td class=\"num\">1</td><td class=\"num\">10</td>", html)
