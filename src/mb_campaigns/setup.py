@@ -1,12 +1,5 @@
-<<<<<<< HEAD
 """The ament_python set-up of mb_campaigns; its name and description come from package.xml."""
 import xml.etree.ElementTree as ET
-=======
-"""mb_campaigns: the test procedures of the bench through the ROS graph.
-
-One module per procedure, the runner, the campaign API, the command line, the action server and the reports.
-"""
->>>>>>> procedures
 from pathlib import Path
 
 from setuptools import find_packages, setup
