@@ -25,7 +25,6 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', relative(config.glob('*.yaml'))),
         # ros2 run finds executables in lib/<package>; these are sh launchers (see scripts/).
-<<<<<<< HEAD
         ('lib/' + package_name, relative(scripts.iterdir()) if scripts.is_dir() else []),
     ],
     install_requires=['setuptools'],
@@ -34,16 +33,4 @@ setup(
     maintainer_email=manifest.find('maintainer').get('email'),
     description=' '.join(manifest.findtext('description').split()),
     license=manifest.findtext('license'),
-=======
-        ('lib/' + package_name,
-         sorted(str(p.relative_to(here)) for p in scripts.iterdir()) if scripts.is_dir() else []),
-    ],
-    install_requires=['setuptools'],
-    zip_safe=False,
-    maintainer='mb-rig maintainers',
-    maintainer_email='maintainers@mb-rig.dev',
-    description='The test procedures of the bench through the ROS graph: one module per procedure, the runner, '
-                'the campaign API, the command line, the /run_procedure action server and the reports.',
-    license='Apache-2.0',
->>>>>>> procedures
 )
