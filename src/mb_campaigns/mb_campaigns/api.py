@@ -12,17 +12,16 @@ from __future__ import annotations
 
 import datetime
 import json
-import random
 import sys
 import time
 from pathlib import Path
 
 from mb_campaigns.procedures import find_procedure, points, procedure_name
 from mb_campaigns.replay_analysis import analyze_recording
-from mb_campaigns.runner import CampaignRunner, available_campaigns, load_campaign
+from mb_campaigns.runner import CampaignInterrupted, CampaignRunner, available_campaigns, load_campaign
 from mb_rig_common.numbers import json_safe
 
-__all__ = ["analyze_recording", "available_campaigns", "new_run_dir", "random_domain", "run_campaign",
+__all__ = ["analyze_recording", "available_campaigns", "new_run_dir", "run_campaign",
            "summary_rows"]
 
 
@@ -38,23 +37,24 @@ def new_run_dir(out: Path, name: str) -> Path:
     return run_dir
 
 
-def random_domain(avoid: int | None = None) -> int:
-    """A ROS domain id for a run's own graph: a random one in 100-199 (other than ``avoid``)."""
-    return random.choice([d for d in range(100, 200) if d != avoid])
-
-
 def _stderr(text: str) -> None:
     print(text, file=sys.stderr, flush=True)
 
 
 def _windows(runner: CampaignRunner) -> list[dict]:
-    """The window of simulated time of each point, with its label, kind and run."""
+    """The window of simulated time of each point, with its label, kind and run (and touchdown, if any)."""
     return [{'label': p.label, 'kind': p.procedure, 't_start_s': p.t_start_s, 't_end_s': p.t_end_s,
-             'run': p.settings.get('run')} for p in runner.points]
+             'run': p.settings.get('run'), **({'touchdown': p.touchdown} if p.touchdown else {})}
+            for p in runner.points]
+
+
+def _touchdowns(runner: CampaignRunner) -> list[dict]:
+    """Every point at which the rotor touched down: its label, run, and the touchdown's time, plane and gap."""
+    return [{'label': p.label, 'run': p.settings.get('run'), **p.touchdown} for p in runner.points if p.touchdown]
 
 
 def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool, env: dict | None = None,
-                 say=_stderr, on_point=None) -> tuple[dict, Path]:
+                 say=_stderr, on_point=None, stop_requested=None) -> tuple[dict, Path]:
     """Run campaign ``name`` and write its run folder.
 
     Parameters
@@ -75,13 +75,21 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
         Takes the progress lines (default: stderr).
     on_point : callable, optional
         ``on_point(index, total, label, sim_time_s)``, called as each point starts.
+    stop_requested : callable, optional
+        Returns None to go on, or why to stop; checked while the graph runs.
 
     Returns
     -------
     tuple of (dict, Path)
         The results.json document (NaN-free) and the run folder.
+
+    Raises
+    ------
+    CampaignInterrupted
+        When ``stop_requested`` said to stop: the graph has stopped, the recordings are closed, and results.json
+        holds the points so far (``"complete": false``); the exception's ``doc`` and ``run_dir`` are those.
     """
-    from mb_sim.params import PARAMS, resolve_params  # here, not at the top: ./rig analyze runs without mb_sim
+    from mb_sim.params import resolve_params  # here, not at the top: ./rig analyze runs without mb_sim
 
     campaign = load_campaign(name)
     procedure = procedure_name(campaign)
@@ -90,31 +98,22 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
     run_dir = new_run_dir(out, campaign['name'])
     say(f"campaign {campaign['name']} on {preset}: {run_dir}")
     started = time.monotonic()
-    runner = CampaignRunner(campaign, run_dir, preset, overrides, quick=quick, env=env, say=say, on_point=on_point)
+    runner = CampaignRunner(campaign, run_dir, preset, overrides, quick=quick, env=env, say=say, on_point=on_point,
+                            stop_requested=stop_requested)
     try:
         runner.run()
+    except CampaignInterrupted as interrupted:
+        # the graph has stopped and the recording is closed: keep every point measured so far
+        if runner.sessions:
+            doc = _document(campaign, procedure, preset, quick, overrides, started, run_dir, runner, complete=False)
+            doc['interrupted'] = interrupted.reason
+            (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
+            interrupted.doc, interrupted.run_dir = doc, run_dir
+        raise
     finally:
         partial = {'campaign': campaign['name'], 'preset': preset, 'sessions': runner.sessions}
         (run_dir / 'sessions.json').write_text(json.dumps(partial, indent=1, default=str))
-    main_params = runner.sessions[0]['params']
-    recordings = [r for s in runner.sessions for r in s['recordings']]
-    doc = {
-        'campaign': campaign['name'], 'procedure': procedure, 'description': campaign.get('description', ''),
-        'preset': preset, 'presets': [s['preset'] for s in runner.sessions], 'quick': quick,
-        'started': datetime.datetime.now().isoformat(timespec='seconds'), 'wall_s': time.monotonic() - started,
-        'params': main_params, 'assumed': [n for n in main_params if PARAMS[n].assumed],
-        'overrides': overrides, 'results': runner.procedure.results(campaign, runner), 'windows': _windows(runner),
-        'recording': recordings[0] if recordings else None, 'recordings': recordings,
-        'report': str(run_dir / 'report.html'),
-        'dropped_samples': sum(s['dropped_samples'] for s in runner.sessions),
-        'runs': [{k: v for k, v in s.items() if k != 'params'} for s in runner.sessions],
-    }
-    try:
-        from mb_campaigns.report import reported_values
-        doc['reported_values'] = reported_values(procedure, doc['results'], main_params)
-    except ImportError:
-        doc['reported_values'] = []
-    doc = json_safe(doc)  # what results.json, --json and the action's result carry: never NaN
+    doc = _document(campaign, procedure, preset, quick, overrides, started, run_dir, runner, complete=True)
     (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
     try:
         from mb_campaigns.report import build_report
@@ -123,6 +122,40 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
     except ImportError:
         doc['report'] = None
     return doc, run_dir
+
+
+def _document(campaign: dict, procedure: str, preset: str, quick: bool, overrides: dict, started: float,
+              run_dir: Path, runner: CampaignRunner, complete: bool) -> dict:
+    """The results.json document of the points the runner has (all of them when ``complete``), NaN-free."""
+    from mb_sim.params import PARAMS
+
+    main_params = runner.sessions[0]['params']
+    recordings = [r for s in runner.sessions for r in s['recordings']]
+    try:
+        results = runner.procedure.results(campaign, runner)
+    except (KeyError, IndexError, TypeError, ValueError) as error:
+        if complete:
+            raise
+        results = {'error': f'the points so far do not make the procedure\'s results: {error!r}'}
+    doc = {
+        'campaign': campaign['name'], 'procedure': procedure, 'description': campaign.get('description', ''),
+        'preset': preset, 'presets': [s['preset'] for s in runner.sessions], 'quick': quick,
+        'started': datetime.datetime.now().isoformat(timespec='seconds'), 'wall_s': time.monotonic() - started,
+        'params': main_params, 'assumed': [n for n in main_params if PARAMS[n].assumed],
+        'overrides': overrides, 'results': results, 'windows': _windows(runner),
+        'complete': complete, 'points_done': len(runner.points), 'touchdowns': _touchdowns(runner),
+        'points': [p.to_dict() for p in runner.points],
+        'recording': recordings[0] if recordings else None, 'recordings': recordings,
+        'report': str(run_dir / 'report.html'),
+        'dropped_samples': sum(s['dropped_samples'] for s in runner.sessions),
+        'runs': [{k: v for k, v in s.items() if k != 'params'} for s in runner.sessions],
+    }
+    try:
+        from mb_campaigns.report import reported_values
+        doc['reported_values'] = reported_values(procedure, doc['results'], main_params) if complete else []
+    except ImportError:
+        doc['reported_values'] = []
+    return json_safe(doc)  # what results.json, --json and the action's result carry: never NaN
 
 
 def summary_rows(doc: dict) -> list[tuple[str, str]]:
@@ -138,4 +171,9 @@ def summary_rows(doc: dict) -> list[tuple[str, str]]:
         rows = procedure.summary_rows(results)
     else:
         rows = points.runout_summary(results) + points.friction_summary(results)
+    for td in doc.get('touchdowns') or []:
+        rows.append((f"touchdown at {td['label']}", f"{td['plane']} bearing at {td['time_s']:.4f} s: radial "
+                     f"{td['radial_m'] * 1e6:.1f} um reached the clearance; the next point started from a reset"))
+    if doc.get('complete') is False:
+        rows.append(('incomplete', f"{doc.get('interrupted', 'cut short')}: {doc.get('points_done')} points kept"))
     return rows + [('dropped samples', str(doc['dropped_samples']))]

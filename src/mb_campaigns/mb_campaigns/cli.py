@@ -8,12 +8,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
 
-from mb_campaigns.api import analyze_recording, available_campaigns, random_domain, run_campaign, summary_rows
-from mb_campaigns.runner import CampaignError, CampaignFailure
+from mb_campaigns.api import analyze_recording, available_campaigns, run_campaign, summary_rows
+from mb_campaigns.runner import CampaignError, CampaignFailure, CampaignInterrupted
 from mb_rig_common.numbers import json_safe
 
 DEMO_CAMPAIGNS = ('impulse', 'runout', 'speed-sweep', 'friction')
@@ -34,16 +35,60 @@ def print_table(title: str, rows) -> None:
 
 
 def choose_domain(requested: int | None) -> int:
-    """The ROS domain of the run: ``--domain``, else ROS_DOMAIN_ID, else a random one in 100-199.
+    """The ROS domain of the run: ``--domain``, else ROS_DOMAIN_ID, else a free random one.
 
-    So two runs on one machine never drive each other's nodes. It is set for every process the run starts.
+    So two runs on one machine never drive each other's nodes: a random domain is one discovery finds empty, and
+    a pinned one that already holds a graph of the rig is refused (CampaignError, exit 2). It is set for every
+    process the run starts.
     """
-    if requested is None:
-        requested = int(os.environ['ROS_DOMAIN_ID']) if os.environ.get('ROS_DOMAIN_ID') else random_domain()
-    if not 0 <= requested <= 232:
-        raise CampaignError(f'--domain = {requested}: a ROS domain id from 0 to 232')
+    from mb_rig_common.domains import DomainBusy, check_domain, free_domain
+    try:
+        if requested is None and not os.environ.get('ROS_DOMAIN_ID'):
+            requested = free_domain()
+        else:
+            requested = int(os.environ['ROS_DOMAIN_ID']) if requested is None else requested
+            if not 0 <= requested <= 232:
+                raise CampaignError(f'--domain = {requested}: a ROS domain id from 0 to 232')
+            check_domain(requested)
+    except DomainBusy as error:
+        raise CampaignError(str(error)) from None
     os.environ['ROS_DOMAIN_ID'] = str(requested)
     return requested
+
+
+class StopOnSignal:
+    """While in use, SIGINT, SIGTERM and SIGHUP ask the run to stop cleanly instead of killing it.
+
+    :meth:`requested` is the runner's ``stop_requested``: the name of the first signal received, else None. The
+    exit status of a run stopped so is 128 + the signal's number (130 for Ctrl-C, 143 for SIGTERM).
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+    def __init__(self):
+        self.received: int | None = None
+        self._previous = {}
+
+    def __enter__(self):
+        for signum in self.SIGNALS:
+            self._previous[signum] = signal.signal(signum, self._on_signal)
+        return self
+
+    def __exit__(self, *exc):
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+    def _on_signal(self, signum, frame) -> None:
+        if self.received is None:
+            self.received = signum
+            say(f'{signal.Signals(signum).name}: stopping the graph cleanly (the points so far are kept)')
+
+    def requested(self) -> str | None:
+        return None if self.received is None else signal.Signals(self.received).name
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + int(self.received or 0)
 
 
 def common_args(parser: argparse.ArgumentParser) -> None:
@@ -86,18 +131,27 @@ def execute(names: list[str], args) -> int:
     docs = []
     started = time.monotonic()
     try:
-        overrides = parse_overrides(args.set)
-        say(f'ROS domain {choose_domain(args.domain)} (watch it with ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]})')
-        for name in names:
-            doc, run_dir = run_campaign(name, args.preset, overrides, args.out, args.quick, say=say)
-            docs.append(doc)
-            if not args.json:
-                print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",
-                            summary_rows(doc))
-                print(f"  report: {doc['report']}")
+        with StopOnSignal() as stop:
+            overrides = parse_overrides(args.set)
+            say(f'ROS domain {choose_domain(args.domain)} (watch it with ROS_DOMAIN_ID='
+                f'{os.environ["ROS_DOMAIN_ID"]})')
+            for name in names:
+                doc, run_dir = run_campaign(name, args.preset, overrides, args.out, args.quick, say=say,
+                                            stop_requested=stop.requested)
+                docs.append(doc)
+                if not args.json:
+                    print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",
+                                summary_rows(doc))
+                    print(f"  report: {doc['report']}")
     except (ParameterError, CampaignError) as error:
         print(f'rig: {error}', file=sys.stderr)
         return 2
+    except CampaignInterrupted as interrupted:
+        kept = getattr(interrupted, 'doc', None)
+        where = (f"{kept['points_done']} points kept in {interrupted.run_dir / 'results.json'}" if kept
+                 else 'no point was complete; nothing to keep')
+        print(f'rig: {interrupted.reason}: the graph stopped and the recording is closed; {where}', file=sys.stderr)
+        return stop.exit_status
     except CampaignFailure as error:
         print(f'rig: campaign failed: {error}', file=sys.stderr)
         return 1

@@ -33,13 +33,31 @@ def ros_args(params: dict | None = None, params_file=None, node_name: str | None
     return args
 
 
+def _end_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the process that started it dies (Linux ``PR_SET_PDEATHSIG``).
+
+    So a node never outlives a runner killed with SIGKILL (no clean-up of its own runs then); SIGTERM makes each
+    node shut down as it does on Ctrl-C (the recorder closes its file). Elsewhere than Linux: nothing.
+    """
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+
+
 def launch(package: str, name: str, *args: str, params: dict | None = None, params_file=None,
            node_name: str | None = None, env: dict | None = None, log_path: Path | None = None,
            cwd: Path | None = None) -> subprocess.Popen:
-    """Start ``ros2 run package name args --ros-args ...`` in its own process group, output to ``log_path``."""
+    """Start ``ros2 run package name args --ros-args ...`` in its own process group, output to ``log_path``.
+
+    The process gets SIGTERM if the one that launched it dies first (:func:`_end_with_parent`).
+    """
     cmd = [str(executable(package, name)), *args, *ros_args(params, params_file, node_name)]
     out = open(log_path, 'w') if log_path else subprocess.DEVNULL
-    return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, cwd=cwd)
+    return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, cwd=cwd,
+                            preexec_fn=_end_with_parent)
 
 
 def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:

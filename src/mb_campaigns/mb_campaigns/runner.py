@@ -43,6 +43,32 @@ class CampaignFailure(RuntimeError):
     """The graph did not do what the procedure needed (a node died, a result never came)."""
 
 
+class CampaignInterrupted(CampaignFailure):
+    """The run was asked to stop (a signal, a cancelled goal); ``reason`` says by what."""
+
+    def __init__(self, reason: str):
+        super().__init__(f'interrupted: {reason}')
+        self.reason = reason
+
+
+class Touchdown(CampaignFailure):
+    """The rotor touched down during a point: a result of the point, not a failure of the campaign.
+
+    Attributes
+    ----------
+    details : dict
+        ``time_s``, ``plane``, ``radial_m``, ``clearance_m`` and ``description`` of the TOUCHDOWN event.
+    """
+
+    def __init__(self, event):
+        values = dict(zip(event.keys, event.values))
+        self.details = {'time_s': stamp_s(event.header.stamp), 'plane': values.get('plane'),
+                        'radial_m': float(values.get('radial_m', event.value)),
+                        'clearance_m': float(values['clearance_m']) if 'clearance_m' in values else None,
+                        'description': event.description}
+        super().__init__(f"{event.description} at {self.details['time_s']:.6f} s")
+
+
 def available_campaigns() -> list[str]:
     """The campaign names: the stems of the campaign files."""
     return sorted(p.stem for p in CAMPAIGN_DIR.glob('*.yaml'))
@@ -82,6 +108,12 @@ class PointResult:
     t_end_s: float
     result: dict | None = None
     stream: list = field(default_factory=list)
+    touchdown: dict | None = None  # Touchdown.details when the rotor touched down during the point
+
+    def to_dict(self) -> dict:
+        """The point as JSON-ready data (its settings, window, analysis result and touchdown)."""
+        return {'label': self.label, 'kind': self.procedure, 'settings': self.settings, 't_start_s': self.t_start_s,
+                't_end_s': self.t_end_s, 'result': self.result, 'touchdown': self.touchdown}
 
 
 def message_to_dict(msg) -> dict:
@@ -109,6 +141,8 @@ class GraphDriver:
         self.env = dict(env or os.environ)
         self.processes: list = []
         self.paced: list[str] = []
+        # stop_requested(): None to go on, or why to stop (a signal, a cancelled goal); checked while waiting
+        self.stop_requested = lambda: None
 
     def __enter__(self):
         try:
@@ -194,6 +228,9 @@ class GraphDriver:
         """
         deadline = time.monotonic() + timeout
         while not predicate():
+            reason = self.stop_requested()
+            if reason:
+                raise CampaignInterrupted(reason)
             for name, proc in self.processes:
                 if name not in may_have_ended and proc.poll() is not None:
                     raise CampaignFailure(f'{name} ended (exit {proc.returncode}) while waiting for {what}:\n'
@@ -302,13 +339,22 @@ class RigSession(GraphDriver):
         self._call(client, Trigger.Request())
         self.node.destroy_client(client)
 
-    def reset(self) -> None:
+    def reset(self) -> float:
+        """Restart the rotor (``~/reset``); the simulated time of the reset, from its RESET event."""
         from std_srvs.srv import Trigger
+        seen = len(self.events)
         client = self.node.create_client(Trigger, topics.RESET)
         reply = self._call(client, Trigger.Request())
         self.node.destroy_client(client)
         if not reply.success:
             raise CampaignFailure(f'reset refused: {reply.message}')
+        resets = lambda: [e for e in self.events[seen:] if e.type == self.RigEvent.RESET]  # noqa: E731
+        self.spin_until(resets, 30.0, 'the RESET event')
+        return stamp_s(resets()[0].header.stamp)
+
+    def recover(self) -> None:
+        """After a touchdown: reset the rotor and take simulated time from where the simulation stopped."""
+        self.t = max(self.t, self.reset())
 
     def run(self, seconds: float, timeout: float | None = None) -> float:
         """Advance simulated time by ``seconds`` and wait until every consumer has processed it."""
@@ -321,7 +367,7 @@ class RigSession(GraphDriver):
         self.spin_until(finished, budget, f'simulated time {target:.3f} s')
         touchdown = next((e for e in self.events[seen:] if e.type == self.RigEvent.TOUCHDOWN), None)
         if touchdown is not None:
-            raise CampaignFailure(f'{touchdown.description} at {stamp_s(touchdown.header.stamp):.6f} s')
+            raise Touchdown(touchdown)
         # the simulation stops on the truth sample nearest the target: that is where time now is
         reached = next(e.value for e in self.events[seen:] if e.type == self.RigEvent.RUN_FINISHED)
         self.spin_until(lambda: all(self.progress.get(n, (-1.0, 0))[0] >= reached - 1e-9 for n in self.paced),
@@ -364,11 +410,13 @@ class CampaignRunner:
 
     def __init__(self, campaign: dict, run_dir: Path, preset: str, overrides: dict, quick: bool = False,
                  env: dict | None = None, say=print, block_duration_s: float = BLOCK_DURATION_S,
-                 pace_window_s: float = PACE_WINDOW_S, on_point=None):
+                 pace_window_s: float = PACE_WINDOW_S, on_point=None, stop_requested=None):
         self.campaign, self.run_dir, self.preset, self.overrides = campaign, run_dir, preset, overrides
         self.quick, self.env, self.say = quick, env, say
         # on_point(index, total, label, sim_time_s): called as each point starts (the action server's feedback)
         self.on_point = on_point
+        # stop_requested(): None, or why to stop; the graph then stops cleanly and the points so far are kept
+        self.stop_requested = stop_requested or (lambda: None)
         self.block_duration_s, self.pace_window_s = float(block_duration_s), float(pace_window_s)
         self.procedure = procedure_for(campaign)
         self.points: list[PointResult] = []
@@ -400,20 +448,23 @@ class CampaignRunner:
                       'analysis_params': self.analysis_params(run, params), 'block_duration_s': self.block_duration_s,
                       'versions': package_versions()}
             self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')
-            with RigSession(self.run_dir, label, params, node_params, self.analysis_params(run, params), config,
-                            self.env) as session:
-                self.say('  graph up')
-                for point in run['points']:
-                    done += 1
-                    self.say(f'  [{done}/{total}] {point.get("label", point["procedure"])}')
-                    if self.on_point is not None:
-                        self.on_point(done, total, point.get('label', point['procedure']), session.t)
-                    self.points.append(self.run_point(session, point, params, preset, label))
-                session.set(running=False)
-                dropped = session.dropped_samples
-                self.say('  stopping the graph')
-            self.sessions.append({'label': label, 'preset': preset, 'params': params,
-                                  'recordings': session.recordings(), 'dropped_samples': dropped})
+            session = RigSession(self.run_dir, label, params, node_params, self.analysis_params(run, params), config,
+                                 self.env)
+            session.stop_requested = self.stop_requested
+            try:
+                with session:
+                    self.say('  graph up')
+                    for point in run['points']:
+                        done += 1
+                        self.say(f'  [{done}/{total}] {point.get("label", point["procedure"])}')
+                        if self.on_point is not None:
+                            self.on_point(done, total, point.get('label', point['procedure']), session.t)
+                        self.points.append(self.run_point(session, point, params, preset, label))
+                    session.set(running=False)
+                    self.say('  stopping the graph')
+            finally:  # also when the run is cut short: what it recorded is part of the campaign's results
+                self.sessions.append({'label': label, 'preset': preset, 'params': params,
+                                      'recordings': session.recordings(), 'dropped_samples': session.dropped_samples})
         return self.points
 
     def analysis_params(self, run: dict, params: dict) -> dict:
@@ -429,7 +480,16 @@ class CampaignRunner:
     def run_point(self, session: RigSession, point: dict, params: dict, preset: str, run_label: str) -> PointResult:
         """One point, driven by its procedure's driver of its kind."""
         drive = self.procedure.POINTS[point['procedure']]
-        return drive(self, session, point, params, preset, run_label)
+        t0 = session.t
+        try:
+            return drive(self, session, point, params, preset, run_label)
+        except Touchdown as touchdown:
+            # a result of the point: say so, restart the rotor and go on with the next point
+            self.say(f'    touchdown: {touchdown}; the next point starts from a reset')
+            session.recover()
+            return PointResult(point.get('label', point['procedure']), point['procedure'],
+                               {**(point.get('set') or {}), 'preset': preset, 'run': run_label}, t0,
+                               touchdown.details['time_s'], None, touchdown=touchdown.details)
 
 
 def package_versions() -> dict:

@@ -34,10 +34,11 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
+from mb_rig_common.domains import free_domain
 from mb_rig_common.spin import start_and_spin
 from mb_sim.params import ParameterError, parse_set_args
 
-from .api import available_campaigns, random_domain, run_campaign
+from .api import available_campaigns, run_campaign
 from .runner import CampaignError, CampaignFailure
 
 ACTION_NAME = "run_procedure"
@@ -72,7 +73,7 @@ class ProcedureServer(Node):
                 overrides = parse_set_args(list(goal.overrides))
                 out = Path(goal.out_dir or self.get_parameter("out_dir").value)
                 # the graph of this goal in a domain of its own, not the caller's
-                domain = random_domain(avoid=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
+                domain = free_domain(avoid=(int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),))
                 env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
                 preset = goal.preset or "the campaign's own"
                 self.get_logger().info(f"running {goal.campaign!r} (preset {preset}) in ROS domain {domain}")

@@ -41,7 +41,8 @@ def damping_entry(point, params_by_run: dict) -> dict:
     """One impulse point's damping estimate beside the linearised model of its parameters."""
     r = point.result or {}
     entry = {'label': point.label, 'preset': point.settings['preset'], 'mu': point.settings.get('mu'),
-             'impulse_time_s': point.t_start_s, 'status': r.get('status_text') or 'no result'}
+             'impulse_time_s': point.t_start_s, 'status': r.get('status_text') or (
+                 f"touchdown at {point.touchdown['time_s']:.4f} s" if point.touchdown else 'no result')}
     ok = r.get('status') == 0
     for key in ('zeta', 'zeta_uncertainty', 'fn_hz', 'fn_hz_uncertainty', 'fd_hz', 'delta', 'k_n_per_m',
                 'c_ns_per_m', 'peaks_used', 'zeta_half_power', 'fn_half_power_hz'):

@@ -155,7 +155,9 @@ def runout_entries(runner) -> list[dict]:
     entries = []
     for p in of_kind(runner, 'runout'):
         params = runs[p.settings['run']]
-        entry = runout_entry(p.result) if p.result else {'rro_um': None, 'status': 'no complete record'}
+        entry = runout_entry(p.result) if p.result else {'rro_um': None, 'status': (
+            f"touchdown at {p.touchdown['time_s']:.4f} s ({p.touchdown['plane']} bearing)" if p.touchdown
+            else 'no complete record')}
         entry.update({'label': p.label, 't_start_s': p.t_start_s, 't_end_s': p.t_end_s,
                       'speed_rpm': p.settings.get('speed_hz', params['speed_hz']) * 60.0,
                       'U_kg_m': p.settings.get('U', params['U'])})
@@ -202,7 +204,8 @@ def runout_summary(results: dict) -> list[tuple[str, str]]:
         if p.get('rro_um') is None:
             rows.append((f"runout {p.get('label', '')}", p.get('status', 'no result')))
             continue
-        rows.append((f"runout {p.get('label', '')} ({p['speed_rpm']:.0f} rpm, U {p['U_kg_m']:.2g} kg m)",
+        unbalance = f", U {p['U_kg_m']:.2g} kg m" if p.get('U_kg_m') is not None else ''
+        rows.append((f"runout {p.get('label', '')} ({p['speed_rpm']:.0f} rpm{unbalance})",
                      f"RRO {p['rro_um']:.1f} um pk-pk (x {p['rro_x_um']:.1f}, y {p['rro_y_um']:.1f}); "
                      f"1X {p['harmonics_um']['1X']:.2f}, 2X {p['harmonics_um']['2X']:.3f}, "
                      f"3X {p['harmonics_um']['3X']:.3f} um 0-pk"))

@@ -141,6 +141,11 @@ def build_report(run_dir) -> Path:
     campaign = str(data.get("campaign", "unknown"))
     name = str(data.get("procedure") or campaign)
 
+    for td in data.get("touchdowns") or []:
+        page.note(f"touchdown during {td.get('label')} (run {td.get('run')}): {td.get('description')}; the point "
+                  "has no analysis result and the next point started from a reset")
+    if data.get("complete") is False:
+        page.note(f"the campaign was cut short ({data.get('interrupted')}): {data.get('points_done')} points kept")
     body_start = len(page.parts)
     procedure = find_procedure(name)
     if procedure is None:
