@@ -1,19 +1,15 @@
 """Radial runout (RRO) over whole revolutions and its order spectrum.
 
 The order model is ``x(t) = c + sum_k A_k cos(k theta(t) + phi_k)`` with ``theta`` the shaft angle, ``A_k`` 0-pk
-and ``phi_k`` in degrees. It is fitted by linear least squares on ``cos(k theta)`` and ``sin(k theta)`` over the
-samples of a whole number of revolutions. Fitting against the measured angle (tachometer or the simulation's spin
-angle) rather than resampling to the angle domain and taking an FFT keeps the samples as measured: a slowly
-varying speed needs no interpolation, there is no leakage because the orders are exact functions of the angle,
-and the residual gives each amplitude's uncertainty, from which an order is declared significant (2X and 3X are
-reported when present and not invented when absent). With a constant speed and uniform sampling the fit reduces
-to the DFT bins of the whole-revolution record.
+and ``phi_k`` in degrees, fitted against the measured angle (tachometer or the simulation's spin angle) over the
+samples of a whole number of revolutions; the residual gives each amplitude's uncertainty, from which an order is
+declared significant (2X and 3X are reported when present and not invented when absent).
 
-RRO follows the dissertation (section 2.4): ``RRO_x`` and ``RRO_y`` peak-to-peak over the whole revolutions and
-``RRO = sqrt(RRO_x^2 + RRO_y^2)``. Repeatable runout is what repeats every revolution, so the peak-to-peak is
-taken of the synchronous average (the record averaged over its revolutions in bins of shaft angle, as a bench's
-analyser does); the peak-to-peak of the raw record, which also holds the non-repeatable part and the sensor noise,
-is kept as ``tir_x_pkpk``/``tir_y_pkpk`` (total indicated runout).
+RRO follows the dissertation (section 2.4) and MODEL.md: ``RRO_x`` and ``RRO_y`` peak-to-peak over the whole
+revolutions of the repeatable part (the synchronous average) and ``RRO = sqrt(RRO_x^2 + RRO_y^2)``; the
+peak-to-peak of the raw record is kept as ``tir_x_pkpk``/``tir_y_pkpk`` (total indicated runout). The
+whole-revolutions rule, the order fit, the synchronous average and RRO / TIR are those of
+``mb_rig_common.quantities``, which the simulator's summary (``./rig simulate``) uses too.
 """
 
 from __future__ import annotations
@@ -25,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mb_analysis.damping import axes_or_new, finite_or_none
+from mb_rig_common.quantities import order_fit, runout, whole_revolutions
 
 __all__ = ["RunoutStatus", "OrderSpectrum", "RunoutResult", "order_spectrum", "runout_figures"]
 
@@ -121,40 +118,23 @@ def shaft_angle_of(n_samples: int, sample_rate: float, speed_hz=None, shaft_angl
     return 2.0 * math.pi * speed * np.arange(n_samples) / float(sample_rate)
 
 
-def whole_revolutions(theta: np.ndarray) -> tuple[int, int]:
-    """Number of whole revolutions in ``theta`` and the count of samples that cover exactly them."""
-    revs = int(math.floor((theta[-1] - theta[0]) / (2.0 * math.pi) + 1e-9)) if theta.size else 0
-    n = int(np.searchsorted(theta, theta[0] + 2.0 * math.pi * revs, side="left")) if revs else 0
-    return revs, n
-
-
 def _fit_orders(x: np.ndarray, theta: np.ndarray, orders, sample_rate: float, significance: float,
                 min_amplitude: float) -> OrderSpectrum:
-    columns = [np.ones_like(theta)]
-    for k in orders:
-        columns += [np.cos(k * theta), np.sin(k * theta)]
-    design = np.column_stack(columns)
-    coef, *_ = np.linalg.lstsq(design, x, rcond=None)
-    resid = x - design @ coef
-    dof = max(x.size - design.shape[1], 1)
-    resid_var = float(resid @ resid) / dof
-    cov = np.linalg.inv(design.T @ design) * resid_var
+    fit = order_fit(theta, x, orders)
     amplitudes, phases, unc, cos_c, sin_c = {}, {}, {}, {}, {}
     for j, k in enumerate(orders):
-        a, b = float(coef[1 + 2 * j]), float(coef[2 + 2 * j])
-        # a cos + b sin = A cos(k theta + phi) with A cos(phi) = a, A sin(phi) = -b.
-        amplitudes[k] = math.hypot(a, b)
-        phases[k] = math.degrees(math.atan2(-b, a))
-        unc[k] = math.sqrt(0.5 * (cov[1 + 2 * j, 1 + 2 * j] + cov[2 + 2 * j, 2 + 2 * j]))
-        cos_c[k], sin_c[k] = a, b
+        amplitudes[k] = float(fit.amplitudes[j])
+        phases[k] = float(fit.phases_deg[j])
+        unc[k] = float(fit.amplitude_sigma[j])
+        cos_c[k], sin_c[k] = float(fit.cos[j]), float(fit.sin[j])
     # An order of pure noise has a Rayleigh amplitude: P(A > s sigma) = exp(-s^2 / 2), 4e-6 for s = 5.
     floor = max(significance * max(unc.values()), min_amplitude)
     significant = tuple(k for k in orders if amplitudes[k] > floor)
     duration = (x.size - 1) / sample_rate  # the angle advances over n - 1 sample intervals
     return OrderSpectrum(status=RunoutStatus.OK, status_text="ok", orders=tuple(orders), amplitudes=amplitudes,
                          phases_deg=phases, amplitude_uncertainty=unc, cos_coefficients=cos_c,
-                         sin_coefficients=sin_c, significant=significant, noise_floor=floor, mean=float(coef[0]),
-                         residual_rms=math.sqrt(resid_var),
+                         sin_coefficients=sin_c, significant=significant, noise_floor=floor, mean=float(fit.mean),
+                         residual_rms=float(fit.residual_rms),
                          speed_hz=float((theta[-1] - theta[0]) / (2.0 * math.pi * duration)) if duration else 0.0,
                          samples_used=int(x.size))
 
@@ -234,8 +214,10 @@ def order_spectrum(signal, sample_rate: float, speed_hz: float | None = None, sh
 class RunoutResult:
     """RRO (pk-pk) of a measured point along X and Y over whole revolutions, with the order spectra.
 
-    Lengths are in the signals' unit (metres in the rig). ``radial_amplitudes[k]`` is the 0-pk radial
-    displacement of order k: the semi-major axis of that order's orbit, i.e. the orbit radius for a circular one.
+    ``rro_*_pkpk`` are pk-pk of the synchronous average, ``tir_*_pkpk`` of the raw record, each with the
+    root-sum-square of X and Y (``mb_rig_common.quantities.runout``). Lengths are in the signals' unit (metres in
+    the rig). ``radial_amplitudes[k]`` is the 0-pk radial displacement of order k: the semi-major axis of that
+    order's orbit, i.e. the orbit radius for a circular one.
     """
 
     status: RunoutStatus
@@ -245,6 +227,7 @@ class RunoutResult:
     rro_pkpk: float = 0.0
     tir_x_pkpk: float = 0.0
     tir_y_pkpk: float = 0.0
+    tir_pkpk: float = 0.0
     speed_hz: float = 0.0
     revolutions: int = 0
     x_spectrum: OrderSpectrum | None = None
@@ -275,9 +258,10 @@ class RunoutResult:
             "status_text": self.status_text,
             "rro_um": finite_or_none(self.rro_pkpk * um) if ok else None,
             "rro_x_um": finite_or_none(self.rro_x_pkpk * um) if ok else None,
+            "rro_y_um": finite_or_none(self.rro_y_pkpk * um) if ok else None,
+            "tir_um": finite_or_none(self.tir_pkpk * um) if ok else None,
             "tir_x_um": finite_or_none(self.tir_x_pkpk * um) if ok else None,
             "tir_y_um": finite_or_none(self.tir_y_pkpk * um) if ok else None,
-            "rro_y_um": finite_or_none(self.rro_y_pkpk * um) if ok else None,
             "harmonics_um": per_order(self.radial_amplitudes),
             "harmonics_x_um": per_order(self.x_spectrum.amplitudes) if self.x_spectrum else {},
             "harmonics_y_um": per_order(self.y_spectrum.amplitudes) if self.y_spectrum else {},
@@ -336,18 +320,6 @@ class RunoutResult:
         return ax
 
 
-def synchronous_average(signal: np.ndarray, theta: np.ndarray, sample_rate: float, speed_hz: float) -> np.ndarray:
-    """The record averaged over its revolutions: the mean of the samples in each of ``floor(samples per
-    revolution)`` equal bins of shaft angle (a bin narrower than a sample step would be left empty).
-    """
-    bins = max(4, int(sample_rate / speed_hz)) if speed_hz > 0 else 4
-    phase = np.mod(theta - theta[0], 2.0 * math.pi)
-    index = np.minimum((phase * (bins / (2.0 * math.pi))).astype(int), bins - 1)
-    counts = np.bincount(index, minlength=bins)
-    sums = np.bincount(index, weights=signal, minlength=bins)
-    return sums[counts > 0] / counts[counts > 0]
-
-
 def runout_figures(x, y, sample_rate: float, speed_hz: float | None = None, shaft_angle=None,
                    orders=DEFAULT_ORDERS, *, significance: float = 5.0, min_amplitude: float = 0.0,
                    gaps: int = 0) -> RunoutResult:
@@ -383,11 +355,10 @@ def runout_figures(x, y, sample_rate: float, speed_hz: float | None = None, shaf
         backward[k] = abs(zc + 1j * zs) / 2.0
         radial[k] = forward[k] + backward[k]
     significant = tuple(k for k in orders if k in xs.significant or k in ys.significant)
-    rro_x = float(np.ptp(synchronous_average(xa[:n], theta[:n], fs, xs.speed_hz)))
-    rro_y = float(np.ptp(synchronous_average(ya[:n], theta[:n], fs, xs.speed_hz)))
-    return RunoutResult(status=RunoutStatus.OK, status_text="ok", rro_x_pkpk=rro_x, rro_y_pkpk=rro_y,
-                        rro_pkpk=math.hypot(rro_x, rro_y), tir_x_pkpk=float(np.ptp(xa[:n])),
-                        tir_y_pkpk=float(np.ptp(ya[:n])), speed_hz=xs.speed_hz, revolutions=revs,
+    figures = runout(xa[:n], ya[:n], theta[:n])
+    return RunoutResult(status=RunoutStatus.OK, status_text="ok", rro_x_pkpk=figures.rro_x, rro_y_pkpk=figures.rro_y,
+                        rro_pkpk=figures.rro, tir_x_pkpk=figures.tir_x, tir_y_pkpk=figures.tir_y,
+                        tir_pkpk=figures.tir, speed_hz=xs.speed_hz, revolutions=revs,
                         x_spectrum=xs, y_spectrum=ys, radial_amplitudes=radial, forward_amplitudes=forward,
                         backward_amplitudes=backward, significant=significant, sample_rate_hz=fs,
                         x=xa[:n], y=ya[:n])

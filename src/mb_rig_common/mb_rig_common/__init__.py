@@ -7,6 +7,8 @@ progress    ``ProgressReporter``: the ``/rig/progress`` lock-step (ready handsha
 ros_params  ``ParameterDescriptor`` from a description and a range; declaring a node's parameters
 spin        ``start_and_spin``: start-up, refused parameters (exit 2), Ctrl-C, clean shut-down
 numbers     ``finite_or_none`` / ``finite_or_zero``: one rule for NaN in JSON and in messages
+quantities  whole revolutions, order fit, synchronous average, RRO and TIR: one definition each (simulator and
+            analyses)
 
-``numbers`` and ``topics`` import no rclpy; the others do.
+``numbers``, ``quantities``, ``stamps`` and ``topics`` import no rclpy; the others do.
 """
