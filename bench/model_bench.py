@@ -25,13 +25,15 @@ def _figure(name, value, unit, baseline_name, baseline_value, **extra):
 def _solve_ivp_rtf(params, span_s):
     from scipy.integrate import solve_ivp
 
-    from mb_sim.model import initial_state, reference_rhs
+    from mb_sim.elements.reference import reference_rhs
+    from mb_sim.simulation import initial_state
+    from mb_sim.state import QUAT
 
     state, rate = initial_state(params, "spinning")
 
     def rhs(t, y):
         y = y.copy()
-        y[6:10] /= np.linalg.norm(y[6:10])
+        y[QUAT] /= np.linalg.norm(y[QUAT])
         return reference_rhs(t, y, params, rate)[0]
 
     wall = time.perf_counter()
@@ -44,8 +46,8 @@ def _solve_ivp_rtf(params, span_s):
 
 def model_rtf(duration_s=6.0, repeats=3, baseline_span_s=0.05):
     """Rotor-s per wall-s of ``simulate`` on wang2005 (best of ``repeats``) and its solve_ivp baseline."""
-    from mb_sim.model import simulate
     from mb_sim.params import resolve_params
+    from mb_sim.steady import simulate
 
     params = resolve_params("wang2005")
     simulate(params, duration_s=0.01)
@@ -59,8 +61,9 @@ def batch_speedup(n_scenarios=256, duration_s=0.5):
     """Throughput of one batch of ``n_scenarios`` against the same scenarios run one by one."""
     import numba
 
-    from mb_sim.model import kernel, simulate, simulate_batch
+    from mb_sim import kernel
     from mb_sim.params import resolve_params
+    from mb_sim.steady import simulate, simulate_batch
 
     base = resolve_params("wang2005")
     rng = np.random.default_rng(1)
@@ -85,8 +88,8 @@ def batch_speedup(n_scenarios=256, duration_s=0.5):
 
 def dt_study(steps=(1e-5, 2.5e-5, 5e-5, 1e-4, 2e-4), speeds_hz=(50.0, 60.5, 100.0), duration_s=3.0, out=sys.stdout):
     """Print the RRO error of each step against the first (tightest) one; return the rows."""
-    from mb_sim.model import simulate
     from mb_sim.params import resolve_params
+    from mb_sim.steady import simulate
 
     rows = []
     for speed in speeds_hz:

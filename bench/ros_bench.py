@@ -124,8 +124,8 @@ def _start_graph(ros, mode: str, extra_paced=(), **sim_params):
 
 def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 1e4, block_s: float = 0.01) -> float:
     """Rotor-s per wall-s of RotorSimulation.advance alone on wang2005, in rotor_sim's blocks (no ROS)."""
-    from mb_sim.model import RotorSimulation
     from mb_sim.params import resolve_params
+    from mb_sim.simulation import RotorSimulation
     sim = RotorSimulation(resolve_params('wang2005'), start='spinning')
     block = max(1, round(block_s * truth_rate_hz))
     sim.advance(block, truth_rate_hz)  # compile / warm up

@@ -3,7 +3,7 @@
 <package format="3">
   <name>mb_sim</name>
   <version>0.1.0</version>
-  <description>Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (mb_sim.model, no ROS) and the rotor_sim node.</description>
+  <description>Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (plain numpy and numba, no ROS) and the rotor_sim node.</description>
   <maintainer email="maintainers@mb-rig.dev">mb-rig maintainers</maintainer>
   <license>Apache-2.0</license>
 

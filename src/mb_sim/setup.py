@@ -1,4 +1,4 @@
-"""mb_sim: Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (mb_sim.model, no ROS) and the rotor_sim node."""
+"""mb_sim: Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (plain numpy and numba, no ROS) and the rotor_sim node."""
 from pathlib import Path
 
 from setuptools import find_packages, setup
@@ -22,6 +22,6 @@ setup(
     zip_safe=False,
     maintainer='mb-rig maintainers',
     maintainer_email='maintainers@mb-rig.dev',
-    description='Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (mb_sim.model, no ROS) and the rotor_sim node.',
+    description='Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (plain numpy and numba, no ROS) and the rotor_sim node.',
     license='Apache-2.0',
 )

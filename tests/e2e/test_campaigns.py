@@ -12,8 +12,8 @@ import pytest
 from harness import ROOT, next_domain_id
 
 from mb_sim.linear import critical_speeds
-from mb_sim.model import simulate
 from mb_sim.params import resolve_params
+from mb_sim.steady import simulate
 
 _runs: dict = {}
 

@@ -7,7 +7,7 @@ import pytest
 from mb_interfaces.action import RunProcedure
 from rclpy.action import ActionClient
 
-from mb_sim.model import simulate
+from mb_sim.steady import simulate
 
 
 def send(ros, client, goal, feedback, timeout):

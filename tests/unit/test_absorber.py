@@ -6,10 +6,12 @@ import math
 import numpy as np
 import pytest
 
+from mb_sim.elements.absorber import absorber_natural_frequency_hz
 from mb_sim.linear import linear_matrices, steady_response
-from mb_sim.model import RotorSimulation, simulate
-from mb_sim.model.absorber import absorber_natural_frequency_hz
 from mb_sim.params import ParameterError, resolve_params
+from mb_sim.simulation import RotorSimulation
+from mb_sim.state import ABSORBER_POS, ABSORBER_VEL
+from mb_sim.steady import simulate
 
 PRESET = "bias_magnet_ch4"
 
@@ -31,7 +33,7 @@ def test_off_by_default():
     assert linear_matrices(params, 60.5)[0].shape == (4, 4)
     sim = RotorSimulation(params, start="steady")
     sim.advance(100, 1000.0)
-    assert np.all(sim.state_vector[15:19] == 0.0)
+    assert np.all(sim.state_vector[ABSORBER_POS.start:ABSORBER_VEL.stop] == 0.0)
 
 
 def test_bias_force_above_the_pivot_load_is_refused():

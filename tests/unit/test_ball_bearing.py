@@ -5,10 +5,11 @@ import math
 import pytest
 
 from mb_sim import linear
-from mb_sim.model import RotorSimulation, simulate
-from mb_sim.model import ball_bearing as bb
-from mb_sim.model.housing import housing_vibration, stator_force
+from mb_sim.design import ball_bearing as bb
+from mb_sim.housing import housing_vibration, stator_force
 from mb_sim.params import resolve_params
+from mb_sim.simulation import RotorSimulation
+from mb_sim.steady import simulate
 
 E_PRIME = bb.MBB_681.reduced_modulus
 

@@ -6,10 +6,12 @@ import math
 import numpy as np
 import pytest
 
+from mb_sim import kernel
+from mb_sim.elements.rotor import quaternion_from_tilt, quaternion_matrix
 from mb_sim.linear import campbell, critical_speeds, linear_matrices, modal, state_matrix
-from mb_sim.model import initial_state, kernel
-from mb_sim.model.rotor import quaternion_from_tilt, quaternion_matrix
 from mb_sim.params import resolve_params
+from mb_sim.simulation import initial_state
+from mb_sim.state import ABSORBER_POS, ABSORBER_VEL, OMEGA, QUAT, VX, VY, WX, WY, X, Y
 
 
 def nonlinear_rate(params, speed_hz, z):
@@ -20,16 +22,16 @@ def nonlinear_rate(params, speed_hz, z):
     omega = 2 * math.pi * speed_hz
     n = len(z) // 2
     (x, y, tilt_x, tilt_y), (vx, vy, rate_x, rate_y) = z[:4], z[n:n + 4]
-    state[0], state[1], state[3], state[4] = x, y, vx, vy
-    state[6:10] = quaternion_from_tilt(tilt_x, tilt_y, 0.0)
-    state[10], state[11] = rate_x, rate_y  # body rates at spin angle 0, to first order
+    state[X], state[Y], state[VX], state[VY] = x, y, vx, vy
+    state[QUAT] = quaternion_from_tilt(tilt_x, tilt_y, 0.0)
+    state[WX], state[WY] = rate_x, rate_y  # body rates at spin angle 0, to first order
     if n > 4:
-        state[15:17], state[17:19] = z[4:n], z[n + 4:]
+        state[ABSORBER_POS], state[ABSORBER_VEL] = z[4:n], z[n + 4:]
     column = kernel.pack_params({**params, "speed_hz": speed_hz}, rate)
     dy, _ = kernel.rhs_columns(0.0, state.reshape(-1, 1).copy(), column.reshape(-1, 1))
-    angular = quaternion_matrix(state[6:10]) @ dy[10:13, 0]  # inertial angular acceleration
-    return np.concatenate([[vx, vy, rate_x, rate_y], z[n + 4:], [dy[3, 0], dy[4, 0], angular[0] - omega * rate_y,
-                           angular[1] + omega * rate_x], dy[17:19, 0][:n - 4]])
+    angular = quaternion_matrix(state[QUAT]) @ dy[OMEGA, 0]  # inertial angular acceleration
+    return np.concatenate([[vx, vy, rate_x, rate_y], z[n + 4:], [dy[VX, 0], dy[VY, 0], angular[0] - omega * rate_y,
+                           angular[1] + omega * rate_x], dy[ABSORBER_VEL, 0][:n - 4]])
 
 
 @pytest.mark.parametrize("speed_hz, k_c", [(0.0, 0.0), (60.5, 0.0), (100.0, 120.0)])

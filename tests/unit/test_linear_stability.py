@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from mb_sim.linear import critical_cross_coupling, instability_onset, max_real_part, modal
-from mb_sim.model import RotorSimulation
 from mb_sim.params import ParameterError, resolve_params
+from mb_sim.simulation import RotorSimulation
 
 
 def growth_rate_in_time_domain(params):

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from mb_sim.magnets_cli import magnets_command
-from mb_sim.model import magnets
-from mb_sim.model.magnets import (
+from mb_sim.design import magnets
+from mb_sim.design.magnets import (
     MU0,
     ParameterError,
     axial_force,
@@ -18,6 +17,7 @@ from mb_sim.model.magnets import (
     ring_geometry,
     stiffness_from_geometry,
 )
+from mb_sim.magnets_cli import magnets_command
 
 CHAPTER2 = dict(magnets.DEFAULT_RING_GEOMETRY)
 

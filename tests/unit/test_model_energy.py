@@ -7,8 +7,9 @@ Tolerance: drift below 1e-6 of the vibration energy (the energy above the static
 
 import pytest
 
-from mb_sim.model import RotorSimulation, initial_state, mechanical_energy
+from mb_sim.elements.reference import mechanical_energy
 from mb_sim.params import resolve_params
+from mb_sim.simulation import RotorSimulation, initial_state
 
 CONSERVATIVE = {"c": 0.0, "mu": 0.0, "b_v": 0.0, "pivot_damping": 0.0, "speed_kp": 0.0, "speed_ki": 0.0, "U": 0.0}
 

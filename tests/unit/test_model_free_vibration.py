@@ -8,8 +8,8 @@ linearised sliding model.  Tolerance 0.2 % on frequency and damping ratio.
 import numpy as np
 
 from mb_sim.linear import modal
-from mb_sim.model import RotorSimulation
 from mb_sim.params import resolve_params
+from mb_sim.simulation import RotorSimulation
 
 
 def matrix_pencil_poles(signal, sample_rate_hz, order):

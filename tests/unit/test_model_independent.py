@@ -7,8 +7,10 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mb_sim.model import initial_state, simulate
 from mb_sim.params import resolve_params
+from mb_sim.simulation import initial_state
+from mb_sim.state import POS, SPEED_INTEGRAL, VEL, WZ
+from mb_sim.steady import simulate
 
 
 def skew(v):
@@ -62,8 +64,8 @@ def test_rro_agrees_with_independent_solve_ivp():
     params = resolve_params(overrides={"speed_hz": 60.5})
     duration = 0.9
     state, rate = initial_state(params, "spinning")
-    z0 = np.concatenate([state[0:3], state[3:6], np.eye(3).ravel(),
-                         [0.0, 0.0, params["Ip"] * state[12]], [0.0, state[14]]])
+    z0 = np.concatenate([state[POS], state[VEL], np.eye(3).ravel(),
+                         [0.0, 0.0, params["Ip"] * state[WZ]], [0.0, state[SPEED_INTEGRAL]]])
     fs = 10_000.0
     times = np.arange(int(round(duration * fs))) / fs
     solution = solve_ivp(matrix_formulation_rhs, (0, times[-1]), z0, method="DOP853", t_eval=times, rtol=1e-10,

@@ -3,23 +3,26 @@
 import numpy as np
 import pytest
 
-from mb_sim.model import kernel, make_pulse, reference_rhs
-from mb_sim.model.rotor import NY, quaternion_from_tilt
+from mb_sim import kernel
+from mb_sim.elements.hammer import make_pulse
+from mb_sim.elements.reference import reference_rhs
+from mb_sim.elements.rotor import quaternion_from_tilt
 from mb_sim.params import resolve_params
+from mb_sim.state import ABSORBER_POS, ABSORBER_VEL, NY, QUAT, SPEED_INTEGRAL, SPIN_INTEGRAL, VEL, WX, WY, WZ, X, Y, Z
 
 
 def random_state(rng, params):
     state = np.zeros(NY)
-    state[0:2] = rng.normal(0, 1e-4, 2)
-    state[2] = params["l3"] - rng.uniform(-1e-6, 5e-6)  # both in contact and lifted off
-    state[3:6] = rng.normal(0, 1e-2, 3)
-    state[6:10] = quaternion_from_tilt(*rng.normal(0, 5e-3, 2), rng.uniform(0, 6.3))
-    state[10:12] = rng.normal(0, 1.0, 2)
-    state[12] = rng.uniform(-50, 500)
-    state[13] = rng.uniform(0, 100)
-    state[14] = rng.normal(0, 0.1)
-    state[15:17] = rng.normal(0, 1e-4, 2)  # bias magnet position and velocity
-    state[17:19] = rng.normal(0, 1e-2, 2)
+    state[[X, Y]] = rng.normal(0, 1e-4, 2)
+    state[Z] = params["l3"] - rng.uniform(-1e-6, 5e-6)  # both in contact and lifted off
+    state[VEL] = rng.normal(0, 1e-2, 3)
+    state[QUAT] = quaternion_from_tilt(*rng.normal(0, 5e-3, 2), rng.uniform(0, 6.3))
+    state[[WX, WY]] = rng.normal(0, 1.0, 2)
+    state[WZ] = rng.uniform(-50, 500)
+    state[SPIN_INTEGRAL] = rng.uniform(0, 100)
+    state[SPEED_INTEGRAL] = rng.normal(0, 0.1)
+    state[ABSORBER_POS] = rng.normal(0, 1e-4, 2)  # bias magnet position and velocity
+    state[ABSORBER_VEL] = rng.normal(0, 1e-2, 2)
     return state
 
 

@@ -5,12 +5,15 @@ import math
 import numpy as np
 import pytest
 
+from mb_sim import kernel
+from mb_sim.elements.magnetic_force import magnetic_force
+from mb_sim.elements.reference import reference_rhs
+from mb_sim.elements.rotor import quaternion_from_tilt
 from mb_sim.linear import harmonic_response, rotating_force_amplitude
-from mb_sim.model import RotorSimulation, kernel, reference_rhs, simulate
-from mb_sim.model.magnetic_force import magnetic_force
-from mb_sim.model.rotor import NY, quaternion_from_tilt
-from mb_sim.model.steady import harmonic_amplitudes
 from mb_sim.params import resolve_params
+from mb_sim.simulation import RotorSimulation
+from mb_sim.state import NY, QUAT, WZ, X, Y, Z
+from mb_sim.steady import harmonic_amplitudes, simulate
 
 UMF = {"umf_2x": 0.01, "umf_3x": 0.004, "umf_2x_phase": 0.4, "umf_3x_phase": -1.2, "l_umf": 2e-3,
        "axial_6x": 0.05, "axial_12x": 0.02, "axial_6x_phase": 0.3, "axial_12x_phase": 2.0}
@@ -21,10 +24,10 @@ def test_kernel_magnetic_force_equals_the_reference_element(seed):
     rng = np.random.default_rng(seed)
     params = resolve_params(overrides={**UMF, "U": 0.0, "mu": 0.0})
     state = np.zeros(NY)
-    state[0:2] = rng.normal(0, 1e-4, 2)
-    state[2] = params["l3"] + 1e-3  # lifted off the pivot: only gravity, preload, bearings and the magnetic force
-    state[6:10] = quaternion_from_tilt(*rng.normal(0, 5e-3, 2), rng.uniform(0, 6.3))
-    state[12] = rng.uniform(0, 400)
+    state[[X, Y]] = rng.normal(0, 1e-4, 2)
+    state[Z] = params["l3"] + 1e-3  # lifted off the pivot: only gravity, preload, bearings and the magnetic force
+    state[QUAT] = quaternion_from_tilt(*rng.normal(0, 5e-3, 2), rng.uniform(0, 6.3))
+    state[WZ] = rng.uniform(0, 400)
     column = kernel.pack_params(params, 0.0)
     dy, _ = kernel.rhs_columns(0.0, state.reshape(NY, 1).copy(), column.reshape(-1, 1))
     expected, _ = reference_rhs(0.0, state, params, 0.0)
@@ -33,6 +36,7 @@ def test_kernel_magnetic_force_equals_the_reference_element(seed):
     force, _ = magnetic_force(params, state)
     off = magnetic_force(resolve_params(), state)[0]
     assert np.all(off == 0.0) and abs(force[2]) <= UMF["axial_6x"] + UMF["axial_12x"]
+
 
 
 def test_2x_runout_matches_the_linear_response_to_a_2x_rotating_force():

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from mb_sim.linear import steady_response
-from mb_sim.model import RotorSimulation, simulate
 from mb_sim.params import ParameterError, resolve_params
+from mb_sim.simulation import RotorSimulation
+from mb_sim.steady import simulate
 
 RATE_HZ = 10_000.0
 

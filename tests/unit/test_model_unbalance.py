@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from mb_sim.model import RotorSimulation, simulate, simulate_batch
 from mb_sim.params import resolve_params
+from mb_sim.simulation import RotorSimulation
+from mb_sim.steady import simulate, simulate_batch
 
 
 def test_translation_approaches_u_over_m_well_above_the_critical_speed():

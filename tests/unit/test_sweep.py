@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mb_sim.model import simulate
 from mb_sim.params import ParameterError, resolve_params
+from mb_sim.steady import simulate
 from mb_sim.sweep import (
     MonteCarloSpec,
     Tolerance,

@@ -13,7 +13,7 @@ rotor_sim:
     Fa: 4.804  # [N] Chapter 4: net axial force -4.804 N without bias at Dz = 3e-4 m (preload less the 0.596 N wind force; the rig has no separate wind force; the load-cell value is taken as excluding the rotor weight: assumed)
     clearance: 0.0005  # [m] assumed: not given in Chapter 4, wang2005 value (Table 2-1)
     k_c: 0.0  # [N/m] assumed: not given in Chapter 4, wang2005 value (MODEL.md: dissertation's future work)
-    k_from_geometry: 0.0  # [-] 1: k from the ring geometry (mb_sim.model.magnets)
+    k_from_geometry: 0.0  # [-] 1: k from the ring geometry (mb_sim.design.magnets)
     k: 774.0  # [N/m] assumed: not given in Chapter 4, wang2005 value (Table 2-1)
     c: 0.687  # [N s/m] assumed: not given in Chapter 4, wang2005 value (Table 2-1)
     U: 1e-06  # [kg m] assumed: not given in Chapter 4, wang2005 value (Table 2-1)

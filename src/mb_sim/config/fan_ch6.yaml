@@ -14,7 +14,7 @@ rotor_sim:
     Fa: 0.02795  # [N] Chapter 6: mean axial (preload) force of motor M4 by FEM, 27.95 mN (measured 26.83 mN)
     clearance: 4e-06  # [m] Chapter 6: sleeve bearing clearance 4 um
     k_c: 0.0  # [N/m] assumed: not given in Chapter 6, wang2005 value (MODEL.md: dissertation's future work)
-    k_from_geometry: 0.0  # [-] 1: k from the ring geometry (mb_sim.model.magnets)
+    k_from_geometry: 0.0  # [-] 1: k from the ring geometry (mb_sim.design.magnets)
     k: 5000.0  # [N/m] assumed: not given; sleeve bearing radial stiffness per plane (radial mode near 320 Hz, away from 6X and 12X)
     c: 0.5  # [N s/m] assumed: not given; sleeve bearing damping per plane (radial mode damping ratio about 0.1)
     U: 1e-09  # [kg m] assumed: not given; small unbalance (1X runout far inside the 4 um clearance)

@@ -1,7 +1,7 @@
 # mbb_ch5: the Chapter 5 micro ball-bearing (MBB) motor, the conventional BLDC motor the MMB motor was made from
 # ("replacing the two micro ball bearings", 0.002 g-cm unbalance, 1850 rpm, 12 slots / 9 poles).  Rotor, motor,
 # speed loop and unbalance are those of mmb_ch5; the two magnetic bearing planes become two miniature
-# deep-groove ball bearings (mb_sim.model.ball_bearing.MBB_681, size 681: 1 x 3 x 1 mm on the 1 mm shaft, internal
+# deep-groove ball bearings (mb_sim.design.ball_bearing.MBB_681, size 681: 1 x 3 x 1 mm on the 1 mm shaft, internal
 # design, play, preload and grease assumed there).  k, c, rolling_torque and b_v are computed by that module
 # (tests/unit/test_ball_bearing.py holds this file to it); nothing here is fitted to a figure of the dissertation.
 # The MBB motor has no pivot: mu = 0 makes the rig's pivot a frictionless axial stop that stands for the axial

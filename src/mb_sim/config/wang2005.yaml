@@ -11,7 +11,7 @@ rotor_sim:
     Fa: 1.887  # [N] Table 2-1
     clearance: 0.0005  # [m] Table 2-1
     k_c: 0.0  # [N/m] MODEL.md: dissertation's future work
-    k_from_geometry: 0.0  # [-] 1: k from the ring geometry (mb_sim.model.magnets)
+    k_from_geometry: 0.0  # [-] 1: k from the ring geometry (mb_sim.design.magnets)
     k: 774.0  # [N/m] Table 2-1
     c: 0.687  # [N s/m] Table 2-1
     U: 1e-06  # [kg m] Table 2-1

@@ -41,7 +41,8 @@ def _run(body, argv):
 
 
 def _simulate(argv):
-    from .model import STARTS, simulate
+    from .simulation import STARTS
+    from .steady import simulate
 
     parser = _Parser(prog="rig simulate", description="Steady-state run of the rotor model (no ROS).")
     _common(parser)

@@ -14,7 +14,7 @@ position and the small tilts about inertial X and Y; the rotor axis then points 
   negative tilt stiffness ``-N (l3 - r_f)`` on both tilts;
 - gyroscopics from the polar angular momentum ``Ip Omega`` along the tilted axis:
   ``It tilt_x'' + Ip Omega tilt_y' = T_X``, ``It tilt_y'' - Ip Omega tilt_x' = T_Y``;
-- bias magnet (``mb_sim.model.absorber``): its pull ``bias_force`` lowers the pivot load to ``N = m g + Fa -
+- bias magnet (``mb_sim.elements.absorber``): its pull ``bias_force`` lowers the pivot load to ``N = m g + Fa -
   bias_force`` and, acting upward at the shaft top ``z_a = absorber_height``, adds ``+bias_force z_a`` to both
   tilt stiffnesses; with ``absorber_mass > 0`` the magnet position ``X_a, Y_a`` joins the coordinates
   (``[X, Y, tilt_x, tilt_y, X_a, Y_a]``), with the mount spring and damper to the base and the coupling spring
@@ -119,7 +119,7 @@ def linear_matrices(params, speed_hz, pivot="sliding"):
 
 
 def _with_absorber(params, mass, damping, stiffness):
-    """Append the bias magnet's coordinates ``X_a, Y_a`` to the rotor matrices (``mb_sim.model.absorber``)."""
+    """Append the bias magnet's coordinates ``X_a, Y_a`` to the rotor matrices (``mb_sim.elements.absorber``)."""
     z = params["absorber_height"]
     shaft_top = np.array([[1.0, 0.0, 0.0, z], [0.0, 1.0, -z, 0.0]])
     relative = np.hstack([-shaft_top, np.eye(2)])  # (X_a, Y_a) - shaft-top point
@@ -286,7 +286,8 @@ class CampbellResult:
         for j in range(self.frequencies_hz.shape[1]):
             labels = [w[j] for w in self.whirl]
             style = "--" if labels.count("backward") > labels.count("forward") else "-"
-            ax.plot(rpm, self.frequencies_hz[:, j], style, label=f"mode {j + 1} ({'backward' if style == '--' else 'forward'})")
+            sense = "backward" if style == "--" else "forward"
+            ax.plot(rpm, self.frequencies_hz[:, j], style, label=f"mode {j + 1} ({sense})")
         ax.plot(rpm, self.speeds_hz, "k:", label="1X")
         for speed in self.critical_speeds_hz:
             ax.plot(speed * 60.0, speed, "ro")
@@ -368,7 +369,7 @@ def periodic_forces(params, speed_hz):
     -------
     dict of int to ndarray (complex, 4)
         Order 1: the mass unbalance ``U Omega^2`` at ``l_e`` (MODEL.md 5); orders 2 and 3: the radial unbalanced
-        magnetic force ``umf_2x``, ``umf_3x`` at ``l_umf`` (``mb_sim.model.magnetic_force``).  Orders with zero
+        magnetic force ``umf_2x``, ``umf_3x`` at ``l_umf`` (``mb_sim.elements.magnetic_force``).  Orders with zero
         force are left out (all of them at zero speed).  The axial ripple does not enter the lateral model.
         With an absorber the vectors are padded with zeros for ``X_a, Y_a`` (no force acts on the magnet).
     """
@@ -405,12 +406,12 @@ def _contact_matrices(params):
 class SteadyResponse:
     """Steady periodic response of the linearised rotor (sliding pivot) to the forces locked to the spin angle.
 
-    The displacement is ``q(t) = Re(sum_n q_n e^(i n Omega t))`` in ``[X, Y, tilt_x, tilt_y]`` (and ``X_a, Y_a``
-    of the bias magnet with an absorber), spin angle ``Omega t``.  Pivot friction (``mu > 0``) enters as the viscous damper at the contact point that dissipates
-    what the regularised Coulomb force ``mu N v / sqrt(v^2 + v_reg^2)`` dissipates: for the circular whirl of one
-    order (an isotropic rotor under a rotating force) the contact speed is constant and that damper gives
-    exactly the Coulomb force, so the response is the nonlinear model's periodic solution; with several orders
-    the rms contact speed is used (an approximation).
+    The displacement is ``q(t) = Re(sum_n q_n e^(i n Omega t))`` in ``[X, Y, tilt_x, tilt_y]`` (and ``X_a, Y_a`` of
+    the bias magnet with an absorber), spin angle ``Omega t``. Pivot friction (``mu > 0``) enters as the viscous
+    damper at the contact point that dissipates what the regularised Coulomb force ``mu N v / sqrt(v^2 + v_reg^2)``
+    dissipates: for the circular whirl of one order (an isotropic rotor under a rotating force) the contact speed is
+    constant and that damper gives exactly the Coulomb force, so the response is the nonlinear model's periodic
+    solution; with several orders the rms contact speed is used (an approximation).
 
     Attributes
     ----------

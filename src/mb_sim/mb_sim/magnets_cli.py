@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from mb_sim.model.magnets import DEFAULT_RING_GEOMETRY, METHODS, ParameterError, force_table, stiffness_from_geometry
+from mb_sim.design.magnets import DEFAULT_RING_GEOMETRY, METHODS, ParameterError, force_table, stiffness_from_geometry
 
 
 def _resolve(preset: str | None, overrides: list[str]) -> dict:

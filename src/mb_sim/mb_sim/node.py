@@ -1,4 +1,4 @@
-"""The ``rotor_sim`` node: a thin ROS 2 adapter around :class:`mb_sim.model.RotorSimulation`.
+"""The ``rotor_sim`` node: a thin ROS 2 adapter around :class:`mb_sim.simulation.RotorSimulation`.
 
 It owns simulated time. Every block of ``block_duration_s`` it advances the model, publishes the exact truth
 samples on ``/rig/truth`` (``mb_interfaces/SampleBlock``, the instruments' input), then ``/clock``; the rotor state
@@ -45,8 +45,9 @@ from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STA
 from mb_rig_common.ros_params import declare_plain, declare_table
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import to_time_msg
-from mb_sim.model import STARTS, TRUTH_CHANNELS, RotorSimulation
 from mb_sim.params import PARAMS, ParameterError, check_params
+from mb_sim.simulation import STARTS, RotorSimulation
+from mb_sim.state import TRUTH_CHANNELS
 
 MODES = ('realtime', 'fast')
 # How close the spin speed must come to the command for SPEED_REACHED [-, relative] (and at least 0.05 Hz).
@@ -131,8 +132,8 @@ class RotorSimNode(Node):
         for p in parameters:
             if p.name in PARAMS:
                 if p.type_ not in (Parameter.Type.DOUBLE, Parameter.Type.INTEGER):
-                    return SetParametersResult(successful=False,
-                                               reason=f'{p.name} = {p.value!r}: must be a number [{PARAMS[p.name].unit}]')
+                    reason = f'{p.name} = {p.value!r}: must be a number [{PARAMS[p.name].unit}]'
+                    return SetParametersResult(successful=False, reason=reason)
                 physical[p.name] = float(p.value)
             elif p.name == 'mode' and p.value not in MODES:
                 return SetParametersResult(successful=False, reason=f'mode = {p.value!r}: one of {MODES}')

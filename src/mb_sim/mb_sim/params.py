@@ -105,7 +105,7 @@ _TABLE = [
      "MODEL.md: dissertation's future work", False),
     ("k_from_geometry", "-", 0.0, 0.0, 1.0, True, True,
      "1: the radial stiffness k of each plane is that of one bearing unit computed from the ring geometry "
-     "(ring_*, Br, Dz; mb_sim.model.magnets), replacing the k given; 0: k as given",
+     "(ring_*, Br, Dz; mb_sim.design.magnets), replacing the k given; 0: k as given",
      "MODEL.md: the dissertation's first item of future work", False),
     ("k", "N/m", 774.0, 0.0, 1e7, True, True,
      "radial stiffness of each bearing plane (Table 2-1 gives 1548 N/m for the rotor, shared by two planes)",
@@ -402,7 +402,7 @@ _RING_GEOMETRY = ("ring_inner_id", "ring_inner_od", "ring_outer_id", "ring_outer
 @functools.lru_cache(maxsize=64)
 def geometry_stiffness(*geometry: float) -> float:
     """Radial stiffness of one bearing unit [N/m] from the ring geometry (names of ``_RING_GEOMETRY``)."""
-    from mb_sim.model.magnets import stiffness_from_geometry  # the magnet model imports this table
+    from mb_sim.design.magnets import stiffness_from_geometry  # the magnet model imports this table
     return stiffness_from_geometry(dict(zip(_RING_GEOMETRY, geometry)), compare=False).k_radial_n_per_m
 
 

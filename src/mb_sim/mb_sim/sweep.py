@@ -4,7 +4,7 @@ Scenarios are built around a preset (plus ``--set`` overrides): a full factorial
 ``--monte-carlo N`` seeded draws of the ``--tol`` parameters, or both (the same N draws at every grid point).
 Every scenario is validated with :func:`mb_sim.params.check_params` before anything runs.  The scenarios are cut
 into fixed chunks (``--chunk``, independent of the number of workers) and each chunk runs through
-:func:`mb_sim.model.simulate_batch`, locally in a process pool or on a Dask cluster (``--scheduler``); each
+:func:`mb_sim.steady.simulate_batch`, locally in a process pool or on a Dask cluster (``--scheduler``); each
 scenario is integrated on its own, so the results do not depend on where a chunk ran.
 
 Exit codes: 0 success, 2 bad input (message on stderr naming what was wrong), 1 failure.
@@ -168,7 +168,8 @@ class SweepResult:
     def summary(self) -> dict:
         """Statistics of ``rro_um`` (pk-pk) over the scenarios with a steady state, and the status counts."""
         statuses = [s.status for s in self.scenarios]
-        return {"rro_um": _stats(self.rro_um()), "rro_kind": "pk-pk at the laser target, rss of X and Y",
+        return {"rro_um": _stats(self.rro_um()),
+                "rro_kind": "pk-pk at the laser target, rss of X and Y",
                 "n_scenarios": len(self.scenarios), "ok_count": statuses.count("ok"),
                 "touchdown_count": statuses.count("touchdown"), "invalid_count": statuses.count("invalid"),
                 "too_short_count": statuses.count("too short")}
@@ -421,7 +422,7 @@ def run_chunk(params_list, duration_s, start, numba_threads=1):
     """
     import numba
 
-    from .model import simulate_batch
+    from .steady import simulate_batch
 
     numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
     results = simulate_batch(params_list, duration_s=duration_s, start=start)
@@ -520,7 +521,7 @@ def run_sweep(preset="wang2005", overrides=None, grid=None, monte_carlo=None, du
     ParameterError
         Bad options, or invalid scenarios (naming each) unless ``skip_invalid``.
     """
-    from .model import STARTS
+    from .simulation import STARTS
 
     if not (math.isfinite(duration_s) and 0 < duration_s < 1e5):
         raise ParameterError(f"--duration {duration_s!r}: must be a positive number of seconds below 1e5")

@@ -1,4 +1,4 @@
-"""Stepping interface of the rotor model: ``RotorSimulation`` (streaming), ``simulate`` and ``simulate_batch``."""
+"""Stepping interface of the rotor model: ``RotorSimulation`` (blocks of truth samples) and its initial states."""
 
 from __future__ import annotations
 
@@ -7,21 +7,35 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..linear import steady_response
-from ..params import ParameterError, check_params, pivot_load, validate_value
 from . import kernel
-from .clearance import PLANES, Touchdown
-from .hammer import make_pulse
-from .motor import balancing_integral
-from .pivot import static_penetration
-from .rotor import ABSORBER_POS, ABSORBER_VEL, NY, quaternion_from_tilt, quaternion_matrix, tilt_angles, twist_angle
-
-TRUTH_CHANNELS = kernel.TRUTH_CHANNELS
-"""Truth output channels (name, unit).  ``laser_*`` and ``accel_*``: the laser target, a body point on the axis
-``h_laser`` above the CM, inertial X/Y.  ``spin_angle`` is unwrapped (the twist of the attitude about the body z
-axis).  ``bearing_force_*``: total force of both bearings on the rotor (the base feels minus it).
-``*_gap_radial``: radial displacement of the upper/lower bearing point from the bearing axis (touchdown when
-it reaches ``clearance``)."""
+from .elements.clearance import PLANES, Touchdown
+from .elements.hammer import make_pulse
+from .elements.motor import balancing_integral
+from .elements.pivot import static_penetration
+from .elements.rotor import quaternion_from_tilt, quaternion_matrix, tilt_angles, twist_angle
+from .linear import steady_response
+from .params import ParameterError, check_params, pivot_load, validate_value
+from .state import (
+    ABSORBER_POS,
+    ABSORBER_VEL,
+    CHANNEL_INDEX,
+    NCH,
+    NY,
+    OMEGA,
+    POS,
+    QUAT,
+    SPEED_INTEGRAL,
+    SPIN_INTEGRAL,
+    TRUTH_CHANNELS,
+    VEL,
+    VX,
+    VY,
+    VZ,
+    WZ,
+    X,
+    Y,
+    Z,
+)
 
 STARTS = ("rest", "spinning", "steady")
 
@@ -40,16 +54,16 @@ def place_linear(state, params, q, rate, spin_rate):
     if len(q) > 4:
         state[ABSORBER_POS] = q[4:6]
         state[ABSORBER_VEL] = rate[4:6]
-    state[6:10] = quaternion_from_tilt(tilt_x, tilt_y)
-    rot = quaternion_matrix(state[6:10])
+    state[QUAT] = quaternion_from_tilt(tilt_x, tilt_y)
+    rot = quaternion_matrix(state[QUAT])
     axis = rot[:, 2]
     swing = rate_x * np.array([1.0, 0.0, 0.0]) + rate_y * np.array([0.0, math.cos(tilt_x), math.sin(tilt_x)])
     inertial = swing + (spin_rate - float(axis @ swing)) * axis
-    state[10:13] = rot.T @ inertial
-    state[0], state[1], state[3], state[4] = x, y, vx, vy
+    state[OMEGA] = rot.T @ inertial
+    state[X], state[Y], state[VX], state[VY] = x, y, vx, vy
     arm = params["l3"] - params["r_f"]
-    state[2] = params["r_f"] - static_penetration(params) + arm * axis[2]
-    state[5] = -arm * (rate_x * math.sin(tilt_x) * math.cos(tilt_y) + rate_y * math.cos(tilt_x) * math.sin(tilt_y))
+    state[Z] = params["r_f"] - static_penetration(params) + arm * axis[2]
+    state[VZ] = -arm * (rate_x * math.sin(tilt_x) * math.cos(tilt_y) + rate_y * math.cos(tilt_x) * math.sin(tilt_y))
 
 
 def initial_state(params, start):
@@ -64,17 +78,17 @@ def initial_state(params, start):
     if start not in STARTS:
         raise ParameterError(f"start {start!r}: allowed values are {', '.join(STARTS)}")
     state = np.zeros(NY)
-    state[2] = params["l3"] - static_penetration(params)
-    state[6] = 1.0
+    state[Z] = params["l3"] - static_penetration(params)
+    state[QUAT] = (1.0, 0.0, 0.0, 0.0)
     commanded_rate = 0.0
     if start == "steady":
         response = steady_response(params)
         place_linear(state, params, *response.state(0.0), 2.0 * math.pi * params["speed_hz"])
     if start in ("spinning", "steady"):
         commanded_rate = 2.0 * math.pi * params["speed_hz"]
-        state[12] = commanded_rate
+        state[WZ] = commanded_rate
         normal = pivot_load(params)
-        state[14] = balancing_integral(params, commanded_rate, normal)
+        state[SPEED_INTEGRAL] = balancing_integral(params, commanded_rate, normal)
     return state, commanded_rate
 
 
@@ -182,9 +196,9 @@ class RotorSimulation:
         if q.shape != (4,) or q_rate.shape != (4,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(q_rate))):
             raise ParameterError(f"set_linear_state: q and q_rate must be 4 finite numbers, got {q!r}, {q_rate!r}")
         state = self._y[:, 0].copy()
-        spin_rate = float(state[12])
+        spin_rate = float(state[WZ])
         place_linear(state, self._params, q, q_rate, spin_rate)
-        state[12], state[13] = spin_rate, 0.0
+        state[WZ], state[SPIN_INTEGRAL] = spin_rate, 0.0
         self._y[:, 0] = state
 
     def set_params(self, **changes):
@@ -257,11 +271,11 @@ class RotorSimulation:
             raise ParameterError(f"n_samples = {n_samples}: must be >= 0")
         sps = steps_per_sample(self._params, sample_rate_hz)
         t_start = self._t
-        out = np.zeros((kernel.NCH, 1, n_samples))
+        out = np.zeros((NCH, 1, n_samples))
         active = np.ones(1, dtype=np.bool_)
         n_valid = np.zeros(1, dtype=np.int64)
         touch = np.zeros((3, 1))
-        channels = np.arange(kernel.NCH, dtype=np.int64)
+        channels = np.arange(NCH, dtype=np.int64)
         kernel.integrate(self._y, self._column.reshape(-1, 1), t_start, self._params["dt"], sps, n_samples, 0,
                          channels, out, active, n_valid, touch)
         block_touchdown = None
@@ -280,20 +294,20 @@ class RotorSimulation:
         """Current state for the RotorState message (SI units)."""
         y = self._y[:, 0]
         values = kernel.truth_values(self._t, self._y, self._column.reshape(-1, 1))
-        channel = kernel.CHANNEL_INDEX
-        rot = quaternion_matrix(y[6:10])
-        tilt_x, tilt_y = tilt_angles(y[6:10])
+        channel = CHANNEL_INDEX
+        rot = quaternion_matrix(y[QUAT])
+        tilt_x, tilt_y = tilt_angles(y[QUAT])
         return {
             "t": self._t,
-            "position": tuple(float(v) for v in y[0:3]),
-            "velocity": tuple(float(v) for v in y[3:6]),
+            "position": tuple(float(v) for v in y[POS]),
+            "velocity": tuple(float(v) for v in y[VEL]),
             "tilt_x": tilt_x,
             "tilt_y": tilt_y,
-            "spin_angle": twist_angle(y[6:10], y[13]),
-            "quaternion": tuple(float(v) for v in y[6:10]),
-            "angular_velocity": tuple(float(v) for v in y[10:13]),
+            "spin_angle": twist_angle(y[QUAT], y[SPIN_INTEGRAL]),
+            "quaternion": tuple(float(v) for v in y[QUAT]),
+            "angular_velocity": tuple(float(v) for v in y[OMEGA]),
             "axis": tuple(float(v) for v in rot[:, 2]),
-            "speed_hz": float(y[12] / (2.0 * math.pi)),
+            "speed_hz": float(y[WZ] / (2.0 * math.pi)),
             "commanded_speed_hz": self.commanded_speed_hz,
             "drive_torque_nm": float(values[channel["drive_torque"]]),
             "friction_torque_nm": float(values[channel["friction_torque"]]),
@@ -306,5 +320,5 @@ class RotorSimulation:
 
     @property
     def state_vector(self) -> np.ndarray:
-        """Copy of the raw state vector (layout in ``mb_sim.model.rotor``)."""
+        """Copy of the raw state vector (layout in ``mb_sim.state``)."""
         return self._y[:, 0].copy()

@@ -8,11 +8,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..params import ParameterError, check_params
 from . import kernel
-from .clearance import PLANES, Touchdown
-from .rotor import NY
+from .elements.clearance import PLANES, Touchdown
+from .params import ParameterError, check_params
 from .simulation import initial_state, steps_per_sample
+from .state import CHANNEL_INDEX, NY
 
 STEADY_CHANNELS = ("laser_x", "laser_y", "spin_angle", "drive_torque")
 HARMONIC_ORDERS = (1, 2, 3)
@@ -166,7 +166,7 @@ def _prepare(params_list, duration_s, sample_rate_hz, start):
         state, rate_cmd = initial_state(p, start)
         y[:, s] = state
         P[:, s] = kernel.pack_params(p, rate_cmd)
-    channels = np.array([kernel.CHANNEL_INDEX[c] for c in STEADY_CHANNELS], dtype=np.int64)
+    channels = np.array([CHANNEL_INDEX[c] for c in STEADY_CHANNELS], dtype=np.int64)
     out = np.zeros((len(channels), ns, n_samples - record_from))
     return checked, dt, rate, sps, n_samples, record_from, y, P, channels, out
 
@@ -186,8 +186,9 @@ def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
     rro_x = float(np.ptp(x))
     rro_y = float(np.ptp(yy))
     harmonics_x, harmonics_y = harmonic_amplitudes(psi, np.column_stack((x, yy)))
-    return SimulationResult(rro_x, rro_y, math.hypot(rro_x, rro_y), harmonics_x, harmonics_y, None, float(np.mean(drive[mask])), n_rev, params,
-                            duration_s, wall_s, laser_x=x, laser_y=yy, spin_angle=psi)
+    return SimulationResult(rro_x, rro_y, math.hypot(rro_x, rro_y), harmonics_x, harmonics_y, None,
+                            float(np.mean(drive[mask])), n_rev, params, duration_s, wall_s, laser_x=x, laser_y=yy,
+                            spin_angle=psi)
 
 
 def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning") -> SimulationResult:

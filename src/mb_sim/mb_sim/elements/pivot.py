@@ -14,7 +14,8 @@ import math
 import numpy as np
 
 from ..params import pivot_load
-from .rotor import OMEGA, POS, QUAT, VEL, quaternion_matrix
+from ..state import OMEGA, QUAT, VEL, Z
+from .rotor import quaternion_matrix
 
 
 def regularised_direction(velocity, v_reg):
@@ -38,7 +39,7 @@ def pivot_contact(params, state):
     omega = rot @ state[OMEGA]
     centre_lever = rot @ np.array([0.0, 0.0, -(params["l3"] - params["r_f"])])
     centre_velocity = state[VEL] + np.cross(omega, centre_lever)
-    centre_z = state[POS][2] + centre_lever[2]
+    centre_z = state[Z] + centre_lever[2]
     penetration = params["r_f"] - centre_z
     if penetration <= 0.0:
         return np.zeros(3), np.zeros(3), 0.0

@@ -1,13 +1,13 @@
 """Compiled fixed-step RK4 integrator of the rotor (numba).
 
-The right-hand side ``_rhs`` inlines the element reference functions of ``bearing``, ``pivot``, ``unbalance``,
-``motor``, ``hammer``, ``magnetic_force`` and ``absorber`` and the Newton-Euler equations of ``rotor`` as scalar
-code (a unit test holds it to ``reference.reference_rhs``).  It works on a block of ``L`` scenarios stored flat,
-row by row (``y[i * L + lane]``): with ``L`` a compile-time constant and a loop body without branches, the
-compiler turns the loop over lanes into SIMD code.  A single run is a block of one lane; the batch integrator
-advances blocks of ``LANES`` scenarios, the blocks in parallel threads.  Callers see scenario columns
-``y[NY, NS]`` and parameter columns ``P[NPK, NS]``.  RK4 with a fixed step as in the dissertation (eqs. 38-43);
-the quaternion is renormalised after every step.
+The right-hand side ``_rhs`` inlines the element reference functions of ``mb_sim.elements`` (``bearing``, ``pivot``,
+``unbalance``, ``motor``, ``hammer``, ``magnetic_force``, ``absorber``) and the Newton-Euler equations of ``rotor``
+as scalar code (a unit test holds it to ``reference.reference_rhs``). It works on a block of ``L`` scenarios stored
+flat, row by row (``y[i * L + lane]``): with ``L`` a compile-time constant and a loop body without branches, the
+compiler turns the loop over lanes into SIMD code. A single run is a block of one lane; the batch integrator
+advances blocks of ``LANES`` scenarios, the blocks in parallel threads. Callers see scenario columns ``y[NY, NS]``
+and parameter columns ``P[NPK, NS]``. RK4 with a fixed step as in the dissertation (eqs. 38-43); the quaternion is
+renormalised after every step. State rows and truth channels are read by their names in ``mb_sim.state``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,31 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from .rotor import NY
+from .state import (
+    ABSORBER_VX,
+    ABSORBER_VY,
+    ABSORBER_X,
+    ABSORBER_Y,
+    CHANNEL_INDEX,
+    NCH,
+    NY,
+    QW,
+    QX,
+    QY,
+    QZ,
+    SPEED_INTEGRAL,
+    SPIN_INTEGRAL,
+    TRUTH_CHANNELS,
+    VX,
+    VY,
+    VZ,
+    WX,
+    WY,
+    WZ,
+    X,
+    Y,
+    Z,
+)
 
 # Kernel parameter rows, in order; the names are those of mb_sim.params except the derived rows at the end.
 KERNEL_PARAMS = (
@@ -41,19 +65,17 @@ NPK = len(KERNEL_PARAMS)
 D_DRIVE, D_LOSS, D_NORMAL, D_BFX, D_BFY, D_HAMMER = range(6)
 NDIAG = 6
 
-TRUTH_CHANNELS = [
-    ("laser_x", "m"), ("laser_y", "m"), ("accel_x", "m/s^2"), ("accel_y", "m/s^2"),
-    ("cm_x", "m"), ("cm_y", "m"), ("cm_z", "m"), ("tilt_x", "rad"), ("tilt_y", "rad"),
-    ("spin_angle", "rad"), ("speed_hz", "Hz"), ("drive_torque", "N m"), ("friction_torque", "N m"),
-    ("pivot_normal_force", "N"), ("hammer_force", "N"), ("bearing_force_x", "N"), ("bearing_force_y", "N"),
-    ("upper_gap_radial", "m"), ("lower_gap_radial", "m"),
-]
-NCH = len(TRUTH_CHANNELS)
-CHANNEL_INDEX = {name: i for i, (name, _) in enumerate(TRUTH_CHANNELS)}
+# truth channel indices, read by name from the one table of mb_sim.state
+(C_LASER_X, C_LASER_Y, C_ACCEL_X, C_ACCEL_Y, C_CM_X, C_CM_Y, C_CM_Z, C_TILT_X, C_TILT_Y, C_SPIN, C_SPEED,
+ C_UPPER_GAP, C_LOWER_GAP) = (CHANNEL_INDEX[name] for name in (
+    "laser_x", "laser_y", "accel_x", "accel_y", "cm_x", "cm_y", "cm_z", "tilt_x", "tilt_y", "spin_angle",
+    "speed_hz", "upper_gap_radial", "lower_gap_radial"))
 # radial displacement of the upper and lower bearing points (the touchdown check)
-GAP_CHANNELS = np.array([CHANNEL_INDEX["upper_gap_radial"], CHANNEL_INDEX["lower_gap_radial"]])
-# diagnostics row of the truth channels 11 .. 16 (drive_torque .. bearing_force_y)
-DIAG_OF_CHANNEL = np.array([D_DRIVE, D_LOSS, D_NORMAL, D_HAMMER, D_BFX, D_BFY])
+GAP_CHANNELS = np.array([C_UPPER_GAP, C_LOWER_GAP])
+# diagnostics row of each truth channel taken from the diagnostics (-1: not one of them)
+_DIAG_ROWS = {"drive_torque": D_DRIVE, "friction_torque": D_LOSS, "pivot_normal_force": D_NORMAL,
+              "hammer_force": D_HAMMER, "bearing_force_x": D_BFX, "bearing_force_y": D_BFY}
+DIAG_OF_CHANNEL = np.array([_DIAG_ROWS.get(name, -1) for name, _ in TRUTH_CHANNELS], dtype=np.int64)
 
 # Scenarios per SIMD block of the batch integrator: 16 double lanes keep the compiler's vectoriser on (it leaves
 # shorter loops scalar) and a block's work arrays in L1 cache.
@@ -123,9 +145,9 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
     scenarios into SIMD code: a batch advances several scenarios per instruction.
     """
     for s in range(L):
-        vx, vy, vz = y[3 * L + s], y[4 * L + s], y[5 * L + s]
-        qw, qx, qy, qz = y[6 * L + s], y[7 * L + s], y[8 * L + s], y[9 * L + s]
-        wx, wy, wz = y[10 * L + s], y[11 * L + s], y[12 * L + s]
+        vx, vy, vz = y[VX * L + s], y[VY * L + s], y[VZ * L + s]
+        qw, qx, qy, qz = y[QW * L + s], y[QX * L + s], y[QY * L + s], y[QZ * L + s]
+        wx, wy, wz = y[WX * L + s], y[WY * L + s], y[WZ * L + s]
         m, ip, it = P[P_M * L + s], P[P_IP * L + s], P[P_IT * L + s]
         inv_m, inv_it, inv_ip = P[P_INVM * L + s], P[P_INVIT * L + s], P[P_INVIP * L + s]
         r00, r10, r20, r01, r11, r21, ex, ey, ez = _rotation(qw, qx, qy, qz)
@@ -138,10 +160,10 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         k, kc, c = P[P_K * L + s], P[P_KC * L + s], P[P_C * L + s]
         za = P[P_LUP * L + s]
         zb = -P[P_LLOW * L + s]
-        pax = y[0 * L + s] + za * ex
-        pay = y[1 * L + s] + za * ey
-        pbx = y[0 * L + s] + zb * ex
-        pby = y[1 * L + s] + zb * ey
+        pax = y[X * L + s] + za * ex
+        pay = y[Y * L + s] + za * ey
+        pbx = y[X * L + s] + zb * ex
+        pby = y[Y * L + s] + zb * ey
         gax = -(k * pax + kc * pay) - c * (vx + (oy * ez - oz * ey) * za)
         gay = -(-kc * pax + k * pay) - c * (vy + (oz * ex - ox * ez) * za)
         gbx = -(k * pbx + kc * pby) - c * (vx + (oy * ez - oz * ey) * zb)
@@ -158,7 +180,7 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         clx = zc * ex
         cly = zc * ey
         clz = zc * ez
-        penetration = P[P_RF * L + s] - (y[2 * L + s] + clz)
+        penetration = P[P_RF * L + s] - (y[Z * L + s] + clz)
         centre_vz = vz + ox * cly - oy * clx
         pressed = max(0.0, P[P_KP * L + s] * penetration - P[P_CP * L + s] * centre_vz)
         normal = pressed if penetration > 0.0 else 0.0
@@ -212,12 +234,13 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         tly = la * ey
         tlz = la * ez
         kab = on * P[P_KAB * L + s]
-        afx = kab * (y[15 * L + s] - (y[0 * L + s] + tlx))
-        afy = kab * (y[16 * L + s] - (y[1 * L + s] + tly))
-        dy[15 * L + s] = on * y[17 * L + s]
-        dy[16 * L + s] = on * y[18 * L + s]
-        dy[17 * L + s] = (-P[P_KA * L + s] * y[15 * L + s] - P[P_CA * L + s] * y[17 * L + s] - afx) * inv_ma
-        dy[18 * L + s] = (-P[P_KA * L + s] * y[16 * L + s] - P[P_CA * L + s] * y[18 * L + s] - afy) * inv_ma
+        afx = kab * (y[ABSORBER_X * L + s] - (y[X * L + s] + tlx))
+        afy = kab * (y[ABSORBER_Y * L + s] - (y[Y * L + s] + tly))
+        dy[ABSORBER_X * L + s] = on * y[ABSORBER_VX * L + s]
+        dy[ABSORBER_Y * L + s] = on * y[ABSORBER_VY * L + s]
+        ka, ca = P[P_KA * L + s], P[P_CA * L + s]
+        dy[ABSORBER_VX * L + s] = (-ka * y[ABSORBER_X * L + s] - ca * y[ABSORBER_VX * L + s] - afx) * inv_ma
+        dy[ABSORBER_VY * L + s] = (-ka * y[ABSORBER_Y * L + s] - ca * y[ABSORBER_VY * L + s] - afy) * inv_ma
         fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, tlx, tly, tlz, afx, afy, fb)
         # hammer (hammer.hammer_force)
         hm = hammer_mag[s]
@@ -228,7 +251,7 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         # motor (motor.motor_torque): drive from the PI speed loop, loss from pivot spin friction, rolling
         # bearings and b_v
         error = P[P_CMD * L + s] - wz
-        raw = P[P_SKP * L + s] * error + P[P_SKI * L + s] * y[14 * L + s]
+        raw = P[P_SKP * L + s] * error + P[P_SKI * L + s] * y[SPEED_INTEGRAL * L + s]
         limit = P[P_TMAX * L + s]
         drive = min(max(raw, -limit), limit)
         winding_up = (raw > limit and error > 0.0) or (raw < -limit and error < 0.0)
@@ -239,21 +262,21 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         tbx = r00 * tx + r10 * ty + r20 * tz
         tby = r01 * tx + r11 * ty + r21 * tz
         tbz = ex * tx + ey * ty + ez * tz + (drive - loss)
-        dy[0 * L + s] = vx
-        dy[1 * L + s] = vy
-        dy[2 * L + s] = vz
-        dy[3 * L + s] = fx * inv_m
-        dy[4 * L + s] = fy * inv_m
-        dy[5 * L + s] = fz * inv_m
-        dy[6 * L + s] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-        dy[7 * L + s] = 0.5 * (qw * wx + qy * wz - qz * wy)
-        dy[8 * L + s] = 0.5 * (qw * wy - qx * wz + qz * wx)
-        dy[9 * L + s] = 0.5 * (qw * wz + qx * wy - qy * wx)
-        dy[10 * L + s] = (tbx - (ip - it) * wy * wz) * inv_it
-        dy[11 * L + s] = (tby + (ip - it) * wx * wz) * inv_it
-        dy[12 * L + s] = tbz * inv_ip
-        dy[13 * L + s] = wz
-        dy[14 * L + s] = 0.0 if winding_up else error
+        dy[X * L + s] = vx
+        dy[Y * L + s] = vy
+        dy[Z * L + s] = vz
+        dy[VX * L + s] = fx * inv_m
+        dy[VY * L + s] = fy * inv_m
+        dy[VZ * L + s] = fz * inv_m
+        dy[QW * L + s] = 0.5 * (-qx * wx - qy * wy - qz * wz)
+        dy[QX * L + s] = 0.5 * (qw * wx + qy * wz - qz * wy)
+        dy[QY * L + s] = 0.5 * (qw * wy - qx * wz + qz * wx)
+        dy[QZ * L + s] = 0.5 * (qw * wz + qx * wy - qy * wx)
+        dy[WX * L + s] = (tbx - (ip - it) * wy * wz) * inv_it
+        dy[WY * L + s] = (tby + (ip - it) * wx * wz) * inv_it
+        dy[WZ * L + s] = tbz * inv_ip
+        dy[SPIN_INTEGRAL * L + s] = wz
+        dy[SPEED_INTEGRAL * L + s] = 0.0 if winding_up else error
         diag[D_DRIVE * L + s] = drive
         diag[D_LOSS * L + s] = loss
         diag[D_NORMAL * L + s] = normal
@@ -310,56 +333,56 @@ def _truth(y, dy, diag, P, s, L, channels, values):
     ``dy`` and ``diag`` are the derivative and diagnostics at the same state; only the channels asked for are
     computed (the steady-state runs ask for four of them at every step).
     """
-    qw, qx, qy, qz = y[6 * L + s], y[7 * L + s], y[8 * L + s], y[9 * L + s]
+    qw, qx, qy, qz = y[QW * L + s], y[QX * L + s], y[QY * L + s], y[QZ * L + s]
     r00, r10, r20, r01, r11, r21, ex, ey, ez = _rotation(qw, qx, qy, qz)
-    x0 = y[0 * L + s]
-    y0 = y[1 * L + s]
+    x0 = y[X * L + s]
+    y0 = y[Y * L + s]
     h = P[P_HL * L + s]
     lx, ly, lz = h * ex, h * ey, h * ez
     for c in range(channels.shape[0]):
         channel = channels[c]
         value = 0.0
-        if channel == 0:
+        if channel == C_LASER_X:
             value = x0 + lx
-        elif channel == 1:
+        elif channel == C_LASER_Y:
             value = y0 + ly
-        elif channel == 2 or channel == 3:
+        elif channel == C_ACCEL_X or channel == C_ACCEL_Y:
             # laser-target acceleration: a_cm + alpha x lever + omega x (omega x lever)
-            wx, wy, wz = y[10 * L + s], y[11 * L + s], y[12 * L + s]
+            wx, wy, wz = y[WX * L + s], y[WY * L + s], y[WZ * L + s]
             ox = r00 * wx + r01 * wy + ex * wz
             oy = r10 * wx + r11 * wy + ey * wz
             oz = r20 * wx + r21 * wy + ez * wz
-            ax = r00 * dy[10 * L + s] + r01 * dy[11 * L + s] + ex * dy[12 * L + s]
-            ay = r10 * dy[10 * L + s] + r11 * dy[11 * L + s] + ey * dy[12 * L + s]
-            az = r20 * dy[10 * L + s] + r21 * dy[11 * L + s] + ez * dy[12 * L + s]
+            ax = r00 * dy[WX * L + s] + r01 * dy[WY * L + s] + ex * dy[WZ * L + s]
+            ay = r10 * dy[WX * L + s] + r11 * dy[WY * L + s] + ey * dy[WZ * L + s]
+            az = r20 * dy[WX * L + s] + r21 * dy[WY * L + s] + ez * dy[WZ * L + s]
             cx = oy * lz - oz * ly
             cy = oz * lx - ox * lz
             cz = ox * ly - oy * lx
-            if channel == 2:
-                value = dy[3 * L + s] + (ay * lz - az * ly) + (oy * cz - oz * cy)
+            if channel == C_ACCEL_X:
+                value = dy[VX * L + s] + (ay * lz - az * ly) + (oy * cz - oz * cy)
             else:
-                value = dy[4 * L + s] + (az * lx - ax * lz) + (oz * cx - ox * cz)
-        elif channel == 4:
+                value = dy[VY * L + s] + (az * lx - ax * lz) + (oz * cx - ox * cz)
+        elif channel == C_CM_X:
             value = x0
-        elif channel == 5:
+        elif channel == C_CM_Y:
             value = y0
-        elif channel == 6:
-            value = y[2 * L + s]
-        elif channel == 7:
+        elif channel == C_CM_Z:
+            value = y[Z * L + s]
+        elif channel == C_TILT_X:
             value = math.atan2(-ey, ez)
-        elif channel == 8:
+        elif channel == C_TILT_Y:
             value = math.atan2(ex, ez)
-        elif channel == 9:
+        elif channel == C_SPIN:
             twist = 2.0 * math.atan2(qz, qw)
-            value = twist + 2.0 * math.pi * np.round((y[13 * L + s] - twist) / (2.0 * math.pi))
-        elif channel == 10:
-            value = y[12 * L + s] / (2.0 * math.pi)
-        elif channel <= 16:
-            value = diag[DIAG_OF_CHANNEL[channel - 11] * L + s]
-        elif channel == 17:
+            value = twist + 2.0 * math.pi * np.round((y[SPIN_INTEGRAL * L + s] - twist) / (2.0 * math.pi))
+        elif channel == C_SPEED:
+            value = y[WZ * L + s] / (2.0 * math.pi)
+        elif channel == C_UPPER_GAP:
             value = math.hypot(x0 + P[P_LUP * L + s] * ex, y0 + P[P_LUP * L + s] * ey)
-        elif channel == 18:
+        elif channel == C_LOWER_GAP:
             value = math.hypot(x0 - P[P_LLOW * L + s] * ex, y0 - P[P_LLOW * L + s] * ey)
+        elif DIAG_OF_CHANNEL[channel] >= 0:
+            value = diag[DIAG_OF_CHANNEL[channel] * L + s]
         values[c] = value
 
 
@@ -439,23 +462,23 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
                     k = i * L + lane
                     yb[k] += gain[lane] * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
             for lane in range(L):
-                qw, qx, qy, qz = yb[6 * L + lane], yb[7 * L + lane], yb[8 * L + lane], yb[9 * L + lane]
+                qw, qx, qy, qz = yb[QW * L + lane], yb[QX * L + lane], yb[QY * L + lane], yb[QZ * L + lane]
                 norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
                 qw /= norm
                 qx /= norm
                 qy /= norm
                 qz /= norm
-                yb[6 * L + lane], yb[7 * L + lane], yb[8 * L + lane], yb[9 * L + lane] = qw, qx, qy, qz
+                yb[QW * L + lane], yb[QX * L + lane], yb[QY * L + lane], yb[QZ * L + lane] = qw, qx, qy, qz
                 # clearance.check_clearance: squared ratio of the farther bearing point's radial displacement to
                 # the gap
                 ex = 2.0 * (qx * qz + qw * qy)
                 ey = 2.0 * (qy * qz - qw * qx)
                 lup = P_LUP * L + lane
                 llow = P_LLOW * L + lane
-                ux = yb[lane] + pb[lup] * ex
-                uy = yb[L + lane] + pb[lup] * ey
-                lx = yb[lane] - pb[llow] * ex
-                ly = yb[L + lane] - pb[llow] * ey
+                ux = yb[X * L + lane] + pb[lup] * ex
+                uy = yb[Y * L + lane] + pb[lup] * ey
+                lx = yb[X * L + lane] - pb[llow] * ex
+                ly = yb[Y * L + lane] - pb[llow] * ey
                 gap = pb[P_CLEAR * L + lane]
                 reach[lane] = max(ux * ux + uy * uy, lx * lx + ly * ly) / (gap * gap)
             for lane in range(lanes):

@@ -16,7 +16,8 @@ import math
 
 import numpy as np
 
-from .rotor import QUAT, quaternion_matrix
+from ..state import QUAT
+from .rotor import quaternion_matrix
 
 RADIAL_ORDERS = (2, 3)
 AXIAL_ORDERS = (6, 12)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import ParameterError, check_params
+from .params import ParameterError, check_params
 from .simulation import RotorSimulation
 from .steady import harmonic_amplitudes, whole_revolutions
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 
-from .rotor import OMEGA, QUAT, SPEED_INTEGRAL, quaternion_matrix
+from ..state import QUAT, SPEED_INTEGRAL, WZ
+from .rotor import quaternion_matrix
 
 
 def friction_torque(params, spin_rate, normal):
@@ -53,7 +54,7 @@ def motor_torque(params, state, commanded_rate, normal):
     integral_rate : float
         Derivative of the speed-loop integral state.
     """
-    spin_rate = state[OMEGA][2]
+    spin_rate = state[WZ]
     drive, integral_rate = drive_torque(params, spin_rate, state[SPEED_INTEGRAL], commanded_rate)
     loss = friction_torque(params, spin_rate, normal)
     axis = quaternion_matrix(state[QUAT])[:, 2]

@@ -4,24 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..state import ABSORBER_POS, ABSORBER_VEL, OMEGA, QUAT, SPEED_INTEGRAL, VEL, Z
 from .absorber import absorber_energy, absorber_forces
 from .bearing import bearing_forces, bearing_plane_offsets
 from .hammer import hammer_force
 from .magnetic_force import magnetic_force
 from .motor import motor_torque
 from .pivot import pivot_contact
-from .rotor import (
-    ABSORBER_POS,
-    OMEGA,
-    POS,
-    QUAT,
-    SPEED_INTEGRAL,
-    VEL,
-    body_point,
-    gravity_and_preload,
-    quaternion_matrix,
-    rigid_body_rhs,
-)
+from .rotor import body_point, gravity_and_preload, quaternion_matrix, rigid_body_rhs
 from .unbalance import unbalance_force
 
 
@@ -54,7 +44,7 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
     torque = bearing_t + pivot_t + motor_t + absorber_t + sum(p[1] for p in parts)
     derivative = rigid_body_rhs(state, force, torque, params)
     derivative[SPEED_INTEGRAL] = integral_rate
-    derivative[ABSORBER_POS.start:ABSORBER_POS.start + 4] = absorber_rates
+    derivative[ABSORBER_POS.start:ABSORBER_VEL.stop] = absorber_rates
     diagnostics = {
         "drive_torque": drive,
         "friction_torque": loss,
@@ -75,12 +65,12 @@ def mechanical_energy(params, state):
     inertia = np.array([params["It"], params["It"], params["Ip"]])
     omega = state[OMEGA]
     kinetic = 0.5 * params["m"] * float(state[VEL] @ state[VEL]) + 0.5 * float(omega @ (inertia * omega))
-    potential = (params["m"] * params["g"] + params["Fa"]) * state[POS][2]
+    potential = (params["m"] * params["g"] + params["Fa"]) * state[Z]
     for z_body in bearing_plane_offsets(params):
         position, _, _ = body_point(state, z_body)
         potential += 0.5 * params["k"] * float(position[:2] @ position[:2])
     axis = quaternion_matrix(state[QUAT])[:, 2]
-    centre_z = state[POS][2] - (params["l3"] - params["r_f"]) * axis[2]
+    centre_z = state[Z] - (params["l3"] - params["r_f"]) * axis[2]
     penetration = params["r_f"] - centre_z
     if penetration > 0.0:
         potential += 0.5 * params["pivot_stiffness"] * penetration**2

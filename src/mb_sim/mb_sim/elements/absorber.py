@@ -23,7 +23,8 @@ import math
 import numpy as np
 
 from ..params import absorber_active
-from .rotor import ABSORBER_POS, ABSORBER_VEL, body_point
+from ..state import ABSORBER_POS, ABSORBER_VEL
+from .rotor import body_point
 
 
 def absorber_natural_frequency_hz(params) -> float:

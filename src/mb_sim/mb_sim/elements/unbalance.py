@@ -11,13 +11,14 @@ import math
 
 import numpy as np
 
-from .rotor import OMEGA, QUAT, quaternion_matrix
+from ..state import QUAT, WZ
+from .rotor import quaternion_matrix
 
 
 def unbalance_force(params, state):
     """Force and torque of the unbalance on the rotor (inertial frame, torque about the CM)."""
     rot = quaternion_matrix(state[QUAT])
-    spin_rate = state[OMEGA][2]
+    spin_rate = state[WZ]
     magnitude = params["U"] * spin_rate * spin_rate
     phase = params["unbalance_phase"]
     force = rot @ np.array([magnitude * math.cos(phase), magnitude * math.sin(phase), 0.0])

@@ -1,20 +1,11 @@
-"""Rigid rotor: state layout, attitude kinematics and the Newton-Euler equations.
+"""Rigid rotor: attitude kinematics and the Newton-Euler equations.
 
 The attitude is a unit quaternion ``q = (w, x, y, z)`` rotating body vectors into the inertial frame, so the
 equations are non-singular at the upright operating point (the dissertation's Euler set of eq. 14 is singular
 there).  The body angular velocity obeys Euler's equations with the full gyroscopic term ``omega x (I omega)``;
 nothing is linearised in the tilt.
 
-State vector (``NY`` entries)::
-
-    0-2   CM position X, Y, Z [m] (inertial)
-    3-5   CM velocity [m/s] (inertial)
-    6-9   attitude quaternion w, x, y, z (body to inertial)
-    10-12 body angular velocity wx, wy, wz [rad/s]
-    13    integral of the spin rate wz [rad] (keeps the reported spin angle unwrapped)
-    14    speed-loop integral of the speed error [rad]
-    15-16 bias magnet (vibration absorber) position X, Y [m] (inertial; 0 and idle without an absorber)
-    17-18 bias magnet velocity [m/s]
+The state layout is that of ``mb_sim.state``.
 """
 
 from __future__ import annotations
@@ -23,15 +14,7 @@ import math
 
 import numpy as np
 
-NY = 19
-POS = slice(0, 3)
-VEL = slice(3, 6)
-QUAT = slice(6, 10)
-OMEGA = slice(10, 13)
-SPIN_INTEGRAL = 13
-SPEED_INTEGRAL = 14
-ABSORBER_POS = slice(15, 17)
-ABSORBER_VEL = slice(17, 19)
+from ..state import NY, OMEGA, POS, QUAT, SPIN_INTEGRAL, VEL
 
 
 def quaternion_matrix(q):
@@ -105,7 +88,7 @@ def gravity_and_preload(params):
 
 
 def rigid_body_rhs(state, force_inertial, torque_inertial, params):
-    """Time derivative of the rigid-body part of the state (entries 0-13).
+    """Time derivative of the rigid-body part of the state (position to spin integral).
 
     Parameters
     ----------
@@ -119,8 +102,8 @@ def rigid_body_rhs(state, force_inertial, torque_inertial, params):
     Returns
     -------
     ndarray (NY,)
-        Derivative; entry 14 (speed-loop integral) and the absorber entries 15-18 are left 0 for the motor and
-        the absorber to fill.
+        Derivative; the speed-loop integral and the absorber entries are left 0 for the motor and the absorber
+        to fill.
     """
     derivative = np.zeros(NY)
     derivative[POS] = state[VEL]
