@@ -8,8 +8,9 @@ from numpy.testing import assert_allclose
 
 from mb_sim.design import magnets
 from mb_sim.design.magnets import (
+    GEOMETRY_NAMES,
     MU0,
-    ParameterError,
+    GeometryError,
     axial_force,
     force_on_inner_ring,
     force_table,
@@ -18,8 +19,9 @@ from mb_sim.design.magnets import (
     stiffness_from_geometry,
 )
 from mb_sim.magnets_cli import magnets_command
+from mb_sim.params import default_params
 
-CHAPTER2 = dict(magnets.DEFAULT_RING_GEOMETRY)
+CHAPTER2 = {name: default_params()[name] for name in GEOMETRY_NAMES}
 
 
 @pytest.mark.parametrize("dx, dz", [(1e-4, 0.0), (3e-4, 0.0), (1e-4, 2e-4), (3e-4, 3e-4)])
@@ -105,11 +107,11 @@ def test_force_table_shapes_and_axial_column():
 
 
 def test_bad_input_names_the_parameter():
-    with pytest.raises(ParameterError, match="dx"):
+    with pytest.raises(GeometryError, match="dx"):
         radial_force(CHAPTER2, 5e-4)
-    with pytest.raises(ParameterError, match="ring_outer_id"):
+    with pytest.raises(GeometryError, match="ring_outer_id"):
         ring_geometry({**CHAPTER2, "ring_outer_id": 5e-3})
-    with pytest.raises(ParameterError, match="method"):
+    with pytest.raises(GeometryError, match="method"):
         stiffness_from_geometry(CHAPTER2, method="fea")
 
 

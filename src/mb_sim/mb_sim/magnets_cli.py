@@ -6,7 +6,8 @@ import argparse
 import json
 import sys
 
-from mb_sim.design.magnets import DEFAULT_RING_GEOMETRY, METHODS, ParameterError, force_table, stiffness_from_geometry
+from mb_sim.design.magnets import GEOMETRY_NAMES, METHODS, GeometryError, force_table, stiffness_from_geometry
+from mb_sim.params import ParameterError, resolve_params
 
 
 def _resolve(preset: str | None, overrides: list[str]) -> dict:
@@ -17,19 +18,6 @@ def _resolve(preset: str | None, overrides: list[str]) -> dict:
         if not sep or not name:
             raise ParameterError(f"--set {item!r}: must be NAME=VALUE")
         pairs[name] = value
-    try:
-        from mb_sim.params import resolve_params
-    except ImportError:  # no parameter table yet: the magnet defaults of MODEL.md, numbers only
-        unknown = sorted(set(pairs) - set(DEFAULT_RING_GEOMETRY))
-        if unknown:
-            raise ParameterError(f"--set {unknown[0]}: unknown parameter; known: {sorted(DEFAULT_RING_GEOMETRY)}")
-        values = dict(DEFAULT_RING_GEOMETRY)
-        for name, value in pairs.items():
-            try:
-                values[name] = float(value)
-            except ValueError:
-                raise ParameterError(f"{name}={value!r}: must be a number") from None
-        return values
     return dict(resolve_params(preset, pairs))
 
 
@@ -52,11 +40,11 @@ def magnets_command(argv: list[str] | None = None) -> int:
         params = _resolve(args.preset, args.set)
         stiffness = stiffness_from_geometry(params, method=args.method, compare=True)
         table = None if args.no_table else force_table(params, method=args.method, compare=True)
-    except ParameterError as exc:
+    except (ParameterError, GeometryError) as exc:
         print(f"rig magnets: {exc}", file=sys.stderr)
         return 2
     out = stiffness.to_dict()
-    out["params"] = {name: params[name] for name in DEFAULT_RING_GEOMETRY if name in params}
+    out["params"] = {name: params[name] for name in GEOMETRY_NAMES}
     if table is not None:
         out["force_table"] = table.to_dict()
     if args.json:

@@ -14,6 +14,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from .design.magnets import GEOMETRY_NAMES, GeometryError, stiffness_from_geometry
+
 __all__ = [
     "ParamSpec",
     "PARAMS",
@@ -392,18 +394,25 @@ def resolve_params(preset: str | None = None, overrides: dict | None = None) -> 
         values[name] = validate_value(name, value)
     _cross_check(values)
     if values["k_from_geometry"] >= 0.5:
-        values["k"] = geometry_stiffness(*(values[n] for n in _RING_GEOMETRY))
+        values["k"] = geometry_stiffness(*(values[n] for n in GEOMETRY_NAMES))
     return values
-
-
-_RING_GEOMETRY = ("ring_inner_id", "ring_inner_od", "ring_outer_id", "ring_outer_od", "ring_height", "Br", "Dz")
 
 
 @functools.lru_cache(maxsize=64)
 def geometry_stiffness(*geometry: float) -> float:
-    """Radial stiffness of one bearing unit [N/m] from the ring geometry (names of ``_RING_GEOMETRY``)."""
-    from mb_sim.design.magnets import stiffness_from_geometry  # the magnet model imports this table
-    return stiffness_from_geometry(dict(zip(_RING_GEOMETRY, geometry)), compare=False).k_radial_n_per_m
+    """Radial stiffness of one bearing unit [N/m] from the ring geometry.
+
+    The values come in the order of ``mb_sim.design.magnets.GEOMETRY_NAMES``.
+
+    Raises
+    ------
+    ParameterError
+        The magnet model refuses the geometry.
+    """
+    try:
+        return stiffness_from_geometry(dict(zip(GEOMETRY_NAMES, geometry)), compare=False).k_radial_n_per_m
+    except GeometryError as error:
+        raise ParameterError(str(error)) from None
 
 
 def check_params(params: dict) -> dict[str, float]:

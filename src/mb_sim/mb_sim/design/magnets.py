@@ -30,17 +30,12 @@ from typing import Mapping, Sequence
 import numpy as np
 
 GEOMETRY_NAMES = ("ring_inner_id", "ring_inner_od", "ring_outer_id", "ring_outer_od", "ring_height", "Br", "Dz")
-try:
-    from mb_sim.params import ParameterError, default_params
+"""Names of the magnet geometry of one bearing unit (SI); their default values are those of ``mb_sim.params``."""
 
-    DEFAULT_RING_GEOMETRY = {name: default_params()[name] for name in GEOMETRY_NAMES}
-except ImportError:  # without the parameter table: the Chapter 2 rings of MODEL.md
 
-    class ParameterError(ValueError):
-        """Bad parameter value: the message names the parameter, the value and what is allowed."""
+class GeometryError(ValueError):
+    """A magnet geometry or calculation setting that the model refuses; the message names it and what is allowed."""
 
-    DEFAULT_RING_GEOMETRY = {"ring_inner_id": 3e-3, "ring_inner_od": 6e-3, "ring_outer_id": 7e-3,
-                             "ring_outer_od": 10e-3, "ring_height": 4e-3, "Br": 1.32, "Dz": 0.0}
 
 MU0 = 4e-7 * np.pi
 METHODS = ("charge", "magpylib")
@@ -74,14 +69,20 @@ class RingGeometry:
         return self.outer_r1 - self.inner_r2
 
 
+def _check_method(method: str) -> None:
+    """Refuse a force method that is not one of ``METHODS``."""
+    if method not in METHODS:
+        raise GeometryError(f"method={method!r}: must be one of {METHODS}")
+
+
 def ring_geometry(params: Mapping[str, float] | None = None) -> RingGeometry:
     """Read and check the magnet geometry from a parameter mapping.
 
     Parameters
     ----------
     params : mapping, optional
-        Values by the names of ``GEOMETRY_NAMES`` (SI). Missing names take ``DEFAULT_RING_GEOMETRY``;
-        other names are ignored, so a whole rig parameter set may be passed.
+        Values by the names of ``GEOMETRY_NAMES`` (SI), every one of them; other names are ignored, so a whole
+        rig parameter set may be passed.
 
     Returns
     -------
@@ -89,28 +90,29 @@ def ring_geometry(params: Mapping[str, float] | None = None) -> RingGeometry:
 
     Raises
     ------
-    ParameterError
+    GeometryError
         If a value is not a finite number or the rings are not nested with a positive gap.
     """
-    values = dict(DEFAULT_RING_GEOMETRY)
-    if params:
-        values.update({name: params[name] for name in GEOMETRY_NAMES if name in params})
+    missing = [name for name in GEOMETRY_NAMES if name not in (params or {})]
+    if missing:
+        raise GeometryError(f"ring geometry: {', '.join(missing)} missing (the defaults are in mb_sim.params)")
+    values = {name: params[name] for name in GEOMETRY_NAMES}
     for name in GEOMETRY_NAMES:
         try:
             values[name] = float(values[name])
         except (TypeError, ValueError):
-            raise ParameterError(f"{name}={values[name]!r}: must be a number") from None
+            raise GeometryError(f"{name}={values[name]!r}: must be a number") from None
         if not np.isfinite(values[name]):
-            raise ParameterError(f"{name}={values[name]!r}: must be finite")
+            raise GeometryError(f"{name}={values[name]!r}: must be finite")
     for name in ("ring_inner_od", "ring_outer_id", "ring_outer_od", "ring_height", "Br"):
         if values[name] <= 0:
-            raise ParameterError(f"{name}={values[name]!r}: must be > 0")
+            raise GeometryError(f"{name}={values[name]!r}: must be > 0")
     if values["ring_inner_id"] < 0:
-        raise ParameterError(f"ring_inner_id={values['ring_inner_id']!r}: must be >= 0")
+        raise GeometryError(f"ring_inner_id={values['ring_inner_id']!r}: must be >= 0")
     for lower, upper in (("ring_inner_id", "ring_inner_od"), ("ring_inner_od", "ring_outer_id"),
                          ("ring_outer_id", "ring_outer_od")):
         if not values[lower] < values[upper]:
-            raise ParameterError(
+            raise GeometryError(
                 f"{upper}={values[upper]!r}: must be > {lower}={values[lower]!r} (nested rings with a radial gap)")
     return RingGeometry(values["ring_inner_id"] / 2, values["ring_inner_od"] / 2, values["ring_outer_id"] / 2,
                         values["ring_outer_od"] / 2, values["ring_height"], values["Br"], values["Dz"])
@@ -119,7 +121,7 @@ def ring_geometry(params: Mapping[str, float] | None = None) -> RingGeometry:
 def _check_displacement(geom: RingGeometry, dx: float) -> float:
     dx = float(dx)
     if not np.isfinite(dx) or abs(dx) >= geom.radial_gap:
-        raise ParameterError(
+        raise GeometryError(
             f"radial displacement dx={dx!r} m: must be finite and inside the radial gap "
             f"|dx| < {geom.radial_gap:g} m (the rings touch there)")
     return dx
@@ -243,15 +245,14 @@ def force_on_inner_ring(params: Mapping[str, float] | None, dx: float, dz: float
         (Fx, Fy, Fz) on the inner ring, N, Z up.
     """
     geom = ring_geometry(params)
+    _check_method(method)
     dx = _check_displacement(geom, dx)
     dz = geom.Dz if dz is None else float(dz)
     if not np.isfinite(dz):
-        raise ParameterError(f"dz={dz!r} m: must be finite")
+        raise GeometryError(f"dz={dz!r} m: must be finite")
     if method == "charge":
         return _force_charge(geom, dx, dz)
-    if method == "magpylib":
-        return _force_magpylib(geom, dx, dz)[0]
-    raise ParameterError(f"method={method!r}: must be one of {METHODS}")
+    return _force_magpylib(geom, dx, dz)[0]
 
 
 def radial_force(params: Mapping[str, float] | None, dx: float, dz: float | None = None,
@@ -311,16 +312,15 @@ class MagnetStiffness:
 
 
 def _stiffness(geom: RingGeometry, dz: float, method: str, step: float):
+    _check_method(method)
     if method == "charge":
         fx_plus = _force_charge(geom, step, dz)[0]
         fx_minus = _force_charge(geom, -step, dz)[0]
         fz_up, fz_mid, fz_down = (_force_charge(geom, 0.0, d)[2] for d in (dz - step, dz, dz + step))
-    elif method == "magpylib":
+    else:
         f = _force_magpylib(geom, [step, -step, 0.0, 0.0, 0.0], [dz, dz, dz - step, dz, dz + step])
         fx_plus, fx_minus = f[0, 0], f[1, 0]
         fz_up, fz_mid, fz_down = f[2, 2], f[3, 2], f[4, 2]
-    else:
-        raise ParameterError(f"method={method!r}: must be one of {METHODS}")
     k_radial = -(fx_plus - fx_minus) / (2 * step)
     # the inner ring's height is Z = -dz: k_axial = -dFz/dZ = dFz/d(dz)
     k_axial = (fz_down - fz_up) / (2 * step)
@@ -348,8 +348,7 @@ def stiffness_from_geometry(params: Mapping[str, float] | None = None, method: s
     MagnetStiffness
     """
     geom = ring_geometry(params)
-    if method not in METHODS:
-        raise ParameterError(f"method={method!r}: must be one of {METHODS}")
+    _check_method(method)
     step = STIFFNESS_STEP_PER_GAP * geom.radial_gap
     k_radial, k_axial, fz = _stiffness(geom, geom.Dz, method, step)
     result = MagnetStiffness(k_radial, k_axial, fz, geom.Dz, method, step)
@@ -466,14 +465,13 @@ def force_table(params: Mapping[str, float] | None = None, displacements: Sequen
     ForceTable
     """
     geom = ring_geometry(params)
-    if method not in METHODS:
-        raise ParameterError(f"method={method!r}: must be one of {METHODS}")
+    _check_method(method)
     if displacements is None:
         displacements = geom.radial_gap * np.array([0.0, 0.2, 0.4, 0.6, 0.8, 0.98])
     displacements = np.array([_check_displacement(geom, d) for d in displacements])
     dz_values = np.array([0.0, 1e-4, 2e-4, 3e-4, 4e-4] if dz_values is None else dz_values, float)
     if dz_values.size == 0 or not np.all(np.isfinite(dz_values)):
-        raise ParameterError(f"dz_values={dz_values.tolist()!r}: must be a non-empty list of finite offsets, m")
+        raise GeometryError(f"dz_values={dz_values.tolist()!r}: must be a non-empty list of finite offsets, m")
 
     def fill(which):
         if which == "charge":
