@@ -7,6 +7,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from mb_rig_common.quantities import runout
 from mb_sim.params import resolve_params
 from mb_sim.simulation import initial_state
 from mb_sim.state import POS, SPEED_INTEGRAL, VEL, WZ
@@ -18,7 +19,7 @@ def skew(v):
 
 
 def matrix_formulation_rhs(t, z, p, commanded_rate):
-    """State: r(3), v(3), R(9, row-major), H(3, inertial angular momentum about the CM), spin integral, speed integral."""
+    """State: r(3), v(3), R(9, row-major), H(3, inertial angular momentum about the CM), spin and speed integrals."""
     r, v, rot, h = z[0:3], z[3:6], z[6:15].reshape(3, 3), z[15:18]
     inertia_inv = np.diag([1 / p["It"], 1 / p["It"], 1 / p["Ip"]])
     omega = rot @ inertia_inv @ rot.T @ h
@@ -75,9 +76,7 @@ def test_rro_agrees_with_independent_solve_ivp():
     z = solution.y[:, window]
     axis = z[6:15].reshape(3, 3, -1)[:, 2, :]
     laser = z[0:3] + params["h_laser"] * axis
-    spin = z[18] - z[18][0]
-    whole = spin <= math.floor(spin[-1] / (2 * math.pi)) * 2 * math.pi + 1e-12
-    rro_x, rro_y = np.ptp(laser[0][whole]), np.ptp(laser[1][whole])
+    independent = runout(laser[0], laser[1], z[18])  # the same definition of RRO and TIR on the other solution
     result = simulate(params, duration_s=duration, sample_rate_hz=fs)
-    np.testing.assert_allclose([result.rro_x_m, result.rro_y_m, result.rro_m],
-                               [rro_x, rro_y, math.hypot(rro_x, rro_y)], rtol=5e-3)
+    np.testing.assert_allclose([result.rro_x_m, result.rro_y_m, result.rro_m, result.tir_m],
+                               [independent.rro_x, independent.rro_y, independent.rro, independent.tir], rtol=5e-3)

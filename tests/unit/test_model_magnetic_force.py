@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from mb_rig_common.quantities import order_fit
 from mb_sim import kernel
 from mb_sim.elements.magnetic_force import magnetic_force
 from mb_sim.elements.reference import reference_rhs
@@ -13,7 +14,7 @@ from mb_sim.linear import harmonic_response, rotating_force_amplitude
 from mb_sim.params import resolve_params
 from mb_sim.simulation import RotorSimulation
 from mb_sim.state import NY, QUAT, WZ, X, Y, Z
-from mb_sim.steady import harmonic_amplitudes, simulate
+from mb_sim.steady import simulate
 
 UMF = {"umf_2x": 0.01, "umf_3x": 0.004, "umf_2x_phase": 0.4, "umf_3x_phase": -1.2, "l_umf": 2e-3,
        "axial_6x": 0.05, "axial_12x": 0.02, "axial_6x_phase": 0.3, "axial_12x_phase": 2.0}
@@ -39,6 +40,10 @@ def test_kernel_magnetic_force_equals_the_reference_element(seed):
 
 
 
+def harmonic_amplitudes(theta, signal, orders):
+    """0-pk amplitude of each order of ``signal`` by the rig's order fit, keyed by order."""
+    return dict(zip(orders, order_fit(theta, signal, orders).amplitudes))
+
 def test_2x_runout_matches_the_linear_response_to_a_2x_rotating_force():
     # mu = 0: the pivot friction would mix the orders.  From "steady" (1X and 2X responses in place) the window
     # 1-3 s is past the forward-mode transients (zeta 0.05-0.09 at 23 Hz: e^-13) in any case.
@@ -46,7 +51,7 @@ def test_2x_runout_matches_the_linear_response_to_a_2x_rotating_force():
     sim = RotorSimulation(params, start="steady")
     sim.advance(1000, 1000.0)
     block = sim.advance(20_000, 10_000.0)
-    measured = harmonic_amplitudes(block["spin_angle"], block["laser_x"])
+    measured = harmonic_amplitudes(block["spin_angle"], block["laser_x"], (1, 2, 3))
     speed = params["speed_hz"]
     q2 = harmonic_response(params, speed, 2, rotating_force_amplitude(params["umf_2x"], 0.5, params["l_umf"]))
     predicted = abs(q2[0] + params["h_laser"] * q2[3])

@@ -1,4 +1,5 @@
-"""The one definition of whole revolutions, order fit, synchronous average, RRO and TIR (mb_rig_common.quantities)."""
+"""The one definition of whole revolutions, order fit, synchronous average, RRO and TIR (mb_rig_common.quantities),
+and the simulator's summary and the runout analysis agreeing on it."""
 
 import math
 
@@ -6,7 +7,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from mb_analysis.runout import runout_figures
 from mb_rig_common.quantities import order_fit, runout, synchronous_average, whole_revolutions
+from mb_sim.params import resolve_params
+from mb_sim.steady import simulate
 
 SAMPLES_PER_REV = 100
 REVOLUTIONS = 200
@@ -90,3 +94,23 @@ def test_synchronous_average_refuses_less_than_a_revolution():
     with pytest.raises(ValueError, match="revolution"):
         synchronous_average(np.zeros(50), shaft_angle(50))
 
+
+def test_simulator_summary_and_runout_analysis_agree_on_one_signal():
+    """./rig simulate's figures and the runout analyzer's, on the same simulated laser-target record."""
+    fs = 10_000.0
+    result = simulate(resolve_params("wang2005", {"umf_2x": 0.01}), duration_s=1.5, sample_rate_hz=fs,
+                      start="steady")
+    analysis = runout_figures(result.laser_x, result.laser_y, fs, shaft_angle=result.spin_angle)
+    assert analysis.ok and analysis.revolutions == result.revolutions
+    # one function on one record: equal to round-off
+    assert_allclose([analysis.rro_x_pkpk, analysis.rro_y_pkpk, analysis.rro_pkpk],
+                    [result.rro_x_m, result.rro_y_m, result.rro_m], rtol=1e-12)
+    assert_allclose([analysis.tir_x_pkpk, analysis.tir_y_pkpk, analysis.tir_pkpk],
+                    [result.tir_x_m, result.tir_y_m, result.tir_m], rtol=1e-12)
+    # the same order fit; the analysis fits orders 1-6 and the summary 1-3, nearly orthogonal over whole
+    # revolutions
+    for order in (1, 2):
+        assert_allclose(analysis.x_spectrum.amplitudes[order], result.harmonics_x_m[order], rtol=1e-4)
+    summary = result.to_dict()
+    assert_allclose([summary["rro_um"], summary["tir_um"]], [result.rro_m * 1e6, result.tir_m * 1e6], rtol=1e-15)
+    assert summary["tir_um"] >= summary["rro_um"]

@@ -69,6 +69,7 @@ def _simulate(argv):
     print(f"{'RRO (pk-pk, rss of X and Y)':34s} {summary['rro_um']:10.3f} um")
     print(f"{'RRO_X (pk-pk)':34s} {summary['rro_x_um']:10.3f} um")
     print(f"{'RRO_Y (pk-pk)':34s} {summary['rro_y_um']:10.3f} um")
+    print(f"{'TIR (raw pk-pk, rss of X and Y)':34s} {summary['tir_um']:10.3f} um")
     for order, value in summary["harmonics_um"].items():
         print(f"{order + ' (0-pk, laser X)':34s} {value:10.4f} um")
     print(f"{'drive torque (mean)':34s} {summary['drive_torque_nm']:10.3e} N m")

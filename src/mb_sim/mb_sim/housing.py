@@ -25,9 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mb_rig_common.quantities import order_fit, whole_revolutions
+
 from .params import ParameterError, check_params
 from .simulation import RotorSimulation
-from .steady import harmonic_amplitudes, whole_revolutions
 
 __all__ = ["HOUSING_MASS_KG", "HousingVibration", "stator_force", "housing_vibration"]
 
@@ -127,15 +128,15 @@ def housing_vibration(params, duration_s=1.0, start="steady", housing_mass_kg=HO
     block = sim.advance(n - n // 2, rate)
     if block.touchdown is not None:
         raise ParameterError(f"housing_vibration: touchdown at {block.touchdown.time_s:g} s")
-    mask, n_rev = whole_revolutions(block["spin_angle"])
+    n_rev, n_whole = whole_revolutions(block["spin_angle"])
     if n_rev < 1:
         raise ParameterError(f"housing_vibration: duration_s = {duration_s:g} s holds no whole revolution")
     fx, _ = stator_force(p, block)
-    fx, psi = fx[mask], block["spin_angle"][mask]
-    force_1x = harmonic_amplitudes(psi, fx, orders=(1,))[1]
+    fx, psi = fx[:n_whole], block["spin_angle"][:n_whole]
+    force_1x = float(order_fit(psi, fx, (1,)).amplitudes[0])
     ax = fx / housing_mass_kg
     result = HousingVibration(float(np.ptp(ax)), force_1x / housing_mass_kg, float(np.std(ax)), float(np.ptp(fx)),
                               force_1x, housing_mass_kg, n_rev, p["speed_hz"])
     if with_signal:
-        return result, block.times[mask], ax
+        return result, block.times[:n_whole], ax
     return result

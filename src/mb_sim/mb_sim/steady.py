@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mb_rig_common.quantities import order_fit, runout, whole_revolutions
+
 from . import kernel
 from .elements.clearance import PLANES, Touchdown
 from .params import ParameterError, check_params
@@ -18,45 +20,6 @@ STEADY_CHANNELS = ("laser_x", "laser_y", "spin_angle", "drive_torque")
 HARMONIC_ORDERS = (1, 2, 3)
 
 
-def whole_revolutions(spin_angle):
-    """Boolean mask of the samples spanning the largest whole number of revolutions from the first sample."""
-    turned = spin_angle - spin_angle[0]
-    n_rev = math.floor(abs(turned[-1]) / (2.0 * math.pi) + 1e-9)
-    if n_rev < 1:
-        return np.zeros(len(spin_angle), dtype=bool), 0
-    return np.abs(turned) <= n_rev * 2.0 * math.pi + 1e-12, n_rev
-
-
-def harmonic_amplitudes(spin_angle, signal, orders=HARMONIC_ORDERS):
-    """0-pk amplitude of the orders ``orders`` of ``signal`` by least squares on cos/sin of ``k * spin_angle``.
-
-    ``signal`` may also be 2-D (samples x signals): the fit is shared and one dict per signal is returned.
-
-    Returns
-    -------
-    dict of int to float, or list of them
-    """
-    signal = np.asarray(signal, dtype=float)
-    unit = np.exp(1j * spin_angle)
-    columns = [np.ones_like(spin_angle)]
-    for order in orders:
-        # e^(i k psi) as a product of e^(i psi): one complex exponential for every order
-        phasor = unit
-        for _ in range(order - 1):
-            phasor = phasor * unit
-        columns += [phasor.real, phasor.imag]
-    basis = np.array(columns)
-    # normal equations: a small square solve, far cheaper than an SVD-based lstsq for thousands of samples
-    coefficients = np.linalg.solve(basis @ basis.T, basis @ signal)
-
-    def amplitudes(c):
-        return {order: float(math.hypot(c[1 + 2 * i], c[2 + 2 * i])) for i, order in enumerate(orders)}
-
-    if signal.ndim == 1:
-        return amplitudes(coefficients)
-    return [amplitudes(coefficients[:, j]) for j in range(signal.shape[1])]
-
-
 @dataclass
 class SimulationResult:
     """Steady-state summary of one run.
@@ -64,8 +27,8 @@ class SimulationResult:
     Attributes
     ----------
     rro_x_m, rro_y_m, rro_m : float or None
-        Pk-pk runout of the laser target per axis over whole revolutions of the last third, and their
-        root-sum-square (None after a touchdown).
+        RRO of the laser target over the whole revolutions of the last third (``mb_rig_common.quantities.runout``):
+        pk-pk of the synchronous average per axis and their root-sum-square (None after a touchdown).
     harmonics_x_m, harmonics_y_m : dict of int to float
         0-pk amplitude of the orders 1, 2, 3 of the laser-target displacement along X and along Y.
     touchdown : Touchdown or None
@@ -76,6 +39,8 @@ class SimulationResult:
     params : dict
     duration_s, wall_s : float
         Rotor time simulated and wall time taken.
+    tir_x_m, tir_y_m, tir_m : float or None
+        TIR: pk-pk of the raw laser-target record over the same revolutions, per axis and root-sum-square.
     """
 
     rro_x_m: float | None
@@ -89,6 +54,9 @@ class SimulationResult:
     params: dict
     duration_s: float
     wall_s: float
+    tir_x_m: float | None = None
+    tir_y_m: float | None = None
+    tir_m: float | None = None
     status: str = "ok"
     laser_x: np.ndarray = field(default=None, repr=False)
     laser_y: np.ndarray = field(default=None, repr=False)
@@ -108,7 +76,12 @@ class SimulationResult:
             "rro_um": um(self.rro_m),
             "rro_x_um": um(self.rro_x_m),
             "rro_y_um": um(self.rro_y_m),
-            "rro_kind": "pk-pk at the laser target over whole revolutions of the last third; rro = rss of x, y",
+            "rro_kind": "pk-pk of the synchronous average at the laser target over whole revolutions of the last "
+                        "third; rro = rss of x, y",
+            "tir_um": um(self.tir_m),
+            "tir_x_um": um(self.tir_x_m),
+            "tir_y_um": um(self.tir_y_m),
+            "tir_kind": "pk-pk of the raw laser-target record over the same revolutions; tir = rss of x, y",
             "harmonics_um": {f"{k}X": um(v) for k, v in self.harmonics_x_m.items()},
             "harmonics_kind": "0-pk of the laser-target displacement along X (harmonics_y_um: along Y)",
             "harmonics_y_um": {f"{k}X": um(v) for k, v in self.harmonics_y_m.items()},
@@ -177,18 +150,18 @@ def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
     if not active:
         touchdown = Touchdown(float(touch_s[0]), PLANES[int(touch_s[1])], float(touch_s[2]), params["clearance"])
     empty = {k: None for k in HARMONIC_ORDERS}
-    mask, n_rev = (whole_revolutions(spin) if n_valid > 1 else (None, 0))
+    n_rev, n = whole_revolutions(spin)
     if touchdown is not None or n_rev < 1:
         return SimulationResult(None, None, None, empty, dict(empty), touchdown, None, n_rev, params, duration_s,
                                 wall_s, status="touchdown" if touchdown is not None else "too short",
                                 laser_x=laser_x, laser_y=laser_y, spin_angle=spin)
-    x, yy, psi = laser_x[mask], laser_y[mask], spin[mask]
-    rro_x = float(np.ptp(x))
-    rro_y = float(np.ptp(yy))
-    harmonics_x, harmonics_y = harmonic_amplitudes(psi, np.column_stack((x, yy)))
-    return SimulationResult(rro_x, rro_y, math.hypot(rro_x, rro_y), harmonics_x, harmonics_y, None,
-                            float(np.mean(drive[mask])), n_rev, params, duration_s, wall_s, laser_x=x, laser_y=yy,
-                            spin_angle=psi)
+    x, yy, psi = laser_x[:n], laser_y[:n], spin[:n]
+    figures = runout(x, yy, psi)
+    amplitudes = order_fit(psi, np.column_stack((x, yy)), HARMONIC_ORDERS).amplitudes
+    harmonics_x, harmonics_y = ({k: float(a) for k, a in zip(HARMONIC_ORDERS, amplitudes[:, j])} for j in (0, 1))
+    return SimulationResult(figures.rro_x, figures.rro_y, figures.rro, harmonics_x, harmonics_y, None,
+                            float(np.mean(drive[:n])), n_rev, params, duration_s, wall_s, tir_x_m=figures.tir_x,
+                            tir_y_m=figures.tir_y, tir_m=figures.tir, laser_x=x, laser_y=yy, spin_angle=psi)
 
 
 def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning") -> SimulationResult:

@@ -169,7 +169,7 @@ class SweepResult:
         """Statistics of ``rro_um`` (pk-pk) over the scenarios with a steady state, and the status counts."""
         statuses = [s.status for s in self.scenarios]
         return {"rro_um": _stats(self.rro_um()),
-                "rro_kind": "pk-pk at the laser target, rss of X and Y",
+                "rro_kind": "pk-pk of the synchronous average at the laser target, rss of X and Y",
                 "n_scenarios": len(self.scenarios), "ok_count": statuses.count("ok"),
                 "touchdown_count": statuses.count("touchdown"), "invalid_count": statuses.count("invalid"),
                 "too_short_count": statuses.count("too short")}
