@@ -9,12 +9,11 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 
 from mb_rig_common.qos import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
+from mb_sim.state import TRUTH_CHANNELS
 
 TRUTH_RATE = 10_000.0
 BLOCK = 100
-TRUTH_CHANNELS = ["laser_x", "laser_y", "accel_x", "accel_y", "cm_x", "cm_y", "cm_z", "tilt_x", "tilt_y",
-                  "spin_angle", "speed_hz", "drive_torque", "friction_torque", "pivot_normal_force", "hammer_force",
-                  "bearing_force_x", "bearing_force_y", "upper_gap_radial", "lower_gap_radial"]
+TRUTH_NAMES = [name for name, _ in TRUTH_CHANNELS]
 WHIRL_HZ = 60.5
 AMPLITUDE_M = 30e-6  # 0-pk
 
@@ -24,7 +23,7 @@ def truth_block(first_index: int) -> SampleBlock:
 
     The channel order is shuffled against the documented list so that a node reading by position would fail.
     """
-    names = TRUTH_CHANNELS[::-1]
+    names = TRUTH_NAMES[::-1]
     t = (first_index + np.arange(BLOCK)) / TRUTH_RATE
     data = np.zeros((len(names), BLOCK))
     data[names.index("laser_x")] = AMPLITUDE_M * np.sin(2 * np.pi * WHIRL_HZ * t)
