@@ -1,5 +1,7 @@
-"""Recorder figures for ``./rig bench``: sustained recording rate with nothing lost, beside the rate of
-writing the same bytes with mcap's writer directly, in the same run (``replay_rtf`` is in ``ros_bench``).
+"""Recorder figures for ``./rig bench``.
+
+Recorder figures for ``./rig bench``: sustained recording rate with nothing lost, beside the rate of writing the same
+bytes with mcap's writer directly, in the same run (``replay_rtf`` is in ``ros_bench``).
 """
 from __future__ import annotations
 
@@ -53,7 +55,9 @@ def _direct_write_rate(blocks, folder: Path) -> tuple[float, float]:
 
 
 def recorder_figures(count: int = 5000, window_blocks: int = 200) -> list[dict]:
-    """``recorder_msgs_per_s`` and ``recorder_mb_per_s``: SampleBlocks published as fast as the recorder's
+    """``recorder_msgs_per_s`` and ``recorder_mb_per_s``.
+
+    ``recorder_msgs_per_s`` and ``recorder_mb_per_s``: SampleBlocks published as fast as the recorder's
     ``/rig/progress`` lets a publisher run ahead by ``window_blocks``; the figure counts only when none is lost.
     """
     import rclpy
@@ -79,7 +83,8 @@ def recorder_figures(count: int = 5000, window_blocks: int = 200) -> list[dict]:
                                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         reached = [0]
         source.create_subscription(Progress, "/rig/progress",
-                                   lambda m: reached.__setitem__(0, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
+                                   lambda m: reached.__setitem__(0, m.header.stamp.sec * 10**9
+                                                                 + m.header.stamp.nanosec),
                                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
         recorder_executor = SingleThreadedExecutor(context=context)
         recorder_executor.add_node(recorder)

@@ -1,5 +1,7 @@
-"""Figures of the bench on the ROS graph: rotor_sim with the six instruments (one ``instruments`` process) on a
-private domain, each figure beside a baseline measured in the same run.
+"""Figures of the bench on the ROS graph.
+
+Figures of the bench on the ROS graph: rotor_sim with the six instruments (one ``instruments`` process) on a private
+domain, each figure beside a baseline measured in the same run.
 
 - ``ros_fast_rtf``: rotor seconds per wall second in fast (lock-step) mode, paced with the instruments and with a
   consumer here that takes every instrument block; baseline the pure model (``RotorSimulation.advance`` at the
@@ -49,10 +51,12 @@ def _harness():
 
 
 class SensorConsumer:
-    """Takes every block of the instrument topics on the harness node, counts the samples missing in each
-    stream, and reports on ``/rig/progress`` (as the harness's name) the time up to which every stream it has
-    heard from has arrived, so that a fast-mode run paced with it never outruns it. It also keeps the truth gaps
-    the instruments themselves report.
+    """Consumer of every instrument block on the harness node.
+
+    Takes every block of the instrument topics on the harness node, counts the samples missing in each stream, and
+    reports on ``/rig/progress`` (as the harness's name) the time up to which every stream it has heard from has
+    arrived, so that a fast-mode run paced with it never outruns it. It also keeps the truth gaps the instruments
+    themselves report.
     """
 
     def __init__(self, ros, topics, instrument_nodes=()):
@@ -110,8 +114,10 @@ def _instrument_names():
 
 
 def _start_graph(ros, mode: str, extra_paced=(), **sim_params):
-    """Instruments (one process) and rotor_sim on wang2005, gated on (fast: paced with) the instruments, the
-    consumer and ``extra_paced``. Returns (consumer, rotor_sim process, instruments process).
+    """Start the instruments and rotor_sim on wang2005.
+
+    Instruments (one process) and rotor_sim on wang2005, gated on (fast: paced with) the instruments, the consumer and
+    ``extra_paced``. Returns (consumer, rotor_sim process, instruments process).
     """
     names = _instrument_names()
     consumer = SensorConsumer(ros, [f'/sensors/{n}' for n in names], [f'/{n}' for n in names])
@@ -138,8 +144,10 @@ def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 1e4, block_s: f
 
 def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 1.0,
                  timeout_s: float | None = None) -> list[dict]:
-    """``ros_fast_rtf`` and ``ros_fast_dropped_samples`` over ``rotor_s`` of rotor time in fast mode, in truth
-    blocks of ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer.
+    """``ros_fast_rtf`` and ``ros_fast_dropped_samples``.
+
+    ``ros_fast_rtf`` and ``ros_fast_dropped_samples`` over ``rotor_s`` of rotor time in fast mode, in truth blocks of
+    ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer.
     """
     baseline = model_rtf_same_blocks(min(rotor_s, 10.0), block_s=block_s)
     ros = _harness()
@@ -179,8 +187,10 @@ def _cpu_seconds(pids) -> float:
 
 
 def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0) -> list[dict]:
-    """``ros_realtime_rtf``, ``ros_realtime_dropped_samples`` and ``ros_realtime_cpu_percent`` over ``wall_s``
-    of steady time, measured from the first ``/clock`` after the first instrument block.
+    """``ros_realtime_rtf``, ``ros_realtime_dropped_samples`` and ``ros_realtime_cpu_percent``.
+
+    ``ros_realtime_rtf``, ``ros_realtime_dropped_samples`` and ``ros_realtime_cpu_percent`` over ``wall_s`` of steady
+    time, measured from the first ``/clock`` after the first instrument block.
     """
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
@@ -191,7 +201,8 @@ def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0) -> lis
             Clock, '/clock', lambda m: clocks.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)),
             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
         consumer, sim, instruments = _start_graph(ros, 'realtime', real_time_factor=real_time_factor)
-        ros.spin_until(lambda: consumer.first_arrival is not None and clocks and clocks[-1][0] > consumer.first_arrival[0],
+        ros.spin_until(lambda: (consumer.first_arrival is not None and clocks
+                                and clocks[-1][0] > consumer.first_arrival[0]),
                        120, 'the first instrument block and /clock')
         first = clocks[-1]
         pids = [sim.pid, instruments.pid]
@@ -236,8 +247,10 @@ def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
 
 
 def _read_alone_rtf(recording: Path, span_s: float, repeats: int = 3) -> float:
-    """Rotor-s per wall-s of reading every message of the recording with the rig's MCAP reader alone (what the
-    replay node reads it with), no ROS; the best of ``repeats`` reads.
+    """Rotor-s per wall-s of reading the recording with the rig's MCAP reader alone.
+
+    Rotor-s per wall-s of reading every message of the recording with the rig's MCAP reader alone (what the replay node
+    reads it with), no ROS; the best of ``repeats`` reads.
     """
     from mb_recording.reader import read_recording
     best = math.inf
@@ -250,9 +263,11 @@ def _read_alone_rtf(recording: Path, span_s: float, repeats: int = 3) -> float:
 
 
 def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s: float = 300.0) -> dict:
-    """``replay_rtf``: ``rotor_s`` of a fast run recorded (the six instrument topics, in the campaigns' blocks of
-    ``block_s``), then replayed as ``./rig analyze`` replays: the replay node in its own process, lock-stepped on
-    the three analysis nodes (one ``analyses`` process) and on a consumer here of every instrument block.
+    """``replay_rtf``: a fast run recorded, then replayed as ``./rig analyze`` replays.
+
+    ``replay_rtf``: ``rotor_s`` of a fast run recorded (the six instrument topics, in the campaigns' blocks of
+    ``block_s``), then replayed as ``./rig analyze`` replays: the replay node in its own process, lock-stepped on the
+    three analysis nodes (one ``analyses`` process) and on a consumer here of every instrument block.
 
     Rotor seconds of the recording per wall second, from the first replayed block to the moment every paced node
     has processed the last; 0 when a sample is lost (gaps seen by the consumer or reported by the analysis nodes,

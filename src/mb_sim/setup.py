@@ -1,4 +1,4 @@
-"""mb_sim: Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (plain numpy and numba, no ROS) and the rotor_sim node."""
+"""mb_sim: rotor dynamics of a spindle motor on passive magnetic bearings and a pivot, and the rotor_sim node."""
 from pathlib import Path
 
 from setuptools import find_packages, setup
@@ -14,7 +14,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', sorted(str(p.relative_to(here)) for p in (here / 'config').glob('*.yaml'))),
+        ('share/' + package_name + '/config',
+         sorted(str(p.relative_to(here)) for p in (here / 'config').glob('*.yaml'))),
         # ros2 run finds executables in lib/<package>; these are sh launchers (see scripts/).
         ('lib/' + package_name, sorted(str(p.relative_to(here)) for p in (here / 'scripts').iterdir())),
     ],
@@ -22,6 +23,7 @@ setup(
     zip_safe=False,
     maintainer='mb-rig maintainers',
     maintainer_email='maintainers@mb-rig.dev',
-    description='Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics (plain numpy and numba, no ROS) and the rotor_sim node.',
+    description=('Rotor dynamics of a spindle motor on passive magnetic bearings and a pivot: the physics '
+                 '(plain numpy and numba, no ROS) and the rotor_sim node.'),
     license='Apache-2.0',
 )

@@ -97,8 +97,10 @@ def test_independent_readers_decode_every_recorded_message(ros, nodes, tmp_path)
     for i in range(count):
         for topic, msgs in made.items():
             publishers[topic].publish(msgs[i])
-    counts = lambda: {t["topic_metadata"]["name"]: t["message_count"]
-                      for t in recorder.writer.bag_metadata()["topics_with_message_count"]}
+    def counts():
+        return {t["topic_metadata"]["name"]: t["message_count"]
+                for t in recorder.writer.bag_metadata()["topics_with_message_count"]}
+
     ros.spin_until(lambda: counts() == {t: count for t in made}, 10, "every message written")
     assert recorder.dropped_samples() == 0
     assert recorder.progress_stamp_ns() == count * 100 * 100_000  # end of the last block

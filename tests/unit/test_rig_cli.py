@@ -41,7 +41,8 @@ def test_up_to_date_tree_spends_little_on_set_up():
     assert '[rig] installing' not in out.stderr and '[rig] building' not in out.stderr
 
 
-@pytest.mark.parametrize('package', ['mb_interfaces', 'mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns'])
+@pytest.mark.parametrize('package', ['mb_interfaces', 'mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis',
+                                     'mb_recording', 'mb_campaigns'])
 def test_packages_resolve_in_the_venv(package):
     from ament_index_python.packages import get_package_prefix, get_package_share_directory
     prefix = Path(get_package_prefix(package)).resolve()

@@ -55,7 +55,9 @@ def test_monte_carlo_counts_seed_and_tolerance_statistics():
     half_width = 0.2 * math.sqrt(3.0)
     assert u.min() >= -half_width and u.max() <= half_width and u.max() > 0.95 * half_width
     # a normal law has excess kurtosis 0, a uniform one -1.2
-    kurtosis = lambda z: np.mean((z - z.mean()) ** 4) / z.var() ** 2 - 3.0
+    def kurtosis(z):
+        return np.mean((z - z.mean()) ** 4) / z.var() ** 2 - 3.0
+
     assert abs(kurtosis(k)) < 0.3 and abs(kurtosis(u) + 1.2) < 0.3
 
 

@@ -1,4 +1,6 @@
-"""ROS 2 nodes of the analyses: thin adapters around :mod:`mb_analysis.damping`, :mod:`~mb_analysis.runout` and
+"""ROS 2 nodes of the analyses.
+
+ROS 2 nodes of the analyses: thin adapters around :mod:`mb_analysis.damping`, :mod:`~mb_analysis.runout` and
 :mod:`~mb_analysis.friction`.
 
 ``damping_estimator``
@@ -115,7 +117,6 @@ class InputStream:
         if not (math.isfinite(rate) and rate > 0.0):
             raise ValueError(f'{self.topic}: block sample_rate_hz = {block.sample_rate_hz!r}, must be > 0 Hz')
         t0 = stamp_seconds(block.header.stamp)
-        n = int(block.samples_per_channel)
         lost = 0
         if self.assembler is not None:
             expected = self.assembler.next_index
@@ -409,8 +410,10 @@ class DampingEstimator(AnalysisNode):
         return msg
 
     def analyze(self, t_start: float, t_end: float, t_impulse: float | None = None) -> DampingEstimate:
-        """Fit the decay recorded in [t_start, t_end) after the impulse at t_impulse (None: the largest sample
-        is the trigger) and fill the message (numbers 0 unless OK).
+        """Fit the decay recorded after the impulse and fill the message.
+
+        Fit the decay recorded in [t_start, t_end) after the impulse at t_impulse (None: the largest sample is the
+        trigger) and fill the message (numbers 0 unless OK).
         """
         channel = self.value('channel')
         response = self.streams['response']
@@ -611,8 +614,8 @@ class FrictionAnalyzer(AnalysisNode):
         super().__init__('friction_analyzer', **kwargs)
         self._declare('input_topic', topics.sensor('torque_meter'), 'drive torque (SampleBlock, channel '
                       '"drive_torque") [-]', read_only=True)
-        self._declare('tachometer_topic', topics.sensor('tachometer'), 'spin speed (SampleBlock, channel "speed" [Hz]); '
-                      'empty: the speed of the SPEED_REACHED event [-]', read_only=True)
+        self._declare('tachometer_topic', topics.sensor('tachometer'), 'spin speed (SampleBlock, channel "speed" '
+                      '[Hz]); empty: the speed of the SPEED_REACHED event [-]', read_only=True)
         self._declare('settle_s', 0.5, 'data ignored after SPEED_REACHED [s]', 0.0, 600.0)
         self._declare('plateau_s', 1.0, 'data averaged per speed plateau [s]', 0.001, 600.0)
         self._validate(self._values)

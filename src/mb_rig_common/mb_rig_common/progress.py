@@ -53,8 +53,10 @@ class ProgressReporter:
         self._watched.append(subscription)
 
     def watch_output(self, publisher) -> None:
-        """An output that must have matched every subscriber the graph knows of before this node says it is
-        ready (a reader that sees the writer before the writer sees it would miss the first blocks).
+        """Register an output that must match every known subscriber first.
+
+        An output that must have matched every subscriber the graph knows of before this node says it is ready (a reader
+        that sees the writer before the writer sees it would miss the first blocks).
         """
         self._outputs.append(publisher)
 

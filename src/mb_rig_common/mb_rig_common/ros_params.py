@@ -1,5 +1,7 @@
-"""ROS parameters of the rig's nodes: descriptors from a description and a range, and a parameter table
-(name -> spec with unit, range, source and the "assumed" flag) declared on a node in one call.
+"""ROS parameters of the rig's nodes.
+
+ROS parameters of the rig's nodes: descriptors from a description and a range, and a parameter table (name -> spec with
+unit, range, source and the "assumed" flag) declared on a node in one call.
 """
 from __future__ import annotations
 
@@ -8,8 +10,10 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 
 def descriptor(description: str, low=None, high=None, read_only: bool = False,
                dynamic_typing: bool = False) -> ParameterDescriptor:
-    """A ParameterDescriptor with the range ``[low, high]``: floating point when either bound is a float, integer
-    when both are ints, none when they are None.
+    """A ParameterDescriptor with the range ``[low, high]``.
+
+    A ParameterDescriptor with the range ``[low, high]``: floating point when either bound is a float, integer when both
+    are ints, none when they are None.
     """
     d = ParameterDescriptor(description=description, read_only=read_only, dynamic_typing=dynamic_typing)
     if low is not None and high is not None:
@@ -21,9 +25,11 @@ def descriptor(description: str, low=None, high=None, read_only: bool = False,
 
 
 def spec_descriptor(spec) -> ParameterDescriptor:
-    """The descriptor of a parameter-table entry (``description``, ``unit``, ``source``, ``minimum``,
-    ``maximum``, as :class:`mb_sim.params.ParamSpec`): the range ROS enforces, dynamic typing so that
-    ``-p k:=800`` (an integer) is taken as 800.0.
+    """The descriptor of a parameter-table entry.
+
+    The descriptor of a parameter-table entry (``description``, ``unit``, ``source``, ``minimum``, ``maximum``, as
+    :class:`mb_sim.params.ParamSpec`): the range ROS enforces, dynamic typing so that ``-p k:=800`` (an integer) is
+    taken as 800.0.
     """
     return descriptor(f'{spec.description} [{spec.unit}] ({spec.source})', float(spec.minimum),
                       float(spec.maximum), dynamic_typing=True)

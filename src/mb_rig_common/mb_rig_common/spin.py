@@ -8,9 +8,11 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
 def spin_nodes(nodes, executor=None) -> int:
-    """Spin ``nodes`` in one executor until SIGINT or shutdown; destroy them and shut rclpy down. Returns the exit
-    status, 0. By default a single-threaded one (the nodes' work is Python under one lock: more threads would not
-    help); a node whose callback blocks for long (an action's execute) passes a multi-threaded one.
+    """Spin ``nodes`` in one executor until SIGINT or shutdown.
+
+    Spin ``nodes`` in one executor until SIGINT or shutdown; destroy them and shut rclpy down. Returns the exit status,
+    0. By default a single-threaded one (the nodes' work is Python under one lock: more threads would not help); a node
+    whose callback blocks for long (an action's execute) passes a multi-threaded one.
     """
     try:
         executor = executor or SingleThreadedExecutor()

@@ -122,8 +122,10 @@ def _hammer_magnitudes(P, t, out, L):
 
 @njit(inline="always")
 def _rotation(qw, qx, qy, qz):
-    """Columns of the body -> inertial rotation of a unit quaternion: body x (r00, r10, r20), body y (r01, r11,
-    r21) and the axis e3 (ex, ey, ez).
+    """Columns of the body -> inertial rotation of a unit quaternion.
+
+    Columns of the body -> inertial rotation of a unit quaternion: body x (r00, r10, r20), body y (r01, r11, r21) and
+    the axis e3 (ex, ey, ez).
     """
     return (1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qw * qz), 2.0 * (qx * qz - qw * qy),
             2.0 * (qx * qy - qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz), 2.0 * (qy * qz + qw * qx),

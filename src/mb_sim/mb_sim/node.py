@@ -218,8 +218,10 @@ class RotorSimNode(Node):
         return [n for n in self._param('pace_with') if n]
 
     def _pacing_ready(self) -> bool:
-        """The run starts once every paced node has reported (its ready report: inputs matched) and every
-        subscriber of /rig/truth the graph knows of is matched, so none misses the first blocks.
+        """True once every paced node and every /rig/truth subscriber is ready.
+
+        The run starts once every paced node has reported (its ready report: inputs matched) and every subscriber of
+        /rig/truth the graph knows of is matched, so none misses the first blocks.
         """
         if self.paced_ready:
             return True

@@ -128,7 +128,9 @@ def _check_displacement(geom: RingGeometry, dx: float) -> float:
 
 
 def _graded_radial_nodes(r_lo: float, r_hi: float, scale: float, n_gl: int):
-    """Gauss-Legendre panels on [r_lo, r_hi], graded toward r_hi: each panel no longer than its distance to a
+    """Gauss-Legendre panels on [r_lo, r_hi], graded toward r_hi.
+
+    Gauss-Legendre panels on [r_lo, r_hi], graded toward r_hi: each panel no longer than its distance to a
     near-singularity lying ``scale`` beyond r_hi, so every panel converges geometrically.
     """
     width = r_hi - r_lo

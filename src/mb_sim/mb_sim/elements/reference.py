@@ -57,8 +57,10 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
 
 
 def mechanical_energy(params, state):
-    """Kinetic plus potential energy [J]: gravity and preload, bearing springs (k_c = 0), pivot penalty spring,
-    the bias magnet (``absorber.absorber_energy``).
+    """Kinetic plus potential energy [J].
+
+    Kinetic plus potential energy [J]: gravity and preload, bearing springs (k_c = 0), pivot penalty spring, the bias
+    magnet (``absorber.absorber_energy``).
 
     Conserved by the model when c = 0, mu = 0, b_v = 0, pivot_damping = 0, no drive, no unbalance, no hammer.
     """
