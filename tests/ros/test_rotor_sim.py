@@ -168,7 +168,7 @@ def test_touchdown_is_an_event_and_reset_goes_on(ros):
     from rcl_interfaces.srv import SetParameters
     from std_srvs.srv import Trigger
 
-    from mb_sim.model import simulate
+    from mb_sim.steady import simulate
     params = resolve_params('wang2005', {'U': 5e-5})
     alone = simulate(params, duration_s=0.05, start='steady').touchdown
     assert alone is not None

@@ -7,8 +7,11 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mb_sim.model import initial_state, simulate
+from mb_rig_common.quantities import runout
 from mb_sim.params import resolve_params
+from mb_sim.simulation import initial_state
+from mb_sim.state import POS, SPEED_INTEGRAL, VEL, WZ
+from mb_sim.steady import simulate
 
 
 def skew(v):
@@ -62,8 +65,8 @@ def test_rro_agrees_with_independent_solve_ivp():
     params = resolve_params(overrides={"speed_hz": 60.5})
     duration = 0.9
     state, rate = initial_state(params, "spinning")
-    z0 = np.concatenate([state[0:3], state[3:6], np.eye(3).ravel(),
-                         [0.0, 0.0, params["Ip"] * state[12]], [0.0, state[14]]])
+    z0 = np.concatenate([state[POS], state[VEL], np.eye(3).ravel(),
+                         [0.0, 0.0, params["Ip"] * state[WZ]], [0.0, state[SPEED_INTEGRAL]]])
     fs = 10_000.0
     times = np.arange(int(round(duration * fs))) / fs
     solution = solve_ivp(matrix_formulation_rhs, (0, times[-1]), z0, method="DOP853", t_eval=times, rtol=1e-10,
@@ -73,9 +76,7 @@ def test_rro_agrees_with_independent_solve_ivp():
     z = solution.y[:, window]
     axis = z[6:15].reshape(3, 3, -1)[:, 2, :]
     laser = z[0:3] + params["h_laser"] * axis
-    spin = z[18] - z[18][0]
-    whole = spin <= math.floor(spin[-1] / (2 * math.pi)) * 2 * math.pi + 1e-12
-    rro_x, rro_y = np.ptp(laser[0][whole]), np.ptp(laser[1][whole])
+    independent = runout(laser[0], laser[1], z[18])  # the same definition of RRO and TIR on the other solution
     result = simulate(params, duration_s=duration, sample_rate_hz=fs)
-    np.testing.assert_allclose([result.rro_x_m, result.rro_y_m, result.rro_m],
-                               [rro_x, rro_y, math.hypot(rro_x, rro_y)], rtol=5e-3)
+    np.testing.assert_allclose([result.rro_x_m, result.rro_y_m, result.rro_m, result.tir_m],
+                               [independent.rro_x, independent.rro_y, independent.rro, independent.tir], rtol=5e-3)

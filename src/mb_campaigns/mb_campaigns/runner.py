@@ -431,8 +431,8 @@ class CampaignRunner:
         return default
 
     def run(self) -> list[PointResult]:
-        from mb_sim.model import STARTS
         from mb_sim.params import resolve_params
+        from mb_sim.simulation import STARTS
         total = sum(len(r['points']) for r in self.campaign['runs'])
         done = 0
         for i, run in enumerate(self.campaign['runs']):

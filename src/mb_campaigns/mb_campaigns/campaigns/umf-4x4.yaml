@@ -1,6 +1,6 @@
 # Chapter 2: the 2X and 3X runout that the dissertation measured (Fig. 2-12) and put down to the unbalanced
 # magnetic force of its 4:4 slot/pole motor, which its own model leaves out.  The rig's model has it (off by
-# default, mb_sim.model.magnetic_force); this campaign turns it on.  The dissertation gives no force value: the
+# default, mb_sim.elements.magnetic_force); this campaign turns it on.  The dissertation gives no force value: the
 # amplitudes below are assumed, about a third of the 1X unbalance force U Omega^2 = 0.144 N at 60.5 Hz, acting at
 # the CM plane, so that the 2X and 3X lines stand well above the laser's resolution.
 name: umf-4x4

@@ -13,7 +13,7 @@ from mb_campaigns.report import figures
 from mb_campaigns.report.page import ACCELEROMETER, window_of
 from mb_campaigns.report.values import number_or_none, row
 from mb_sim import linear
-from mb_sim.model.magnets import stiffness_from_geometry
+from mb_sim.design.magnets import stiffness_from_geometry
 
 POINTS = {'impulse': points.drive_impulse}
 

@@ -1,7 +1,7 @@
 """Chapter 5: the scaled-down MMB motor beside the micro ball-bearing (MBB) motor it was made from, at 1850 rpm.
 
 Per run (motor): radial runout and friction torque loss through the graph, and the radial vibration of the
-housing on a free table from the model alone (mb_sim.model.housing: the force both bearing planes and the pivot
+housing on a free table from the model alone (mb_sim.housing: the force both bearing planes and the pivot
 put on the stator over an assumed housing + table mass), beside the dissertation's Fig. 5-9 and 5-10.
 """
 
@@ -12,8 +12,8 @@ import math
 from mb_campaigns.procedures import points
 from mb_campaigns.report import figures
 from mb_campaigns.report.values import number_or_none, row
-from mb_sim.model.housing import housing_vibration
-from mb_sim.model.motor import friction_torque
+from mb_sim.elements.motor import friction_torque
+from mb_sim.housing import housing_vibration
 from mb_sim.params import pivot_load
 
 POINTS = {'runout': points.drive_runout, 'friction': points.drive_friction}
@@ -36,7 +36,7 @@ CH5_VIBRATION_MG = {"MBB": MBB_VIBRATION[1], "MMB": MMB_VIBRATION[1]}
 def motor_comparison(campaign: dict, runner) -> dict:
     """Per run (motor): housing vibration, RRO, friction; and the MMB-vs-MBB percentages.
 
-    The housing vibration comes from the model alone (mb_sim.model.housing), RRO and friction through the graph,
+    The housing vibration comes from the model alone (mb_sim.housing), RRO and friction through the graph,
     with the Palmgren / pivot model loss at each friction speed beside them.
     """
     settings = dict(campaign.get('housing_vibration') or {})
@@ -59,7 +59,7 @@ def motor_comparison(campaign: dict, runner) -> dict:
             'friction': {'speeds_rpm': speeds, 'torques_nm': curve.get('torques_nm', []),
                          'model_torque_nm': model,
                          'model': 'spin loss of the model: (2/3) mu N a_c + rolling_torque + b_v wz (the MBB\'s '
-                                  'rolling_torque and b_v from Palmgren, mb_sim.model.ball_bearing)'},
+                                  'rolling_torque and b_v from Palmgren, mb_sim.design.ball_bearing)'},
             'dissertation_vibration_pkpk_mg': CH5_VIBRATION_MG.get(label)}
     out = {'motors': motors, 'dissertation_lower_pct': VIBRATION_LOWER[1],
            'dissertation_note': 'Fig. 5-10: MBB 5.954 mG, MMB 4.668 mG pk-pk (21.6 %; the text says 21 %)'}
@@ -127,7 +127,7 @@ def _motor_section(page) -> None:
         ["pk-pk", lower.get("pkpk"), comparison.get("dissertation_lower_pct")],
         ["1X 0-pk", lower.get("zero_pk_1x"), None], ["RMS", lower.get("rms"), None]])
     page.text("Housing vibration: the force the bearing planes and the pivot put on the stator, F_unbalance - "
-              "m a_cm, over the assumed housing + table mass (mb_sim.model.housing). Both motors carry the same "
+              "m a_cm, over the assumed housing + table mass (mb_sim.housing). Both motors carry the same "
               "unbalance and run below their first critical speed, so both pass on about U wz^2: the rig does "
               "not show the dissertation's 21 % lower vibration of the MMB motor (a source the rig does not "
               "model, such as ball-bearing waviness or ball-pass excitation, or a different unbalance of the "

@@ -1,7 +1,7 @@
 """Chapter 2: the 2X and 3X runout of the unbalanced magnetic force of the 4:4 slot/pole motor.
 
 The dissertation measured it (Fig. 2-12) and put it down to that force, which its own model leaves out. The
-rig's model has it (off by default, mb_sim.model.magnetic_force; the campaign file turns it on with assumed
+rig's model has it (off by default, mb_sim.elements.magnetic_force; the campaign file turns it on with assumed
 amplitudes): the 1X-3X components through the bench (laser, synchronous average) are set beside those of the
 model alone on the same parameters.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 from mb_campaigns.procedures import points
 from mb_campaigns.report import figures
 from mb_campaigns.report.values import number_or_none
-from mb_sim.model import simulate
+from mb_sim.steady import simulate
 
 POINTS = {'runout': points.drive_runout}
 
@@ -26,7 +26,7 @@ def results(campaign: dict, runner) -> dict:
     return {'runout': points.runout_results(runner),
             'umf_model': {'harmonics_x_um': alone['harmonics_um'], 'harmonics_y_um': alone['harmonics_y_um'],
                           'rro_um': alone['rro_um'], 'duration_s': MODEL_DURATION_S, 'start': 'steady',
-                          'amplitude_kind': '0-pk of the laser-target displacement (mb_sim.model.simulate, no '
+                          'amplitude_kind': '0-pk of the laser-target displacement (mb_sim.steady.simulate, no '
                                             'sensors, no analysis node)'}}
 
 
