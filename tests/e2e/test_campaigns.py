@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from harness import ROOT, next_domain_id
 
+from mb_sensors.models import InstrumentSettings, calibration_error
 from mb_sim.linear import critical_speeds
 from mb_sim.model import simulate
 from mb_sim.params import resolve_params
@@ -32,6 +33,13 @@ def campaign(name, tmp_path_factory):
         out = tmp_path_factory.mktemp(name)
         _runs[name] = rig_json('campaign', name, '--quick', '--out', str(out))
     return _runs[name]
+
+
+def torque_meter_reading(torque):
+    """What the default torque meter reads for ``torque``: its systematic error is fixed by its seed."""
+    meter = InstrumentSettings.defaults('torque_meter')
+    gain_error, offset = calibration_error(meter.seed, meter.options['accuracy'], meter.range_max[0])
+    return (1 + gain_error) * torque + offset
 
 
 def check_common(doc, campaign_name):
@@ -140,7 +148,8 @@ def test_friction_curve_is_the_model_loss(tmp_path_factory):
     normal = p['m'] * p['g'] + p['Fa']
     for rpm, torque in zip(friction['speeds_rpm'], friction['torques_nm']):
         loss = 2.0 / 3.0 * p['mu'] * normal * p['a_c'] + p['b_v'] * 2 * math.pi * rpm / 60.0
-        assert torque == pytest.approx(loss, rel=0.05), rpm  # 1e-5 N m meter noise over 500 samples: ~2 %
+        # the meter's noise over 500 samples: ~0.1 %; its systematic error (within 1e-5 N m) as its seed fixes it
+        assert torque == pytest.approx(torque_meter_reading(loss), rel=0.05), rpm
     assert friction['slope_nm_per_rpm'] == pytest.approx(p['b_v'] * 2 * math.pi / 60.0, rel=0.3)
     assert friction['ratio_to_reference'] < 1.0  # below the ball-bearing motor, as Fig. 2-16 shows
 
@@ -180,8 +189,9 @@ def test_mmb_beside_the_ball_bearing_motor(tmp_path_factory):
         friction = motors[label]['friction']
         assert len(friction['speeds_rpm']) == 3
         for torque, model in zip(friction['torques_nm'], friction['model_torque_nm']):
-            # 1e-5 N m meter noise over 500 samples of a quick plateau: 4.5e-7 N m standard error
-            assert torque == pytest.approx(model, abs=2e-6), label
+            # the meter's noise over 500 samples of a quick plateau: 5e-8 N m standard error; its systematic
+            # error (within 1e-5 N m) as its seed fixes it
+            assert torque == pytest.approx(torque_meter_reading(model), abs=2e-6), label
     # same unbalance, both below their first critical speed: the soft magnetic bearings amplify U W^2 by
     # 1 / (1 - m W^2 / 2k) = 1.022, the ball bearings by 1.000, so the MMB housing vibrates about 2 % more
     p = resolve_params('mmb_ch5')

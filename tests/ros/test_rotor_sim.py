@@ -11,6 +11,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from mb_analysis.damping import log_decrement
+from mb_sensors.models import InstrumentSettings, calibration_error
 from mb_sim import linear
 from mb_sim.params import resolve_params
 
@@ -100,8 +101,12 @@ def test_instruments_in_fast_mode(ros):
     t_rate = torque[0].sample_rate_hz
     measured = samples(torque, 'drive_torque')[int(1.0 * t_rate):]
     sigma_mean = measured.std() / math.sqrt(len(measured))
+    # the meter's accuracy is a systematic error fixed by its seed (before, a white noise that averaged out)
+    meter = InstrumentSettings.defaults('torque_meter')
+    gain_error, offset = calibration_error(meter.seed, meter.options['accuracy'], meter.range_max[0])
+    reading = (1 + gain_error) * loss + offset
     # 2 % for the whirl's own share of the pivot losses, plus 4 standard errors of the mean
-    assert abs(measured.mean() - loss) < 0.02 * loss + 4 * sigma_mean, (measured.mean(), loss)
+    assert abs(measured.mean() - reading) < 0.02 * loss + 4 * sigma_mean, (measured.mean(), reading)
     samples(tacho, 'speed')
 
     # change the speed while running: the tachometer follows

@@ -9,6 +9,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 
 from mb_rig_common.qos import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
+from mb_sensors.models import daq_decimation_taps
 
 TRUTH_RATE = 10_000.0
 BLOCK = 100
@@ -66,6 +67,21 @@ def publish_lockstep(ros, truth, progress, first_indices, node_name):
     ros.spin_until(lambda: processed() >= len(first_indices), 30, f"progress of all blocks from {node_name}")
 
 
+def stamp(block):
+    return block.header.stamp.sec * 10**9 + block.header.stamp.nanosec
+
+
+def runs(blocks):
+    """(first index, end index) of each stretch of consecutive instrument samples."""
+    stretches = [[blocks[0].first_index, blocks[0].first_index + blocks[0].samples_per_channel]]
+    for b in blocks[1:]:
+        if b.first_index == stretches[-1][1]:
+            stretches[-1][1] += b.samples_per_channel
+        else:
+            stretches.append([b.first_index, b.first_index + b.samples_per_channel])
+    return [tuple(s) for s in stretches]
+
+
 def concatenated(blocks, channel):
     index = list(blocks[0].channel_names).index(channel)
     return np.concatenate([np.frombuffer(b.data).reshape(len(b.channel_names), -1)[index] for b in blocks])
@@ -106,17 +122,21 @@ def test_laser_measures_the_whirl(ros):
 
 
 def test_gap_and_reset_reach_the_output(ros):
+    """A gap and a reset of the truth index reach the 1 kHz load cell's index; the DAQ filter's tail is flushed."""
     proc, truth, blocks, progress = start_and_connect(ros, "load_cell", "/sensors/load_cell")
-    # 20 blocks, 7 blocks missing, 10 more, then the simulation restarts at 0
-    indices = [k * BLOCK for k in range(20)] + [k * BLOCK for k in range(27, 37)] + [0, BLOCK]
+    # 20 blocks, 7 blocks missing, 10 more, then the simulation restarts at 0 for 6 blocks
+    indices = [k * BLOCK for k in range(20)] + [k * BLOCK for k in range(27, 37)] + [k * BLOCK for k in range(6)]
     publish_lockstep(ros, truth, progress, indices, "/load_cell")
-    ros.spin_until(lambda: len(blocks) >= len(indices), 30, "load cell blocks")
+    delay = (daq_decimation_taps(10).size - 1) // 2  # the filter's latency in truth samples
+    after_reset = (6 * BLOCK - 1 - delay) // 10 + 1
+    ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= 200 + 100 + after_reset, 30,
+                   "load cell samples")
 
-    assert blocks[0].sample_rate_hz == 1000.0 and blocks[0].samples_per_channel == BLOCK // 10
-    firsts = [b.first_index for b in blocks]
-    assert firsts[:20] == [10 * k for k in range(20)]
-    assert firsts[20] == 270  # the gap of 700 truth samples is a gap of 70 load-cell samples
-    assert firsts[30:] == [0, 10]  # reset
+    assert blocks[0].sample_rate_hz == 1000.0
+    # the gap of 700 truth samples is a gap of 70 load-cell samples: the samples before each discontinuity
+    # come out of the filter when it is seen (the old chain had no filter delay, so each block gave 10 samples)
+    assert runs(blocks) == [(0, 200), (270, 370), (0, after_reset)]
+    assert all(stamp(b) == b.first_index * 1_000_000 for b in blocks)  # stamped at the instant represented
     mine = [p for p in progress if p.node == "/load_cell"]
     assert mine[-1].dropped_samples == 7 * BLOCK
     assert mine[-1].blocks_processed == len(indices)
@@ -136,12 +156,13 @@ def test_parameter_change_is_validated(ros):
     publish_lockstep(ros, truth, progress, [0], "/laser_displacement")  # the node now knows the truth rate
     refused = set_double("sample_rate_hz", 3000.0)
     assert not refused.successful and "sample_rate_hz" in refused.reason and "integer" in refused.reason
-    assert not set_double("noise_sigma", -1e-6).successful  # below the declared range
+    assert not set_double("noise_density", -1e-6).successful  # below the declared range
     assert set_double("sample_rate_hz", 2000.0).successful
-    publish_lockstep(ros, truth, progress, [BLOCK, 2 * BLOCK], "/laser_displacement")
+    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(1, 5)], "/laser_displacement")
     ros.spin_until(lambda: len(blocks) >= 3, 30, "blocks at the new rate")
-    assert blocks[-1].sample_rate_hz == 2000.0
-    assert blocks[-1].first_index == 2 * BLOCK // 5  # still tied to the truth index
+    new_rate = [b for b in blocks if b.sample_rate_hz == 2000.0]
+    assert new_rate[0].first_index == BLOCK // 5  # still tied to the truth index: the new chain began at 100
+    assert all(stamp(b) == b.first_index * 500_000 for b in new_rate)
 
 
 def test_all_instruments_in_one_process(ros):
@@ -157,8 +178,11 @@ def test_all_instruments_in_one_process(ros):
     def samples(name):
         return sum(b.samples_per_channel for b in received[name])
 
-    # every truth sample measured: 1000 at 10 kHz, 100 at 1 kHz; then every node's progress for block 10
-    expected = {name: 10 * BLOCK // (10 if name in ("torque_meter", "load_cell") else 1) for name in topics}
+    # every truth sample measured at 10 kHz; at 1 kHz the samples whose DAQ filter window has arrived (the old
+    # chain, without a filter delay, gave all 100); then every node's progress for block 10
+    delay = (daq_decimation_taps(10).size - 1) // 2
+    at_1khz = (10 * BLOCK - 1 - delay) // 10 + 1
+    expected = {name: at_1khz if name in ("torque_meter", "load_cell") else 10 * BLOCK for name in topics}
     ros.spin_until(lambda: all(samples(name) >= expected[name] for name in topics)
                    and {p.node for p in progress if p.blocks_processed == 10} == {f"/{n}" for n in topics},
                    30, "every instrument's samples and progress")

@@ -1,33 +1,55 @@
 """Instrument models of the rig: pure numpy/scipy, no ROS.
 
 Each instrument turns blocks of the simulation's truth output (sampled at the truth rate) into blocks of
-measured samples at the instrument's own rate. The signal chain, in order:
+measured samples at the instrument's own rate. The signal chain of an analogue input, in order:
 
-    truth -> gain (sensitivity x source scale) -> anti-alias low-pass -> decimation
-          -> additive Gaussian noise -> range clip (optional, flagged) -> quantisation to the resolution
+    truth -> reading (what the transducer senses, x sensitivity; e.g. the accelerometer's specific force)
+          -> ICP high-pass (accelerometer) -> DAQ decimation filter (linear-phase FIR) -> decimation
+          -> additive white noise (from a noise density) -> range clip (optional, flagged) -> quantisation
 
-Every stage that has memory (the low-pass filter state, the noise generator) carries it from one block to the
-next, so that processing a record in blocks gives the same samples as processing it in one piece: block
-boundaries leave no trace. Decimation keeps the truth samples whose index is a multiple of the ratio, so output
-sample ``j`` is the instrument's sample at truth index ``j * ratio`` and a gap in the truth index becomes the
-matching gap in the instrument's index.
+A counter input (the tachometer) samples its counts at the output instants and forms its reading from them.
+
+The DAQ decimation filter is what a delta-sigma input does: flat within 0.1 dB up to 0.45 fs, at least 80 dB down
+from 0.55 fs, linear phase. Output sample ``j`` is the instrument's sample *at* truth index ``j * ratio``: the
+filter is centred on it, so its group delay is taken out of the index and hence of the stamp. The price is a
+latency: sample ``j`` is known once truth index ``j * ratio + delay`` has arrived. Where the instrument's rate
+equals the truth rate (ratio 1) the truth has nothing above the instrument's Nyquist frequency and the filter is
+the identity; to anti-alias an instrument at rate ``fs`` the truth rate must be at least ``2 fs``.
+
+Every stage with memory (filter states and histories, the noise generator) carries it from one block to the next,
+so that processing a record in blocks gives the same samples as processing it in one piece: block boundaries
+leave no trace. At the start of a stream the histories are filled with the first sample (no start-up step). At
+the end of a run, :meth:`InstrumentChain.drain` gives out the samples still inside the filter, computed with the
+last sample held (the states are kept: if the run goes on, the later samples are exact); at a gap or a reset,
+:meth:`InstrumentChain.flush` does the same and restarts the states, so that a gap of ``k * ratio`` truth
+samples is a gap of ``k`` instrument samples.
 
 Datasheet defaults (:data:`INSTRUMENTS`) come from the dissertation where it gives them and are marked
-"assumed" otherwise. Where only a resolution is known the noise floor is resolution-limited:
-``noise_sigma = resolution / sqrt(12)`` (the RMS of a uniform error one step wide).
+"assumed" or by a datasheet class otherwise. Where only a resolution is known, the noise density is 0: the
+quantisation alone then gives the resolution-limited error ``resolution / sqrt(12)`` RMS, counted once.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal
+
+from mb_sensors.keyphasor import keyphasor_pulses
 
 #: Standard gravity used by the rig [m/s^2] (MODEL.md: g = 9.8 m/s^2).
 GRAVITY = 9.8
+
+#: DAQ decimation filter: pass band edge, stop band edge (fractions of the output rate) and the attenuation the
+#: Kaiser-window design aims at [dB] (10 dB above the 80 dB the filter must reach, for the estimate's error).
+DAQ_PASSBAND = 0.45
+DAQ_STOPBAND = 0.55
+DAQ_DESIGN_ATTENUATION_DB = 90.0
+_WINDOW_ELEMENTS = 1 << 20  # filter windows evaluated at once
 
 
 class InstrumentParameterError(ValueError):
@@ -38,11 +60,6 @@ class InstrumentParameterError(ValueError):
         self.value = value
         self.allowed = allowed
         super().__init__(f"parameter {name!r} = {value!r} is not allowed: {allowed}")
-
-
-def resolution_limited_sigma(resolution: float) -> float:
-    """RMS of a uniform error one quantisation step wide, ``resolution / sqrt(12)`` [unit of the resolution]."""
-    return resolution / math.sqrt(12.0)
 
 
 def decimation_ratio(input_rate_hz: float, output_rate_hz: float, parameter: str = "sample_rate_hz") -> int:
@@ -82,61 +99,180 @@ def decimation_ratio(input_rate_hz: float, output_rate_hz: float, parameter: str
     return int(nearest)
 
 
-class AntiAliasFilter:
-    """Butterworth low-pass on several channels, with filter state that persists across blocks.
+def daq_decimation_taps(ratio: int) -> np.ndarray:
+    """Taps of the DAQ decimation filter for an integer decimation ratio (run at the input rate).
 
-    The state starts (and restarts after :meth:`reset`) at the steady state of the first sample it sees, so a
-    signal with a constant part (the pivot normal force, a laser offset) shows no start-up step.
+    A Kaiser-window low-pass (:func:`scipy.signal.firwin`) with its -6 dB point at half the output rate and its
+    transition band from ``DAQ_PASSBAND`` to ``DAQ_STOPBAND`` of the output rate; odd length, symmetric (linear
+    phase, group delay ``(len - 1) / 2`` input samples), unit gain at DC. About ``55 * ratio`` taps.
+    Ratio 1 gives the identity ``[1.0]``: at the input rate there is nothing above the Nyquist frequency.
+    """
+    if ratio == 1:
+        return np.ones(1)
+    width = (DAQ_STOPBAND - DAQ_PASSBAND) / ratio  # of the input rate
+    numtaps, beta = signal.kaiserord(DAQ_DESIGN_ATTENUATION_DB, 2.0 * width)  # width relative to Nyquist
+    return signal.firwin(numtaps | 1, 0.5 / ratio, window=("kaiser", beta), fs=1.0)
+
+
+class DecimationFilter:
+    """Linear-phase FIR decimator on several channels, with the history carried across blocks.
+
+    Output sample ``j`` is ``sum_k h[k] x[j * ratio - delay + k]`` (``h`` symmetric, ``delay = (len(h) - 1) / 2``):
+    the filtered signal at input index ``j * ratio``, known once input ``j * ratio + delay`` has arrived.
 
     Parameters
     ----------
-    n_channels : int
-        Number of channels filtered together.
-    sample_rate_hz : float
-        Rate of the samples it filters [Hz].
-    cutoff_hz : float
-        -3 dB frequency [Hz], below the Nyquist frequency ``sample_rate_hz / 2``.
-    order : int
-        Filter order (roll-off ``20 * order`` dB per decade above the cutoff).
+    ratio : int
+        Decimation ratio.
     """
 
-    def __init__(self, n_channels: int, sample_rate_hz: float, cutoff_hz: float, order: int = 4):
-        nyquist = 0.5 * sample_rate_hz
-        if not (0 < cutoff_hz < nyquist):
-            raise InstrumentParameterError(
-                "cutoff_hz", cutoff_hz, f"a cutoff in (0, {nyquist:g}) Hz, below the Nyquist frequency")
-        if not (1 <= int(order) <= 12):
-            raise InstrumentParameterError("aaf_order", order, "an integer from 1 to 12")
-        self.n_channels = int(n_channels)
-        self.sample_rate_hz = float(sample_rate_hz)
-        self.cutoff_hz = float(cutoff_hz)
-        self.order = int(order)
-        self.sos = signal.butter(self.order, self.cutoff_hz, btype="low", fs=self.sample_rate_hz, output="sos")
-        # unit-step steady state per section, shape (n_sections, 2)
-        self._unit_zi = signal.sosfilt_zi(self.sos)
-        self._zi = None
+    def __init__(self, ratio: int):
+        self.ratio = int(ratio)
+        self.taps = daq_decimation_taps(self.ratio)
+        self.delay = (self.taps.size - 1) // 2
+        self.reset()
 
     def reset(self) -> None:
-        """Forget the filter state; the next block restarts it from its first sample."""
+        """Forget the history; the next block starts a new stream (its first sample held backwards)."""
+        self._buffer: np.ndarray | None = None
+        self._start = 0  # input index of _buffer[:, 0]
+        self._next = 0  # next output index
+
+    def process(self, x: np.ndarray, first_index: int) -> tuple[np.ndarray, int]:
+        """Filter and decimate a contiguous block.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n_channels, n_samples)
+            Block at the input rate, ``n_samples >= 1``.
+        first_index : int
+            Input index of ``x[:, 0]``; only read at the start of a stream (later blocks follow on).
+
+        Returns
+        -------
+        y : ndarray, shape (n_channels, m)
+            The output samples that became known (``m`` may be 0).
+        out_first_index : int
+            Output index of ``y[:, 0]``.
+        """
+        if self._buffer is None:
+            self._buffer = np.concatenate([np.repeat(x[:, :1], self.delay, axis=1), x], axis=1)
+            self._start = first_index - self.delay
+            self._next = -(-first_index // self.ratio)
+        else:
+            self._buffer = np.concatenate([self._buffer, x], axis=1)
+        return self._emit()
+
+    def drain(self, pending: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+        """The samples still inside the filter, as if the input stopped here, with the last input held.
+
+        Parameters
+        ----------
+        pending : ndarray, shape (n_channels, k), optional
+            Provisional input samples after the last one received (an earlier stage's estimate of what it holds
+            back); used for these outputs only.
+
+        The history is kept: if the input goes on, the samples after the drained ones are computed from it.
+        """
+        if self._buffer is None:
+            return np.zeros((0, 0)), 0
+        if pending is not None and pending.shape[1]:
+            tail = np.concatenate([self._buffer, pending], axis=1)
+        else:
+            tail = self._buffer
+        return self._outputs(np.concatenate([tail, np.repeat(tail[:, -1:], self.delay, axis=1)], axis=1))
+
+    def _emit(self) -> tuple[np.ndarray, int]:
+        out = self._outputs(self._buffer)
+        keep = min(self._next * self.ratio - self.delay - self._start, self._buffer.shape[1])
+        self._buffer = self._buffer[:, keep:]
+        self._start += keep
+        return out
+
+    def _outputs(self, buffer: np.ndarray) -> tuple[np.ndarray, int]:
+        """The outputs from the next one on that ``buffer`` (starting at input ``_start``) covers."""
+        last = self._start + buffer.shape[1] - 1
+        count = (last - self.delay) // self.ratio - self._next + 1
+        first = self._next
+        if count <= 0:
+            return np.zeros((buffer.shape[0], 0)), first
+        position = first * self.ratio - self.delay - self._start
+        windows = sliding_window_view(buffer, self.taps.size, axis=1)
+        y = np.empty((buffer.shape[0], count))
+        chunk = max(1, _WINDOW_ELEMENTS // self.taps.size)  # bounds the copy a strided matmul makes
+        for a in range(0, count, chunk):
+            b = min(count, a + chunk)
+            y[:, a:b] = windows[:, position + a * self.ratio:position + (b - 1) * self.ratio + 1:self.ratio] @ self.taps
+        self._next += count
+        return y, first
+
+    def response_at(self, frequency_hz: float, input_rate_hz: float) -> complex:
+        """Frequency response at ``frequency_hz`` with the group delay taken out (real for a linear phase)."""
+        _, h = signal.freqz(self.taps, worN=[frequency_hz], fs=input_rate_hz)
+        return complex(h[0] * np.exp(2j * np.pi * frequency_hz * self.delay / input_rate_hz))
+
+
+class SamplePicker:
+    """Decimation without a filter: keeps the input samples whose index is a multiple of the ratio.
+
+    What a counter input does (it reads its count at the sample instant), and what an analogue input does with its
+    anti-alias filter off.
+    """
+
+    delay = 0
+
+    def __init__(self, ratio: int):
+        self.ratio = int(ratio)
+
+    def reset(self) -> None:
+        """Nothing to forget: a picker has no memory."""
+
+    def process(self, x: np.ndarray, first_index: int) -> tuple[np.ndarray, int]:
+        """The kept samples of the block and the output index of the first of them."""
+        y, out_first, _ = decimate_block(x, first_index, self.ratio)
+        return y, out_first
+
+    def drain(self, pending: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+        """Nothing is pending in a picker."""
+        return np.zeros((0, 0)), 0
+
+
+class FirstOrderHighPass:
+    """The low-frequency roll-off of an ICP (IEPE) accelerometer: a first-order high-pass, state across blocks.
+
+    Bilinear transform with the corner prewarped (:func:`scipy.signal.butter`, order 1), so that at the corner the
+    response is exactly the analogue one, ``1 / sqrt(2)`` at +45 degrees. The state starts at the steady state of
+    the first sample (an accelerometer powered long before): a constant input reads 0.
+
+    Parameters
+    ----------
+    corner_hz : float
+        -3 dB corner [Hz], below the Nyquist frequency.
+    sample_rate_hz : float
+        Rate of the samples it filters [Hz].
+    """
+
+    def __init__(self, corner_hz: float, sample_rate_hz: float):
+        self.b, self.a = signal.butter(1, corner_hz, btype="high", fs=sample_rate_hz)
+        self._zi: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the state; the next block restarts it from its first sample."""
         self._zi = None
 
     def process(self, x: np.ndarray) -> np.ndarray:
-        """Filter a block ``x`` of shape (n_channels, n_samples); returns the filtered block, same shape."""
+        """Filter a block ``x`` of shape (n_channels, n_samples)."""
         if x.shape[1] == 0:
             return x.copy()
-        if self._zi is None:
-            self._zi = self._unit_zi[:, None, :] * x[None, :, 0, None]
-        # the biquads one by one through lfilter: the same arithmetic as sosfilt (direct form II transposed,
-        # section after section) at a fraction of its per-call overhead on blocks of a hundred samples
-        y = x
-        for k, section in enumerate(self.sos):
-            y, self._zi[k] = signal.lfilter(section[:3], section[3:], y, axis=-1, zi=self._zi[k])
+        y, self._zi = signal.lfilter(self.b, self.a, x, axis=-1, zi=self._state(x))
         return y
 
-    def gain_at(self, frequency_hz: float) -> float:
-        """Magnitude of the filter's frequency response at ``frequency_hz`` [-]."""
-        _, h = signal.sosfreqz(self.sos, worN=[frequency_hz], fs=self.sample_rate_hz)
-        return float(abs(h[0]))
+    def peek(self, x: np.ndarray) -> np.ndarray:
+        """Filter ``x`` as :meth:`process` would, leaving the state as it is (for provisional samples)."""
+        return signal.lfilter(self.b, self.a, x, axis=-1, zi=self._state(x))[0]
+
+    def _state(self, x: np.ndarray) -> np.ndarray:
+        return signal.lfilter_zi(self.b, self.a)[None, :] * x[:, :1] if self._zi is None else self._zi
 
 
 def decimate_block(x: np.ndarray, first_index: int, ratio: int) -> tuple[np.ndarray, int, int]:
@@ -179,6 +315,217 @@ def quantise(x: np.ndarray, resolution: np.ndarray) -> np.ndarray:
     return quantised
 
 
+class _Memoryless:
+    """Shared part of the readings that need no look-ahead: nothing to hold back or forget."""
+
+    lookahead = 0
+
+    def pending(self) -> np.ndarray:
+        """Nothing is held back."""
+        return np.zeros((self.n_out, 0))
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+
+class LinearReading(_Memoryless):
+    """``gain * x + offset`` per channel: load cell, hammer, torque meter, accelerometer on the base.
+
+    Parameters
+    ----------
+    gain, offset : ndarray, shape (n_channels,)
+        Gain [output unit per truth unit] and offset [output unit].
+    """
+
+    def __init__(self, gain: np.ndarray, offset: np.ndarray | None = None):
+        self.gain = np.asarray(gain, dtype=float)
+        self.offset = np.zeros_like(self.gain) if offset is None else np.asarray(offset, dtype=float)
+        self.n_out = self.gain.size
+
+    def process(self, x: np.ndarray) -> np.ndarray:
+        """The reading of a truth block, rows in the order of the instrument's sources."""
+        return x * self.gain[:, None] + self.offset[:, None]
+
+
+class LaserReading(_Memoryless):
+    """Two laser displacement sensors reading the surface of the yoke bush, not its axis.
+
+    The surface's radius deviation at the body angle ``theta`` (from the body's spin-angle reference) is
+    ``r(theta) = sum_k a_k cos(k theta - phi_k)``, order ``k`` from 1: order 1 is the eccentricity of the bush
+    on the axis, higher orders its form error (ovality, lobing). The X sensor looks at the surface point at
+    inertial azimuth 0, which is at body angle ``-psi`` (``psi`` the spin angle); the Y sensor at azimuth
+    ``pi / 2``. So ``x_read = laser_x + r(-psi)``, ``y_read = laser_y + r(pi / 2 - psi)``; for order 1 the pair
+    reads the axis plus the vector ``a_1 (cos(psi + phi_1), sin(psi + phi_1))`` turning with the rotor.
+
+    Parameters
+    ----------
+    amplitudes, phases : sequence of float
+        ``a_k`` [m] and ``phi_k`` [rad] for the orders 1, 2, ...
+    sensitivity : float
+        Gain of the sensor [-].
+    """
+
+    n_out = 2
+
+    def __init__(self, amplitudes, phases, sensitivity: float = 1.0):
+        self.amplitudes = np.asarray(amplitudes, dtype=float)
+        self.phases = np.asarray(phases, dtype=float)
+        if self.amplitudes.shape != self.phases.shape:
+            raise InstrumentParameterError(
+                "form_phases", self.phases.tolist(), f"{self.amplitudes.size} phases, one per form_amplitudes order")
+        self.orders = np.arange(1, self.amplitudes.size + 1)[:, None]
+        self.sensitivity = sensitivity
+
+    def surface(self, theta: np.ndarray) -> np.ndarray:
+        """Radius deviation of the target surface at body angles ``theta`` [m]."""
+        return self.amplitudes @ np.cos(self.orders * theta[None, :] - self.phases[:, None])
+
+    def process(self, x: np.ndarray) -> np.ndarray:
+        """Rows laser_x, laser_y, spin_angle -> the two readings [m]."""
+        psi = x[2]
+        return self.sensitivity * np.vstack([x[0] + self.surface(-psi), x[1] + self.surface(0.5 * math.pi - psi)])
+
+
+def rotor_axis(tilt_x: np.ndarray, tilt_y: np.ndarray) -> np.ndarray:
+    """Unit vector of the rotor axis, shape (3, n), from the truth's tilts.
+
+    The truth defines ``tilt_x = atan2(-e_y, e_z)`` and ``tilt_y = atan2(e_x, e_z)``.
+    """
+    v = np.vstack([np.tan(tilt_y), -np.tan(tilt_x), np.ones_like(tilt_x)])
+    return v / np.linalg.norm(v, axis=0)
+
+
+class RotorAccelerometerReading:
+    """Specific force along the radial axes of an accelerometer on the rotor axis.
+
+    The sensor sits on the axis at ``mount_offset`` above the laser target (a rigid rotor), its axes the stator's
+    X and Y tilted with the rotor (the tilt that takes Z to the axis ``e``, no twist: the sensor is read as it
+    would be at rest, in the impulse tests). It measures ``(a - g_vec) . x_s`` with ``g_vec = -g Z``:
+
+        f_x = a_X (1 - e_x^2 / (1 + e_z)) - a_Y e_x e_y / (1 + e_z) - g e_x
+        f_y = -a_X e_x e_y / (1 + e_z) + a_Y (1 - e_y^2 / (1 + e_z)) - g e_y
+
+    so that a static tilt about Y by ``beta`` reads ``f_x = -g sin(beta)`` and one about X by ``alpha`` reads
+    ``f_y = g sin(alpha)``. The vertical acceleration of the point is left out of the gravity term (it enters
+    multiplied by the tilt, a product of two small quantities).
+
+    The horizontal acceleration at the mount is the laser target's (a truth channel) plus
+    ``mount_offset * d^2 e / dt^2``, the second derivative of the axis taken by the central difference
+    ``(e[n+1] - 2 e[n] + e[n-1]) / dt^2``. For a component at frequency ``f`` that difference reads
+    ``(sin(pi f dt) / (pi f dt))^2`` of the exact value: a relative error ``(2 pi f dt)^2 / 12``, 1.2e-4 at 60.5 Hz
+    and 10 kHz, 1 % at 0.055 of the truth rate. It needs the next sample: with ``mount_offset != 0`` the reading
+    lags the truth by one sample (``lookahead = 1``), and a stream's first sample takes its neighbour before it
+    as equal to itself.
+
+    Parameters
+    ----------
+    mount_offset : float
+        Height of the sensor above the laser target along the rotor axis [m].
+    sample_rate_hz : float
+        Truth rate [Hz].
+    sensitivity : float
+        Gain of the sensor [-].
+    """
+
+    n_out = 2
+
+    def __init__(self, mount_offset: float, sample_rate_hz: float, sensitivity: float = 1.0):
+        self.mount_offset = float(mount_offset)
+        self.dt = 1.0 / sample_rate_hz
+        self.sensitivity = sensitivity
+        self.lookahead = 1 if self.mount_offset else 0
+        self._tail: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the last two samples; the next block starts a new stream."""
+        self._tail = None
+
+    def process(self, x: np.ndarray) -> np.ndarray:
+        """Rows accel_x, accel_y, tilt_x, tilt_y -> (f_x, f_y) [m/s^2], ``lookahead`` samples behind."""
+        if not self.lookahead:
+            return self._specific_force(x, np.zeros((2, x.shape[1])))
+        if x.shape[1] == 0:
+            return np.zeros((2, 0))
+        z = np.concatenate([x[:, :1] if self._tail is None else self._tail, x], axis=1)
+        self._tail = z[:, -2:]
+        return self._centred(z)
+
+    def pending(self) -> np.ndarray:
+        """Provisional reading of the sample held back, its next neighbour taken as equal to itself."""
+        if self._tail is None or not self.lookahead:
+            return np.zeros((2, 0))
+        return self._centred(np.concatenate([self._tail, self._tail[:, -1:]], axis=1))
+
+    def _centred(self, z: np.ndarray) -> np.ndarray:
+        e = rotor_axis(z[2], z[3])[:2]
+        curvature = (e[:, 2:] - 2.0 * e[:, 1:-1] + e[:, :-2]) / self.dt**2
+        return self._specific_force(z[:, 1:-1], curvature)
+
+    def _specific_force(self, x: np.ndarray, curvature: np.ndarray) -> np.ndarray:
+        ex, ey, ez = rotor_axis(x[2], x[3])
+        a_x = x[0] + self.mount_offset * curvature[0]
+        a_y = x[1] + self.mount_offset * curvature[1]
+        cross = ex * ey / (1.0 + ez)
+        f_x = a_x * (1.0 - ex**2 / (1.0 + ez)) - a_y * cross - GRAVITY * ex
+        f_y = -a_x * cross + a_y * (1.0 - ey**2 / (1.0 + ez)) - GRAVITY * ey
+        return self.sensitivity * np.vstack([f_x, f_y])
+
+
+class TachometerReading:
+    """Speed, unwrapped shaft angle and the keyphasor pulse, formed at the output instants (a counter input).
+
+    Parameters
+    ----------
+    mark : float
+        Shaft angle at which the keyphasor pulse rises [rad].
+    width : float
+        Angular width of the pulse [rad].
+    sensitivity : float
+        Gain of the speed and angle readings [-] (the pulse is a level, not scaled).
+    """
+
+    n_out = 3
+    lookahead = 0
+
+    def __init__(self, mark: float, width: float, sensitivity: float = 1.0):
+        self.mark, self.width, self.sensitivity = float(mark), float(width), sensitivity
+        self._previous: float | None = None
+
+    def reset(self) -> None:
+        """Forget the previous angle; the next sample reads the pulse level at its instant."""
+        self._previous = None
+
+    def pending(self) -> np.ndarray:
+        """Nothing is held back."""
+        return np.zeros((3, 0))
+
+    def process(self, x: np.ndarray) -> np.ndarray:
+        """Rows speed_hz, spin_angle at the output instants -> speed, angle, keyphasor."""
+        pulses = keyphasor_pulses(x[1], self._previous, self.mark, self.width)
+        if x.shape[1]:
+            self._previous = float(x[1, -1])
+        return np.vstack([self.sensitivity * x[0], self.sensitivity * x[1], pulses])
+
+
+def calibration_error(seed: int, accuracy: float, capacity: float) -> tuple[float, float]:
+    """Gain error and offset of a meter of the stated accuracy, fixed for a run by its seed.
+
+    The accuracy bounds the systematic error over the meter's capacity: the offset is drawn uniformly within
+    ``+-accuracy / 2`` and the gain error within ``+-accuracy / (2 capacity)``, so that ``|offset + gain_error *
+    T| <= accuracy`` for ``|T| <= capacity`` (the even split of the bound between the two is assumed). The draw
+    comes from its own stream of the seed, apart from the noise.
+
+    Returns
+    -------
+    gain_error : float
+        Relative gain error [-]: the meter reads ``(1 + gain_error) T + offset``.
+    offset : float
+        Zero offset [unit of the accuracy].
+    """
+    u = np.random.default_rng([int(seed), 1]).uniform(-1.0, 1.0, 2)
+    return float(u[0] * accuracy / (2.0 * capacity)), float(u[1] * accuracy / 2.0)
+
+
 @dataclass(frozen=True)
 class ChannelDefaults:
     """Datasheet defaults of one measured channel.
@@ -191,21 +538,55 @@ class ChannelDefaults:
         Prefix of this channel's ROS parameters (``""`` when all channels of the instrument share them).
     resolution : float
         Quantisation step [unit].
-    noise_sigma : float
-        Standard deviation of the additive Gaussian noise [unit].
+    noise_density : float
+        One-sided amplitude spectral density of the white noise [density_unit].
     range_max : float
         Full-scale range: with saturation on, the output is clipped to +-range_max [unit].
     source : str
         Where the numbers come from.
+    density_unit : str
+        Unit of ``noise_density``, the datasheet's (``unit/sqrt(Hz)`` when empty).
+    density_to_si : float
+        Factor from ``density_unit`` to ``unit/sqrt(Hz)``.
     """
 
     name: str
     unit: str
     param_prefix: str
     resolution: float
-    noise_sigma: float
+    noise_density: float
     range_max: float
     source: str
+    density_unit: str = ""
+    density_to_si: float = 1.0
+
+    @property
+    def noise_density_unit(self) -> str:
+        """Unit of the noise density parameter."""
+        return self.density_unit or f"{self.unit}/sqrt(Hz)"
+
+
+@dataclass(frozen=True)
+class InstrumentOption:
+    """An instrument-specific parameter (a ROS parameter of its node).
+
+    Attributes
+    ----------
+    name, unit : str
+    default : float or tuple of float
+        A tuple for a list parameter (no range).
+    low, high : float or None
+        Allowed range of a scalar.
+    description : str
+        What it is and where its default comes from.
+    """
+
+    name: str
+    default: float | tuple[float, ...]
+    unit: str
+    low: float | None
+    high: float | None
+    description: str
 
 
 @dataclass(frozen=True)
@@ -219,16 +600,23 @@ class InstrumentDefaults:
     sample_rate_hz : float
         Default output rate [Hz].
     channels : tuple of ChannelDefaults
-    sources : mapping location -> tuple of truth channel names, one per output channel
+    sources : mapping location -> tuple of truth channel names
+        The truth channels the instrument reads at each location, in the order its reading takes them.
     default_location : str
+    reading : callable (settings, truth rate) -> reading
+        Builds the reading stage (what the transducer senses) for the settings.
     frame_id : str
         Frame of the measured channels.
     aaf_enabled : bool
-        Whether the anti-alias filter is on by default.
+        Whether the DAQ decimation filter is on by default.
+    counter : bool
+        A counter input: samples its truth at the output instants, forms its reading from them, no filter.
     saturation_enabled : bool
         Whether the range clip is on by default.
     seed : int
         Default noise seed (distinct per instrument, so their noises are independent).
+    options : tuple of InstrumentOption
+        Instrument-specific parameters.
     notes : str
         Why the defaults are what they are.
     """
@@ -238,10 +626,13 @@ class InstrumentDefaults:
     channels: tuple[ChannelDefaults, ...]
     sources: Mapping[str, tuple[str, ...]]
     default_location: str
+    reading: Callable
     frame_id: str = "stator"
     aaf_enabled: bool = True
+    counter: bool = False
     saturation_enabled: bool = False
     seed: int = 0
+    options: tuple[InstrumentOption, ...] = ()
     notes: str = ""
 
     @property
@@ -250,9 +641,41 @@ class InstrumentDefaults:
         return tuple(dict.fromkeys(c.param_prefix for c in self.channels))
 
 
+def _plain_reading(settings: InstrumentSettings, input_rate_hz: float) -> LinearReading:
+    return LinearReading(np.full(settings.resolution.size, settings.sensitivity))
+
+
+def _accelerometer_reading(settings: InstrumentSettings, input_rate_hz: float):
+    if settings.location == "base":
+        # a free base driven by the reaction to the bearing force, a = -F_bearing / base_mass; the lateral pivot
+        # force is not in the truth and is left out; the base does not tilt, so gravity has no radial part
+        return LinearReading(np.full(2, -settings.sensitivity / settings.options["base_mass"]))
+    return RotorAccelerometerReading(settings.options["mount_offset"], input_rate_hz, settings.sensitivity)
+
+
+def _laser_reading(settings: InstrumentSettings, input_rate_hz: float) -> LaserReading:
+    return LaserReading(settings.options["form_amplitudes"], settings.options["form_phases"], settings.sensitivity)
+
+
+def _torque_reading(settings: InstrumentSettings, input_rate_hz: float) -> LinearReading:
+    accuracy, capacity = settings.options["accuracy"], float(settings.range_max[0])
+    if accuracy > 0 and capacity <= 0:
+        raise InstrumentParameterError("range_max", capacity, "the capacity > 0 over which the accuracy holds")
+    gain_error, offset = calibration_error(settings.seed, accuracy, capacity) if accuracy > 0 else (0.0, 0.0)
+    return LinearReading([settings.sensitivity * (1.0 + gain_error)], [offset])
+
+
+def _tachometer_reading(settings: InstrumentSettings, input_rate_hz: float) -> TachometerReading:
+    return TachometerReading(settings.options["keyphasor_angle"], settings.options["keyphasor_width"],
+                             settings.sensitivity)
+
+
 _ACCEL_RESOLUTION = 1.6e-4 * GRAVITY  # 1.6e-4 G, dissertation Ch. 2 (impulse test)
+_ACCEL_NOISE_DENSITY = 2.0  # ug/sqrt(Hz), datasheet class: general-purpose ICP accelerometer, 100 mV/g, at 100 Hz
 _LASER_RESOLUTION = 0.5e-6  # 0.5 um, dissertation Ch. 2 (RRO measurement)
 _TORQUE_ACCURACY = 1e-5  # N m, dissertation Ch. 2 (friction torque loss)
+_TORQUE_CAPACITY = 5e-5  # N m, dissertation Ch. 2
+_TORQUE_NOISE_DENSITY = 5e-8  # N m/sqrt(Hz), assumed: 1.1e-6 N m RMS over 500 Hz, about one resolution step
 _LOAD_CELL_RESOLUTION = 1e-3  # N, assumed: the dissertation gives no load-cell datasheet
 _SPEED_RESOLUTION = 1.0 / 60.0  # Hz = 1 rpm, assumed: an RPM meter reading whole rpm (Ch. 4)
 _ANGLE_RESOLUTION = 2.0 * math.pi / 4096  # rad, assumed: a 12-bit shaft encoder
@@ -261,73 +684,109 @@ _HAMMER_RESOLUTION = 1e-4  # N, assumed: the dissertation gives no hammer datash
 #: Default base mass for the accelerometer on the base [kg], assumed: the dissertation does not weigh the base.
 BASE_MASS_KG = 0.5
 
+_RESOLUTION_ONLY = "noise density 0: only a resolution is known, the quantisation is the noise floor"
+
 INSTRUMENTS: dict[str, InstrumentDefaults] = {
     "accelerometer": InstrumentDefaults(
         name="accelerometer", sample_rate_hz=10_000.0,
         channels=tuple(
-            ChannelDefaults(axis, "m/s^2", "", _ACCEL_RESOLUTION, resolution_limited_sigma(_ACCEL_RESOLUTION),
-                            50 * GRAVITY,
-                            "resolution 1.6e-4 G (dissertation Ch. 2) x g 9.8; noise resolution-limited; "
-                            "range +-50 G assumed")
+            ChannelDefaults(axis, "m/s^2", "", _ACCEL_RESOLUTION, _ACCEL_NOISE_DENSITY, 50 * GRAVITY,
+                            "resolution 1.6e-4 G (dissertation Ch. 2) x g 9.8; noise density 2 ug/sqrt(Hz) "
+                            "(datasheet class: ICP accelerometer, 100 mV/g, at 100 Hz; assumed); range +-50 G "
+                            "assumed", density_unit="ug/sqrt(Hz)", density_to_si=1e-6 * GRAVITY)
             for axis in ("x", "y")),
-        # rotor: the inertial acceleration of the laser-target rotor point (Ch. 2, accelerometer on the rotor);
-        # base: a free base (Ch. 4-5, "fixed to a free table") driven by the reaction to the bearing force,
-        # a = -F_bearing / base_mass; the lateral pivot force is not in the truth and is left out.
-        sources={"rotor": ("accel_x", "accel_y"), "base": ("bearing_force_x", "bearing_force_y")},
-        default_location="rotor", seed=1,
-        notes="radial X and Y; location 'rotor' or 'base' (base_mass assumed 0.5 kg)"),
+        # rotor: specific force along the tilted radial axes at a point of the rotor axis (Ch. 2, accelerometer on
+        # the rotor); base: a free base (Ch. 4-5, "fixed to a free table") driven by the bearing force's reaction
+        sources={"rotor": ("accel_x", "accel_y", "tilt_x", "tilt_y"),
+                 "base": ("bearing_force_x", "bearing_force_y")},
+        default_location="rotor", reading=_accelerometer_reading, seed=1,
+        options=(
+            InstrumentOption("base_mass", BASE_MASS_KG, "kg", 1e-3, 1e3,
+                             "mass of the free base for location 'base' (assumed: the dissertation does not weigh "
+                             "the base)"),
+            InstrumentOption("mount_offset", 0.0, "m", -0.05, 0.05,
+                             "height of the accelerometer above the laser target along the rotor axis, location "
+                             "'rotor' (assumed: beside the laser target on the yoke bush)"),
+            InstrumentOption("highpass_hz", 0.5, "Hz", 0.0, 100.0,
+                             "low-frequency corner (-3 dB) of the ICP accelerometer, a first-order high-pass; "
+                             "0 = DC-coupled (datasheet class: ICP accelerometers 0.3-1 Hz; 0.5 Hz assumed)"),
+        ),
+        notes="radial X and Y; location 'rotor' (specific force, tilting with the rotor) or 'base'"),
     "laser_displacement": InstrumentDefaults(
         name="laser_displacement", sample_rate_hz=10_000.0,
         channels=tuple(
-            ChannelDefaults(axis, "m", "", _LASER_RESOLUTION, resolution_limited_sigma(_LASER_RESOLUTION), 1e-3,
-                            "resolution 0.5 um (dissertation Ch. 2); noise resolution-limited; range +-1 mm "
-                            "assumed")
+            ChannelDefaults(axis, "m", "", _LASER_RESOLUTION, 0.0, 1e-3,
+                            f"resolution 0.5 um (dissertation Ch. 2); {_RESOLUTION_ONLY}; range +-1 mm assumed")
             for axis in ("x", "y")),
-        sources={"yoke_bush": ("laser_x", "laser_y")},
-        default_location="yoke_bush", seed=2,
-        notes="X and Y of the laser target on the yoke bush"),
+        sources={"yoke_bush": ("laser_x", "laser_y", "spin_angle")},
+        default_location="yoke_bush", reading=_laser_reading, seed=2,
+        options=(
+            InstrumentOption("form_amplitudes", (0.0,), "m", None, None,
+                             "radius deviation amplitude of the yoke-bush target per order 1, 2, ... (order 1 = "
+                             "eccentricity on the axis, higher orders = form error) (assumed: not given, 0)"),
+            InstrumentOption("form_phases", (0.0,), "rad", None, None,
+                             "body angle of the maximum of each order times the order, one per form_amplitudes "
+                             "(assumed: not given, 0)"),
+        ),
+        notes="X and Y of the yoke-bush surface facing the two lasers"),
     "torque_meter": InstrumentDefaults(
         name="torque_meter", sample_rate_hz=1_000.0,
         channels=(ChannelDefaults(
-            "drive_torque", "N m", "", 1e-6, _TORQUE_ACCURACY, 5e-5,
-            "accuracy 1e-5 N m (dissertation Ch. 2) taken as the 1-sigma noise; resolution 1e-6 N m assumed "
-            "(a tenth of the accuracy); capacity 5e-5 N m (dissertation Ch. 2)"),),
+            "drive_torque", "N m", "", 1e-6, _TORQUE_NOISE_DENSITY, _TORQUE_CAPACITY,
+            "resolution 1e-6 N m assumed (a tenth of the accuracy); noise density 5e-8 N m/sqrt(Hz) assumed; "
+            "capacity 5e-5 N m (dissertation Ch. 2)"),),
         sources={"shaft": ("drive_torque",)},
-        default_location="shaft", frame_id="rotor", seed=3,
+        default_location="shaft", reading=_torque_reading, frame_id="rotor", seed=3,
         # The dissertation's torque meter has a maximum capacity of 5e-5 N m, below the 4.2e-4 N m of
         # ball-bearing friction it reports measuring with it: clipping at the stated capacity would hide the
         # measurement, so the range clip is off by default.
         saturation_enabled=False,
+        options=(
+            InstrumentOption("accuracy", _TORQUE_ACCURACY, "N m", 0.0, 1e-2,
+                             "bound of the systematic error over the capacity range_max: an offset within "
+                             "+-accuracy/2 and a gain error within +-accuracy/(2 range_max), fixed per run by the "
+                             "seed (dissertation Ch. 2: accuracy 1e-5 N m; the even split assumed)"),
+        ),
         notes="drive torque the speed loop supplies against friction"),
     "load_cell": InstrumentDefaults(
         name="load_cell", sample_rate_hz=1_000.0,
         channels=(ChannelDefaults(
-            "axial_force", "N", "", _LOAD_CELL_RESOLUTION, resolution_limited_sigma(_LOAD_CELL_RESOLUTION), 10.0,
-            "resolution 1e-3 N assumed; noise resolution-limited; range 10 N assumed"),),
+            "axial_force", "N", "", _LOAD_CELL_RESOLUTION, 0.0, 10.0,
+            f"resolution 1e-3 N assumed; {_RESOLUTION_ONLY}; range 10 N assumed"),),
         sources={"pivot": ("pivot_normal_force",)},
-        default_location="pivot", seed=4,
+        default_location="pivot", reading=_plain_reading, seed=4,
         notes="axial force = pivot normal force (Ch. 4, load shaft locked to a load cell)"),
     "tachometer": InstrumentDefaults(
         name="tachometer", sample_rate_hz=10_000.0,
         channels=(
-            ChannelDefaults("speed", "Hz", "speed_", _SPEED_RESOLUTION, resolution_limited_sigma(_SPEED_RESOLUTION),
-                            1000.0, "resolution 1 rpm assumed (RPM meter, Ch. 4); noise resolution-limited"),
-            ChannelDefaults("angle", "rad", "angle_", _ANGLE_RESOLUTION, resolution_limited_sigma(_ANGLE_RESOLUTION),
-                            0.0, "resolution 2 pi/4096 rad assumed (12-bit encoder); noise resolution-limited"),
+            ChannelDefaults("speed", "Hz", "speed_", _SPEED_RESOLUTION, 0.0, 1000.0,
+                            "resolution 1 rpm assumed (RPM meter, Ch. 4); a counter: no noise"),
+            ChannelDefaults("angle", "rad", "angle_", _ANGLE_RESOLUTION, 0.0, 0.0,
+                            "resolution 2 pi/4096 rad assumed (12-bit encoder); a counter: no noise"),
+            ChannelDefaults("keyphasor", "-", "keyphasor_", 0.0, 0.0, 1.0,
+                            "once-per-revolution pulse, 0/1, box-car sampled (the edge samples read the fraction "
+                            "of their interval the pulse was high); assumed"),
         ),
         sources={"shaft": ("speed_hz", "spin_angle")},
-        default_location="shaft", frame_id="rotor", seed=5,
-        # a shaft encoder counts edges: there is no analogue signal to anti-alias, and a low-pass on the
-        # unwrapped angle would only add a lag
-        aaf_enabled=False,
-        notes="spin speed and unwrapped shaft angle"),
+        default_location="shaft", reading=_tachometer_reading, frame_id="rotor", seed=5,
+        # a shaft encoder and a keyphasor count edges: there is no analogue signal to anti-alias, and a low-pass
+        # on the unwrapped angle would only add a lag
+        aaf_enabled=False, counter=True,
+        options=(
+            InstrumentOption("keyphasor_angle", 0.0, "rad", -2.0 * math.pi, 2.0 * math.pi,
+                             "shaft angle at which the keyphasor pulse rises (assumed)"),
+            InstrumentOption("keyphasor_width", math.pi / 6.0, "rad", 1e-3, 6.0,
+                             "angular width of the keyphasor pulse; it must span two samples at the run's speed "
+                             "(assumed: a 30 degree notch)"),
+        ),
+        notes="spin speed, unwrapped shaft angle and the keyphasor pulse"),
     "hammer_force": InstrumentDefaults(
         name="hammer_force", sample_rate_hz=10_000.0,
         channels=(ChannelDefaults(
-            "force", "N", "", _HAMMER_RESOLUTION, resolution_limited_sigma(_HAMMER_RESOLUTION), 50.0,
-            "resolution 1e-4 N assumed; noise resolution-limited; range 50 N assumed"),),
+            "force", "N", "", _HAMMER_RESOLUTION, 0.0, 50.0,
+            f"resolution 1e-4 N assumed; {_RESOLUTION_ONLY}; range 50 N assumed"),),
         sources={"hammer_tip": ("hammer_force",)},
-        default_location="hammer_tip", seed=6,
+        default_location="hammer_tip", reading=_plain_reading, seed=6,
         notes="impulse-hammer force transducer"),
 }
 
@@ -342,33 +801,30 @@ class InstrumentSettings:
         Output rate [Hz]; must divide the truth rate.
     location : str
         One of the instrument's source locations.
-    resolution, noise_sigma, range_max : ndarray, shape (n_channels,)
-        Per-channel quantisation step, noise standard deviation and full-scale range [channel unit].
+    resolution, noise_density, range_max : ndarray, shape (n_channels,)
+        Per-channel quantisation step [channel unit], noise density [the channel's density unit] and full-scale
+        range [channel unit].
     sensitivity : float
         Gain error of the instrument [-] (1 = calibrated).
     aaf_enabled : bool
-    aaf_cutoff_fraction : float
-        Anti-alias cutoff as a fraction of the output rate [-], below 0.5.
-    aaf_order : int
+        DAQ decimation filter on (off: the samples at the output instants are kept, aliasing as they are).
     saturation_enabled : bool
     seed : int
-        Seed of the noise generator.
-    base_mass : float
-        Base mass for the accelerometer on the base [kg].
+        Seed of the noise generator (and of a meter's calibration error).
+    options : dict
+        Values of the instrument's :class:`InstrumentOption` parameters, by name.
     """
 
     sample_rate_hz: float
     location: str
     resolution: np.ndarray
-    noise_sigma: np.ndarray
+    noise_density: np.ndarray
     range_max: np.ndarray
     sensitivity: float = 1.0
     aaf_enabled: bool = True
-    aaf_cutoff_fraction: float = 0.4
-    aaf_order: int = 4
     saturation_enabled: bool = False
     seed: int = 0
-    base_mass: float = BASE_MASS_KG
+    options: dict = field(default_factory=dict)
 
     @classmethod
     def defaults(cls, instrument: str) -> "InstrumentSettings":
@@ -377,9 +833,10 @@ class InstrumentSettings:
         return cls(
             sample_rate_hz=spec.sample_rate_hz, location=spec.default_location,
             resolution=np.array([c.resolution for c in spec.channels]),
-            noise_sigma=np.array([c.noise_sigma for c in spec.channels]),
+            noise_density=np.array([c.noise_density for c in spec.channels]),
             range_max=np.array([c.range_max for c in spec.channels]),
-            aaf_enabled=spec.aaf_enabled, saturation_enabled=spec.saturation_enabled, seed=spec.seed)
+            aaf_enabled=spec.aaf_enabled, saturation_enabled=spec.saturation_enabled, seed=spec.seed,
+            options={o.name: o.default for o in spec.options})
 
 
 def instrument_defaults(instrument: str) -> InstrumentDefaults:
@@ -396,7 +853,7 @@ def validate_settings(spec: InstrumentDefaults, settings: InstrumentSettings) ->
         raise InstrumentParameterError("location", settings.location, f"one of {sorted(spec.sources)}")
     if not (np.isfinite(settings.sample_rate_hz) and settings.sample_rate_hz > 0):
         raise InstrumentParameterError("sample_rate_hz", settings.sample_rate_hz, "a positive rate in Hz")
-    for name in ("resolution", "noise_sigma", "range_max"):
+    for name in ("resolution", "noise_density", "range_max"):
         values = np.asarray(getattr(settings, name), dtype=float)
         if values.shape != (len(spec.channels),):
             raise InstrumentParameterError(name, values.tolist(), f"{len(spec.channels)} values, one per channel")
@@ -412,15 +869,20 @@ def validate_settings(spec: InstrumentDefaults, settings: InstrumentSettings) ->
                                                "a range > 0 when saturation_enabled is true")
     if not (np.isfinite(settings.sensitivity) and settings.sensitivity > 0):
         raise InstrumentParameterError("sensitivity", settings.sensitivity, "a positive gain")
-    if not (0 < settings.aaf_cutoff_fraction < 0.5):
-        raise InstrumentParameterError("aaf_cutoff_fraction", settings.aaf_cutoff_fraction,
-                                       "a fraction of the output rate in (0, 0.5)")
-    if not (1 <= settings.aaf_order <= 12):
-        raise InstrumentParameterError("aaf_order", settings.aaf_order, "an integer from 1 to 12")
+    if spec.counter and settings.aaf_enabled:
+        raise InstrumentParameterError("aaf_enabled", True, f"false: the {spec.name} is a counter input")
     if settings.seed < 0:
         raise InstrumentParameterError("seed", settings.seed, "an integer >= 0")
-    if settings.location == "base" and not (np.isfinite(settings.base_mass) and settings.base_mass > 0):
-        raise InstrumentParameterError("base_mass", settings.base_mass, "a positive mass in kg")
+    for option in spec.options:
+        value = settings.options.get(option.name)
+        if option.low is None:
+            ok = value is not None and np.all(np.isfinite(np.asarray(value, dtype=float)))
+            allowed = f"a list of finite values in {option.unit}"
+        else:
+            ok = value is not None and np.isfinite(value) and option.low <= value <= option.high
+            allowed = f"a value in [{option.low:g}, {option.high:g}] {option.unit}"
+        if not ok:
+            raise InstrumentParameterError(option.name, value, allowed)
 
 
 @dataclass
@@ -433,19 +895,19 @@ class InstrumentOutput:
         Measured samples in the channels' units (possibly zero samples).
     first_index : int
         Instrument-stream index of ``data[:, 0]``.
-    offset : int
-        Position, in the input block, of the truth sample ``data[:, 0]`` was taken at.
+    truth_index : int
+        Truth-stream index of the instant ``data[:, 0]`` represents (``first_index * ratio``); with the DAQ
+        filter's delay it may lie in an earlier truth block than the one just processed.
     saturated : int
         Number of samples clipped to the range in this block.
     """
 
     data: np.ndarray
     first_index: int
-    offset: int
+    truth_index: int
     saturated: int = 0
 
 
-@dataclass
 class InstrumentChain:
     """The measuring chain of one instrument at a given truth rate.
 
@@ -457,48 +919,54 @@ class InstrumentChain:
         Truth sample rate [Hz].
     """
 
-    spec: InstrumentDefaults
-    settings: InstrumentSettings
-    input_rate_hz: float
-    ratio: int = field(init=False)
-    aaf: AntiAliasFilter | None = field(init=False)
-    gain: np.ndarray = field(init=False)
-
-    def __post_init__(self):
-        validate_settings(self.spec, self.settings)
-        self.ratio = decimation_ratio(self.input_rate_hz, self.settings.sample_rate_hz)
-        n_channels = len(self.spec.channels)
-        self.aaf = None
-        if self.settings.aaf_enabled:
-            self.aaf = AntiAliasFilter(n_channels, self.input_rate_hz,
-                                       self.settings.aaf_cutoff_fraction * self.settings.sample_rate_hz,
-                                       self.settings.aaf_order)
-        source_scale = -1.0 / self.settings.base_mass if self.settings.location == "base" else 1.0
-        self.gain = np.full(n_channels, self.settings.sensitivity * source_scale)
-        self.rng = np.random.default_rng(self.settings.seed)
+    def __init__(self, spec: InstrumentDefaults, settings: InstrumentSettings, input_rate_hz: float):
+        validate_settings(spec, settings)
+        self.spec, self.settings, self.input_rate_hz = spec, settings, float(input_rate_hz)
+        self.ratio = decimation_ratio(self.input_rate_hz, settings.sample_rate_hz)
+        self.reading = spec.reading(settings, self.input_rate_hz)
+        corner = settings.options.get("highpass_hz", 0.0)
+        if corner >= 0.5 * self.input_rate_hz:
+            raise InstrumentParameterError("highpass_hz", corner, f"a corner below {0.5 * self.input_rate_hz:g} Hz")
+        self.highpass = FirstOrderHighPass(corner, self.input_rate_hz) if corner > 0 else None
+        self.decimator = DecimationFilter(self.ratio) if settings.aaf_enabled else SamplePicker(self.ratio)
+        self.rng = np.random.default_rng(settings.seed)
+        self._next_index: int | None = None  # truth index of the next reading sample into the decimator
 
     @property
     def source_channels(self) -> tuple[str, ...]:
-        """Truth channel names this instrument reads, one per output channel."""
+        """Truth channel names this instrument reads, in the order of its reading's rows."""
         return self.spec.sources[self.settings.location]
 
+    @property
+    def latency(self) -> int:
+        """Truth samples after the instant an output sample represents until it is known."""
+        return self.decimator.delay + self.reading.lookahead
+
+    @property
+    def noise_sigma(self) -> np.ndarray:
+        """Standard deviation of the white noise per output sample: density x sqrt(output rate / 2) [unit]."""
+        to_si = np.array([c.density_to_si for c in self.spec.channels])
+        return self.settings.noise_density * to_si * math.sqrt(0.5 * self.settings.sample_rate_hz)
+
     def reset(self, reseed: bool = False) -> None:
-        """Forget the filter state (after a gap); with ``reseed``, restart the noise sequence too (new run)."""
-        if self.aaf is not None:
-            self.aaf.reset()
+        """Forget the filter states (after a gap); with ``reseed``, restart the noise sequence too (new run)."""
+        for stage in (self.reading, self.highpass, self.decimator):
+            if stage is not None:
+                stage.reset()
+        self._next_index = None
         if reseed:
             self.rng = np.random.default_rng(self.settings.seed)
 
-    def update_noise(self, noise_sigma: np.ndarray) -> None:
-        """Change the noise level without touching the filter state."""
-        self.settings.noise_sigma = np.asarray(noise_sigma, dtype=float)
+    def update_noise(self, noise_density: np.ndarray) -> None:
+        """Change the noise density without touching the filter state."""
+        self.settings.noise_density = np.asarray(noise_density, dtype=float)
 
     def process(self, truth: np.ndarray, first_index: int) -> InstrumentOutput:
         """Measure one contiguous truth block.
 
         Parameters
         ----------
-        truth : ndarray, shape (n_channels, n_samples)
+        truth : ndarray, shape (n_sources, n_samples)
             The source channels (:attr:`source_channels`, in that order) at the truth rate, SI units.
         first_index : int
             Truth-stream index of ``truth[:, 0]``.
@@ -512,14 +980,51 @@ class InstrumentChain:
             bad = int(np.flatnonzero(~np.isfinite(truth).all(axis=1))[0])
             raise ValueError(f"truth channel {self.source_channels[bad]!r} holds a non-finite value "
                              f"in the block starting at index {first_index}")
-        x = truth * self.gain[:, None]
-        if self.aaf is not None:
-            x = self.aaf.process(x)
-        y, out_first, offset = decimate_block(x, first_index, self.ratio)
+        if self.spec.counter:
+            y, out_first = self.decimator.process(truth, first_index)
+            return self._finish(self.reading.process(y), out_first)
+        if self._next_index is None:
+            self._next_index = first_index
+        return self._finish(*self._filter(self.reading.process(truth)))
+
+    def drain(self) -> InstrumentOutput:
+        """The samples still inside the chain, as if the truth stopped here (the last truth sample held).
+
+        For the end of a run: the samples up to the last truth index seen come out. The states are kept, so
+        that if the truth goes on, the samples after these are computed from it.
+        """
+        empty = np.zeros((len(self.spec.channels), 0))
+        if self.spec.counter or self._next_index is None:
+            return self._finish(empty, 0)
+        pending = self.reading.pending()
+        if pending.shape[1] and self.highpass is not None:
+            pending = self.highpass.peek(pending)
+        y, first = self.decimator.drain(pending)
+        return self._finish(y if y.shape[1] else empty, first)
+
+    def flush(self) -> InstrumentOutput:
+        """:meth:`drain`, then the stages restart: for a gap or a reset of the truth stream.
+
+        The instrument's index then has the gap the truth has and no more. The noise sequence goes on.
+        """
+        out = self.drain()
+        self.reset()
+        return out
+
+    def _filter(self, r: np.ndarray) -> tuple[np.ndarray, int]:
+        if r.shape[1] == 0:
+            return np.zeros((r.shape[0], 0)), 0
+        if self.highpass is not None:
+            r = self.highpass.process(r)
+        out = self.decimator.process(r, self._next_index)
+        self._next_index += r.shape[1]
+        return out
+
+    def _finish(self, y: np.ndarray, out_first: int) -> InstrumentOutput:
         # drawn sample-major (all channels of sample i, then sample i+1) so that the noise sequence does not
         # depend on how the record is split into blocks
         noise = self.rng.standard_normal((y.shape[1], y.shape[0])).T
-        y = y + noise * self.settings.noise_sigma[:, None]
+        y = y + noise * self.noise_sigma[:, None]
         saturated = 0
         if self.settings.saturation_enabled:
             limit = self.settings.range_max[:, None]
@@ -527,7 +1032,7 @@ class InstrumentChain:
             saturated = int(clipped.sum())
             if saturated:
                 y = np.clip(y, -limit, limit)
-        return InstrumentOutput(quantise(y, self.settings.resolution), out_first, offset, saturated)
+        return InstrumentOutput(quantise(y, self.settings.resolution), out_first, out_first * self.ratio, saturated)
 
 
 @dataclass

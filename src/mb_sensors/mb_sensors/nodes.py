@@ -2,7 +2,11 @@
 
 Each instrument node subscribes the simulation's truth blocks on ``/rig/truth``, runs its measuring chain and
 publishes ``mb_interfaces/msg/SampleBlock`` on ``/sensors/<instrument>`` and, after every truth block, a
-``mb_interfaces/msg/Progress`` on ``/rig/progress`` for the simulation's lock-step pacing.
+``mb_interfaces/msg/Progress`` on ``/rig/progress`` for the simulation's lock-step pacing. A sample is stamped at
+the instant it represents; the DAQ decimation filter makes it known later than that (its latency: about 29 output
+samples). So that a run's record is complete, a ``RUN_FINISHED`` on ``/rig/events`` makes the node give out the
+samples still in its filter once the run's last truth block is measured (with the last truth sample held); a gap
+or a reset of the truth index does the same for the stream before it.
 
 Run one instrument::
 
@@ -22,7 +26,7 @@ from dataclasses import replace
 
 import numpy as np
 import rclpy
-from mb_interfaces.msg import SampleBlock
+from mb_interfaces.msg import RigEvent, SampleBlock
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
@@ -30,7 +34,7 @@ from rclpy.utilities import remove_ros_args
 
 from mb_rig_common import topics
 from mb_rig_common.progress import ProgressReporter
-from mb_rig_common.qos import BLOCK_QOS
+from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS
 from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_ns, stamp_ns
@@ -38,6 +42,7 @@ from mb_sensors.models import (
     INSTRUMENTS,
     InstrumentChain,
     InstrumentDefaults,
+    InstrumentOutput,
     InstrumentParameterError,
     InstrumentSettings,
     TruthStreamTracker,
@@ -46,8 +51,7 @@ from mb_sensors.models import (
     validate_settings,
 )
 
-_CHANNEL_PARAMETERS = ("resolution", "noise_sigma", "range_max")
-
+_CHANNEL_PARAMETERS = ("resolution", "noise_density", "range_max")
 
 
 class InstrumentNode(Node):
@@ -78,67 +82,77 @@ class InstrumentNode(Node):
         self._source_rows: list[int] = []
         self._template: SampleBlock | None = None
         self._template_chain: InstrumentChain | None = None
+        self._reference: tuple[int, int, float] = (0, 0, 1.0)  # (stamp, first index, rate) of the last truth block
+        self._truth_end_ns: int | None = None  # sim time up to which the truth has been measured
+        self._drain_at_ns: int | None = None  # end of the run announced by RUN_FINISHED, not yet reached
         self.publisher = self.create_publisher(SampleBlock, topics.sensor(instrument), BLOCK_QOS)
         self.progress = ProgressReporter(self)
         self.progress.watch_output(self.publisher)
         if subscribe:
             self.progress.watch(self.create_subscription(SampleBlock, topics.TRUTH, self.on_truth, BLOCK_QOS))
+        self.create_subscription(RigEvent, topics.EVENTS, self.on_event, EVENT_QOS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"{instrument}: {self.settings.sample_rate_hz:g} Hz, location {self.settings.location!r}, "
-            f"resolution {self.settings.resolution.tolist()}, noise sigma {self.settings.noise_sigma.tolist()}")
+            f"resolution {self.settings.resolution.tolist()}, noise density {self.settings.noise_density.tolist()}")
 
     # -- parameters ------------------------------------------------------------------------------------------
     def _declare_parameters(self) -> InstrumentSettings:
         spec, defaults = self.spec, InstrumentSettings.defaults(self.spec.name)
-        declare = self.declare_parameter
+        self._parameter_names: list[str] = []
+
+        def declare(name, value, desc):
+            self.declare_parameter(name, value, desc)
+            self._parameter_names.append(name)
+
         declare("sample_rate_hz", defaults.sample_rate_hz, descriptor(
-            "output sample rate [Hz]; must divide the truth sample rate by an integer", 1.0, 1e6))
+            "output sample rate [Hz]; must divide the truth sample rate by an integer. The DAQ filter rejects "
+            "what lies above 0.55 of this rate and below the truth's Nyquist frequency: at a rate equal to the "
+            "truth rate there is nothing above its Nyquist frequency to reject, so anti-aliasing wants a truth "
+            "rate (rotor_sim truth_rate_hz) of at least twice this", 1.0, 1e6))
         declare("location", defaults.location, descriptor(
             f"where the instrument sits, one of {sorted(spec.sources)} [-]"))
         declare("sensitivity", defaults.sensitivity, descriptor(
-            "gain of the instrument relative to its calibration [-]", 0.01, 100.0))
+            "gain of the instrument relative to its calibration [-] (assumed: 1, calibrated)", 0.01, 100.0))
         declare("aaf_enabled", defaults.aaf_enabled, descriptor(
-            "anti-alias Butterworth low-pass before decimation on/off [-]"))
-        declare("aaf_cutoff_fraction", defaults.aaf_cutoff_fraction, descriptor(
-            "anti-alias -3 dB cutoff as a fraction of sample_rate_hz [-]", 0.01, 0.49))
-        declare("aaf_order", defaults.aaf_order, descriptor("anti-alias Butterworth order [-]", 1, 12))
+            "a counter input: no decimation filter, false only [-]" if spec.counter else
+            "DAQ decimation filter on/off [-]: a linear-phase FIR, flat within 0.1 dB to 0.45 sample_rate_hz, "
+            "at least 80 dB down from 0.55 sample_rate_hz, group delay taken out of the stamps; off keeps the "
+            "truth samples at the output instants (datasheet class: delta-sigma DAQ input)"))
         declare("saturation_enabled", defaults.saturation_enabled, descriptor(
             "clip the output to +-range_max and count the clipped samples [-]"))
-        declare("seed", defaults.seed, descriptor("seed of the noise generator [-]", 0, 2**31 - 1))
-        if "base" in spec.sources:
-            declare("base_mass", defaults.base_mass, descriptor(
-                "mass of the free base for location 'base' (assumed) [kg]", 1e-3, 1e3))
+        declare("seed", defaults.seed, descriptor(
+            "seed of the noise generator and of a meter's calibration error [-]", 0, 2**31 - 1))
+        for option in spec.options:
+            text = f"{option.description} [{option.unit}]"
+            if isinstance(option.default, tuple):
+                declare(option.name, list(option.default), descriptor(text))
+            else:
+                declare(option.name, option.default, descriptor(text, float(option.low), float(option.high)))
         for prefix in spec.param_prefixes:
             channel = next(c for c in spec.channels if c.param_prefix == prefix)
             declare(prefix + "resolution", channel.resolution, descriptor(
-                f"quantisation step, 0 = none [{channel.unit}]; {channel.source}", 0.0, 1e4 * channel.resolution))
-            declare(prefix + "noise_sigma", channel.noise_sigma, descriptor(
-                f"standard deviation of the additive Gaussian noise [{channel.unit}]", 0.0,
-                1e4 * channel.noise_sigma))
+                f"quantisation step, 0 = none [{channel.unit}]; {channel.source}", 0.0,
+                1e4 * max(channel.resolution, 1e-6)))
+            declare(prefix + "noise_density", channel.noise_density, descriptor(
+                f"one-sided amplitude spectral density of the white noise over the output bandwidth "
+                f"[{channel.noise_density_unit}]; {channel.source}", 0.0, 1e3 * max(channel.range_max, 1.0)))
             declare(prefix + "range_max", channel.range_max, descriptor(
                 f"full-scale range, output clipped to +-range_max when saturation_enabled [{channel.unit}]", 0.0,
                 1e3 * max(channel.range_max, 1.0)))
-        self._parameter_names = self._parameters_declared()
         return self._settings_from({name: self.get_parameter(name).value for name in self._parameter_names})
-
-    def _parameters_declared(self) -> list[str]:
-        names = ["sample_rate_hz", "location", "sensitivity", "aaf_enabled", "aaf_cutoff_fraction", "aaf_order",
-                 "saturation_enabled", "seed"]
-        if "base" in self.spec.sources:
-            names.append("base_mass")
-        return names + [prefix + name for prefix in self.spec.param_prefixes for name in _CHANNEL_PARAMETERS]
 
     def _settings_from(self, values: dict) -> InstrumentSettings:
         spec = self.spec
         per_channel = {name: np.array([float(values[c.param_prefix + name]) for c in spec.channels])
                        for name in _CHANNEL_PARAMETERS}
+        options = {o.name: tuple(float(v) for v in values[o.name]) if isinstance(o.default, tuple)
+                   else float(values[o.name]) for o in spec.options}
         return InstrumentSettings(
             sample_rate_hz=float(values["sample_rate_hz"]), location=str(values["location"]),
             sensitivity=float(values["sensitivity"]), aaf_enabled=bool(values["aaf_enabled"]),
-            aaf_cutoff_fraction=float(values["aaf_cutoff_fraction"]), aaf_order=int(values["aaf_order"]),
-            saturation_enabled=bool(values["saturation_enabled"]), seed=int(values["seed"]),
-            base_mass=float(values.get("base_mass", 1.0)), **per_channel)
+            saturation_enabled=bool(values["saturation_enabled"]), seed=int(values["seed"]), options=options,
+            **per_channel)
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         parameters = [p for p in parameters if p.name in self._parameter_names]  # e.g. not use_sim_time
@@ -153,11 +167,11 @@ class InstrumentNode(Node):
                 decimation_ratio(self._truth_rate_hz, candidate.sample_rate_hz)
         except (InstrumentParameterError, KeyError, TypeError, ValueError) as error:
             return SetParametersResult(successful=False, reason=str(error))
-        noise_only = all(p.name.endswith("noise_sigma") for p in parameters)
+        noise_only = all(p.name.endswith("noise_density") for p in parameters)
         self.settings = candidate
         if self.chain is not None:
             if noise_only:
-                self.chain.update_noise(candidate.noise_sigma)
+                self.chain.update_noise(candidate.noise_density)
             else:
                 # a new chain restarts the filter; the output index stays tied to the truth index
                 self.chain, self._stream_key = None, None
@@ -191,18 +205,39 @@ class InstrumentNode(Node):
             self.dropped_samples += check.missing
             self.get_logger().warning(
                 f"truth gap: {check.missing} samples missing before index {truth.first_index}; filter restarted")
-            if self.chain is not None:
-                self.chain.reset()
         elif check.kind == "reset":
             self.get_logger().info(f"truth index went back to {truth.first_index}: simulation reset")
-            if self.chain is not None:
+        if check.kind == "reset":
+            self._drain_at_ns = None  # a run's end announced before the reset is not this run's
+        if check.kind in ("gap", "reset") and self.chain is not None:
+            # the samples still in the filter belong to the stream before the discontinuity
+            self._publish(self.chain.flush(), self._reference)
+            if check.kind == "reset":
                 self.chain.reset(reseed=True)
         if self._stream_key != (truth.sample_rate_hz, tuple(truth.channel_names)):
             self._configure(truth)
         if self.chain is not None and n > 0:
             self._measure(truth, n)
+        self._truth_end_ns = stamp_ns(truth.header.stamp) + round(n * 1e9 / truth.sample_rate_hz)
+        self._drain_if_due()
         self.blocks_processed += 1
-        self._publish_progress(truth, n)
+        self._publish_progress()
+
+    def on_event(self, event: RigEvent) -> None:
+        """At RUN_FINISHED, give out the samples still in the filter once the run's last truth is measured."""
+        if event.type == RigEvent.RUN_FINISHED:
+            self._drain_at_ns = round(event.value * 1e9)
+            self._drain_if_due()
+
+    def _drain_if_due(self) -> None:
+        if self._drain_at_ns is None or self._truth_end_ns is None or self.chain is None:
+            return
+        half_sample_ns = 0.5e9 / self._truth_rate_hz
+        if self._truth_end_ns < self._drain_at_ns - half_sample_ns:
+            return  # the run's last blocks are still to come
+        if self._truth_end_ns <= self._drain_at_ns + half_sample_ns:  # else an end already passed (a late join)
+            self._publish(self.chain.drain(), self._reference)
+        self._drain_at_ns = None
 
     def _measure(self, truth: SampleBlock, n: int) -> None:
         block = np.frombuffer(truth.data, dtype=np.float64).reshape(-1, n)[self._source_rows]
@@ -213,6 +248,14 @@ class InstrumentNode(Node):
             self.get_logger().error(f"block skipped: {error}")
             self.chain.reset()
             return
+        self._reference = (stamp_ns(truth.header.stamp), truth.first_index, truth.sample_rate_hz)
+        self._publish(out, self._reference)
+
+    def _publish(self, out: InstrumentOutput, reference: tuple[int, int, float]) -> None:
+        """Publish the samples of ``out``, stamped at the instant each represents.
+
+        ``reference`` is (stamp, first index, rate) of the truth block the truth indices are counted from.
+        """
         if out.saturated:
             self.saturated_samples += out.saturated
             self.get_logger().warning(
@@ -221,9 +264,9 @@ class InstrumentNode(Node):
         m = out.data.shape[1]
         if m == 0:
             return
+        stamp, first_index, rate = reference
         msg = self._block_message()
-        set_stamp_ns(msg.header.stamp,
-                     stamp_ns(truth.header.stamp) + round(out.offset * 1e9 / truth.sample_rate_hz))
+        set_stamp_ns(msg.header.stamp, stamp + round((out.truth_index - first_index) * 1e9 / rate))
         msg.first_index = out.first_index
         msg.samples_per_channel = m
         msg.data = array.array("d", out.data.tobytes())
@@ -247,9 +290,8 @@ class InstrumentNode(Node):
             self._template, self._template_chain = msg, self.chain
         return self._template
 
-    def _publish_progress(self, truth: SampleBlock, n: int) -> None:
-        end_ns = stamp_ns(truth.header.stamp) + (round(n * 1e9 / truth.sample_rate_hz) if n else 0)
-        self.progress.update(end_ns, self.blocks_processed, self.dropped_samples)
+    def _publish_progress(self) -> None:
+        self.progress.update(self._truth_end_ns, self.blocks_processed, self.dropped_samples)
 
 
 def run(instruments: list[str], args: list[str] | None = None) -> int:
