@@ -111,7 +111,7 @@ class InstrumentNode(Node):
             "truth rate there is nothing above its Nyquist frequency to reject, so anti-aliasing wants a truth "
             "rate (rotor_sim truth_rate_hz) of at least twice this", 1.0, 1e6))
         declare("location", defaults.location, descriptor(
-            f"where the instrument sits, one of {sorted(spec.sources)} [-]"))
+            f"where the instrument sits, one of {sorted(spec.sources)} [-]; {spec.notes}"))
         declare("sensitivity", defaults.sensitivity, descriptor(
             "gain of the instrument relative to its calibration [-] (assumed: 1, calibrated)", 0.01, 100.0))
         declare("aaf_enabled", defaults.aaf_enabled, descriptor(
@@ -120,7 +120,7 @@ class InstrumentNode(Node):
             "at least 80 dB down from 0.55 sample_rate_hz, group delay taken out of the stamps; off keeps the "
             "truth samples at the output instants (datasheet class: delta-sigma DAQ input)"))
         declare("saturation_enabled", defaults.saturation_enabled, descriptor(
-            "clip the output to +-range_max and count the clipped samples [-]"))
+            "clip the output to +-range_max and count the clipped samples [-] (off by default)"))
         declare("seed", defaults.seed, descriptor(
             "seed of the noise generator and of a meter's calibration error [-]", 0, 2**31 - 1))
         for option in spec.options:
@@ -138,8 +138,8 @@ class InstrumentNode(Node):
                 f"one-sided amplitude spectral density of the white noise over the output bandwidth "
                 f"[{channel.noise_density_unit}]; {channel.source}", 0.0, 1e3 * max(channel.range_max, 1.0)))
             declare(prefix + "range_max", channel.range_max, descriptor(
-                f"full-scale range, output clipped to +-range_max when saturation_enabled [{channel.unit}]", 0.0,
-                1e3 * max(channel.range_max, 1.0)))
+                f"full-scale range, output clipped to +-range_max when saturation_enabled [{channel.unit}]; "
+                f"{channel.source}", 0.0, 1e3 * max(channel.range_max, 1.0)))
         return self._settings_from({name: self.get_parameter(name).value for name in self._parameter_names})
 
     def _settings_from(self, values: dict) -> InstrumentSettings:
