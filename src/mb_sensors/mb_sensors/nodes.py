@@ -46,7 +46,6 @@ from mb_sensors.models import (
     InstrumentParameterError,
     InstrumentSettings,
     TruthStreamTracker,
-    decimation_ratio,
     instrument_defaults,
     validate_settings,
 )
@@ -164,7 +163,7 @@ class InstrumentNode(Node):
             candidate = self._settings_from(values)
             validate_settings(self.spec, candidate)
             if self._truth_rate_hz is not None:
-                decimation_ratio(self._truth_rate_hz, candidate.sample_rate_hz)
+                InstrumentChain(self.spec, replace(candidate), self._truth_rate_hz)  # what only a chain checks
         except (InstrumentParameterError, KeyError, TypeError, ValueError) as error:
             return SetParametersResult(successful=False, reason=str(error))
         noise_only = all(p.name.endswith("noise_density") for p in parameters)
@@ -173,7 +172,9 @@ class InstrumentNode(Node):
             if noise_only:
                 self.chain.update_noise(candidate.noise_density)
             else:
-                # a new chain restarts the filter; the output index stays tied to the truth index
+                # a new chain restarts the filter (the old one gives out what it holds); the output index stays
+                # tied to the truth index
+                self._publish(self.chain.drain(), self._reference)
                 self.chain, self._stream_key = None, None
         self.get_logger().info("parameters changed: " + ", ".join(f"{p.name}={p.value}" for p in parameters))
         return SetParametersResult(successful=True)
