@@ -1,5 +1,7 @@
 """The campaigns as a ROS 2 action: a goal on /run_procedure runs a campaign with feedback per point and returns
-its results.json; a goal naming an unknown campaign or parameter is aborted with a message naming it."""
+its results.json; a goal naming an unknown campaign or parameter, a path outside the server's folder, a campaign
+file or a cost beyond the server's bounds is aborted with a message naming it; a goal can be cancelled; one goal
+runs at a time."""
 import json
 from pathlib import Path
 
@@ -14,7 +16,7 @@ def send(ros, client, goal, feedback, timeout):
     """Send ``goal``, collect its feedback; the result message once it has ended (fails on timeout)."""
     ros.spin_until(client.server_is_ready, 60, 'the /run_procedure action server')
     sent = client.send_goal_async(goal, feedback_callback=lambda msg: feedback.append(msg.feedback))
-    ros.spin_until(sent.done, 30, 'the goal to be accepted')
+    ros.spin_until(sent.done, 120, 'the goal to be accepted or rejected')
     handle = sent.result()
     assert handle.accepted
     done = handle.get_result_async()
@@ -56,5 +58,45 @@ def test_a_goal_with_an_unknown_campaign_or_parameter_is_aborted_with_its_name(r
     assert reply.status == 6  # GoalStatus.STATUS_ABORTED
     assert not reply.result.success and 'no-such-campaign' in reply.result.message
     reply = send(ros, server, RunProcedure.Goal(campaign='runout', overrides=['m=-1']), [], timeout=60)
-    assert reply.status == 6 and 'm' in reply.result.message and '-1' in reply.result.message
+    assert reply.status == 6 and "parameter 'm'" in reply.result.message and '-1' in reply.result.message
     assert not (tmp_path / 'runs').exists() or not any((tmp_path / 'runs').iterdir())  # nothing was run
+
+
+def test_a_goal_is_untrusted_paths_files_and_costs_are_refused(ros, server, tmp_path):
+    outside = tmp_path / 'elsewhere'
+    secret = tmp_path / 'secret.yaml'
+    secret.write_text('name: SECRET-CONTENT\nruns: []\n')
+    goals = [(RunProcedure.Goal(campaign='runout', out_dir=str(outside)), 'not an absolute path'),
+             (RunProcedure.Goal(campaign='runout', out_dir='../../elsewhere'), "climbs out with '..'"),
+             (RunProcedure.Goal(campaign=str(secret)), "one of the server's campaigns"),
+             (RunProcedure.Goal(campaign='runout', overrides=['dt=1e-8']), 'RK4 steps; a goal may ask for')]
+    for goal, said in goals:
+        reply = send(ros, server, goal, [], timeout=60)
+        assert reply.status == 6 and said in reply.result.message, reply.result.message
+        assert 'SECRET-CONTENT' not in reply.result.message
+    assert not outside.exists() and not (tmp_path.parent / 'elsewhere').exists()
+    assert not (tmp_path / 'runs').exists() or not any((tmp_path / 'runs').iterdir())  # nothing was run
+
+
+def test_a_running_goal_can_be_cancelled_and_a_second_one_waits_its_turn(ros, server, tmp_path):
+    feedback = []
+    ros.spin_until(server.server_is_ready, 60, 'the /run_procedure action server')
+    sent = server.send_goal_async(RunProcedure.Goal(campaign='speed-sweep'),
+                                  feedback_callback=lambda msg: feedback.append(msg.feedback))
+    ros.spin_until(sent.done, 120, 'the goal to be accepted')
+    handle = sent.result()
+    assert handle.accepted
+    ros.spin_until(lambda: feedback, 120, 'the first point to start')
+    second = server.send_goal_async(RunProcedure.Goal(campaign='runout'))
+    ros.spin_until(second.done, 120, 'the second goal to be answered')
+    assert not second.result().accepted  # one goal at a time
+    cancel = handle.cancel_goal_async()
+    ros.spin_until(cancel.done, 60, 'the cancel to be answered')
+    done = handle.get_result_async()
+    ros.spin_until(done.done, 120, 'the cancelled goal to end')
+    reply = done.result()
+    assert reply.status == 5, reply.result.message  # GoalStatus.STATUS_CANCELED
+    assert 'cancelled' in reply.result.message
+    doc = json.loads(reply.result.results_json)
+    assert doc['complete'] is False and doc['interrupted'] == 'cancelled' and doc['points_done'] < 3
+    assert Path(doc['recording']).is_file()

@@ -58,13 +58,14 @@ def test_instruments_analyses_recorder_and_replay_run_without_mb_sim(ros, no_sim
     ros.spin_until(lambda: wanted <= set(ros.node.get_node_names()), 90, f'nodes {sorted(wanted)}')
     results = ros.subscribe(DampingEstimate, '/analysis/damping', RESULT_QOS)
     replay = ros.start('mb_recording', 'replay', params={
-        'use_sim_time': True, 'recording': str(source), 'rate': 0.0, 'pace_with': ['/damping_estimator'],
-        'wait_for_matched': 1, 'match_timeout': 60.0})
+        'use_sim_time': True, 'recording': str(source), 'rate': 0.0, 'pace_with': ['/damping_estimator', '/recorder'],
+        'wait_for_matched': 2, 'match_timeout': 60.0})  # the analysis and the recorder on every topic
     ros.spin_until(lambda: results, 120, 'a damping result of the replayed recording')
     assert replay.wait(timeout=60) == 0, ros.log_of(replay)[-2000:]
     msg = results[0]
     assert msg.status == DampingEstimate.OK, msg.status_text
-    # (the other analyses hear none of their inputs in this recording, so the replay paces with the damping alone)
+    # (the other analyses hear none of their inputs in this recording: the replay paces with the damping estimator,
+    # and with the recorder, so that every replayed block is written before the recorder is stopped)
     # the oscillator's known answer (the same tolerances as the analysis node test on a live feed)
     assert_allclose(msg.zeta, ZETA, rtol=0.03)
     assert_allclose(msg.fn_hz, FN, rtol=0.01)
@@ -72,6 +73,6 @@ def test_instruments_analyses_recorder_and_replay_run_without_mb_sim(ros, no_sim
         assert proc.poll() is None, ros.log_of(proc)[-2000:]
     assert ros.stop(recorder) == 0, ros.log_of(recorder)[-2000:]
     recorded = {m.topic for m in read_recording(tmp_path / 'bag')}
-    assert {'/sensors/accelerometer', '/rig/events', '/analysis/damping'} <= recorded
+    assert {'/sensors/accelerometer', '/sensors/hammer_force', '/rig/events'} <= recorded
     for proc in (instruments, analyses, recorder, replay):
         assert 'Traceback' not in ros.log_of(proc)

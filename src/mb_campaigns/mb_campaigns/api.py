@@ -21,7 +21,7 @@ from mb_campaigns.replay_analysis import analyze_recording
 from mb_campaigns.runner import CampaignInterrupted, CampaignRunner, available_campaigns, load_campaign
 from mb_rig_common.numbers import json_safe
 
-__all__ = ["analyze_recording", "available_campaigns", "new_run_dir", "run_campaign",
+__all__ = ["analyze_recording", "available_campaigns", "campaign_cost", "new_run_dir", "run_campaign",
            "summary_rows"]
 
 
@@ -51,6 +51,25 @@ def _windows(runner: CampaignRunner) -> list[dict]:
 def _touchdowns(runner: CampaignRunner) -> list[dict]:
     """Every point at which the rotor touched down: its label, run, and the touchdown's time, plane and gap."""
     return [{'label': p.label, 'run': p.settings.get('run'), **p.touchdown} for p in runner.points if p.touchdown]
+
+
+def campaign_cost(name: str, preset: str | None, overrides: dict, quick: bool) -> tuple[float, float]:
+    """What campaign ``name`` asks for before it runs: its simulated seconds and the RK4 steps they take.
+
+    Each run's points at that run's ``dt`` (its preset, its ``set:`` and ``overrides``).
+    """
+    from mb_sim.params import resolve_params
+
+    campaign = load_campaign(name)
+    preset = preset or campaign.get('preset') or 'wang2005'
+    runner = CampaignRunner(campaign, Path('.'), preset, overrides, quick=quick)
+    seconds = steps = 0.0
+    for run in campaign['runs']:
+        params = resolve_params(run.get('preset') or preset, {**(run.get('set') or {}), **overrides})
+        run_s = sum(points.simulated_seconds(runner, point, params) for point in run['points'])
+        seconds += run_s
+        steps += run_s / params['dt']
+    return seconds, steps
 
 
 def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool, env: dict | None = None,

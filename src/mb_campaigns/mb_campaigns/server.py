@@ -6,9 +6,13 @@ rotor_sim, instruments, analyses and recorder processes, in a private ROS domain
 rig on the caller's domain, recorded and reported. Feedback comes as each test point starts; the result carries
 results.json as text (the CLI's keys) and the paths of the first recording and of the report.
 
-One goal runs at a time (a second one is rejected while it runs); a running campaign cannot be cancelled (the
-request is refused) because stopping its graph half way would leave a run folder without results. A goal that
-names an unknown campaign, preset or parameter ends aborted with a message naming it; nothing is run.
+One goal runs at a time (a second one is rejected while it runs). A goal is untrusted input: it names a campaign
+by name only (not a file), its folder is a sub-folder of ``out_dir`` at most (an absolute path or one that climbs
+out with ``..`` is refused), and its cost is bounded before anything starts (the simulated seconds of its points
+and the RK4 steps they take at the goal's ``dt``, against ``max_goal_sim_s`` and ``max_goal_steps``). A goal
+that breaks one of these, or names an unknown preset or parameter, ends aborted with a message naming it;
+nothing is run. A running goal can be cancelled: its graph stops cleanly, the recording is closed, and the result
+carries results.json with the points measured so far (``"complete": false``).
 
 Parameters
 ----------
@@ -16,6 +20,10 @@ out_dir : string
     Folder for the run folders when the goal gives none (default ``runs``, relative to the working directory).
 quick : bool
     Use the campaign files' short ``quick`` durations (default false).
+max_goal_sim_s : float
+    Most simulated seconds one goal may ask for (default 600).
+max_goal_steps : float
+    Most RK4 steps one goal may ask for (default 1e8: about half an hour of the graph at dt = 1e-6 s).
 """
 
 from __future__ import annotations
@@ -34,12 +42,13 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
-from mb_rig_common.domains import free_domain
+from mb_rig_common.domains import DomainBusy, free_domain
+from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_sim.params import ParameterError, parse_set_args
 
-from .api import available_campaigns, run_campaign
-from .runner import CampaignError, CampaignFailure
+from .api import available_campaigns, campaign_cost, run_campaign
+from .runner import CampaignError, CampaignFailure, CampaignInterrupted
 
 ACTION_NAME = "run_procedure"
 
@@ -53,9 +62,12 @@ class ProcedureServer(Node):
             description="folder for the run folders when a goal names none"))
         self.declare_parameter("quick", False, ParameterDescriptor(
             description="the campaign files' short durations"))
+        self.declare_parameter("max_goal_sim_s", 600.0, descriptor(
+            "most simulated seconds one goal may ask for [s]", 1.0, 1e6))
+        self.declare_parameter("max_goal_steps", 1e8, descriptor("most RK4 steps one goal may ask for [-]", 1e3, 1e12))
         self._busy = threading.Lock()
         self._server = ActionServer(self, RunProcedure, ACTION_NAME, execute_callback=self._execute,
-                                    goal_callback=self._on_goal, cancel_callback=lambda _: CancelResponse.REJECT,
+                                    goal_callback=self._on_goal, cancel_callback=lambda _: CancelResponse.ACCEPT,
                                     callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving /{ACTION_NAME}: campaigns {', '.join(available_campaigns())}")
 
@@ -71,7 +83,8 @@ class ProcedureServer(Node):
         with self._busy:
             try:
                 overrides = parse_set_args(list(goal.overrides))
-                out = Path(goal.out_dir or self.get_parameter("out_dir").value)
+                out = self._out_dir(goal.out_dir)
+                self._check_cost(goal, overrides)
                 # the graph of this goal in a domain of its own, not the caller's
                 domain = free_domain(avoid=(int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),))
                 env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
@@ -87,8 +100,20 @@ class ProcedureServer(Node):
 
                 doc, run_dir = run_campaign(goal.campaign, goal.preset or None, overrides, out,
                                             bool(self.get_parameter("quick").value), env=env,
-                                            say=lambda text: self.get_logger().info(text), on_point=on_point)
-            except (ParameterError, CampaignError, CampaignFailure, OSError) as error:
+                                            say=lambda text: self.get_logger().info(text), on_point=on_point,
+                                            stop_requested=lambda: "cancelled" if goal_handle.is_cancel_requested
+                                            else None)
+            except CampaignInterrupted as interrupted:
+                kept = getattr(interrupted, "doc", None)
+                result.success = False
+                result.message = (f"{goal.campaign}: cancelled; the graph stopped, "
+                                  f"{kept['points_done'] if kept else 0} points kept")
+                result.results_json = json.dumps(kept) if kept else ""
+                result.recording = (kept or {}).get("recording") or ""
+                self.get_logger().info(result.message)
+                goal_handle.canceled()
+                return result
+            except (ParameterError, CampaignError, CampaignFailure, DomainBusy, OSError) as error:
                 result.success = False
                 result.message = f"{goal.campaign}: {error}"
                 self.get_logger().error(result.message)
@@ -103,6 +128,34 @@ class ProcedureServer(Node):
         self.get_logger().info(result.message)
         goal_handle.succeed()
         return result
+
+
+    def _out_dir(self, requested: str) -> Path:
+        """The goal's folder: the server's ``out_dir``, or a sub-folder of it (CampaignError otherwise)."""
+        base = Path(self.get_parameter("out_dir").value).resolve()
+        if not requested:
+            return base
+        path = Path(requested)
+        if path.is_absolute() or ".." in path.parts:
+            raise CampaignError(f"out_dir = {requested!r}: a goal names a sub-folder of the server's out_dir "
+                                f"({base}), not an absolute path or one that climbs out with '..'")
+        resolved = (base / path).resolve()
+        if not resolved.is_relative_to(base):  # a link inside out_dir that leads out
+            raise CampaignError(f"out_dir = {requested!r} leads out of the server's out_dir ({base})")
+        return resolved
+
+    def _check_cost(self, goal, overrides: dict) -> None:
+        """Refuse a goal whose campaign is not one of the server's (by name) or would cost too much."""
+        if goal.campaign not in available_campaigns():
+            raise CampaignError(f"campaign = {goal.campaign!r}: a goal names one of the server's campaigns: "
+                                f"{', '.join(available_campaigns())}")
+        sim_s, steps = campaign_cost(goal.campaign, goal.preset or None, overrides,
+                                     bool(self.get_parameter("quick").value))
+        for value, limit, what in ((sim_s, self.get_parameter("max_goal_sim_s").value, "simulated seconds"),
+                                   (steps, self.get_parameter("max_goal_steps").value, "RK4 steps")):
+            if value > limit:
+                raise CampaignError(f"{goal.campaign} with {list(goal.overrides)} asks for {value:.3g} {what}; a "
+                                    f"goal may ask for {limit:.3g} (the server's max_goal_* parameters)")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -122,6 +122,22 @@ def drive_run_up(runner, session, point: dict, params: dict, preset: str, run_la
                        t_ramp, session.t, None, stream)
 
 
+def simulated_seconds(runner, point: dict, params: dict) -> float:
+    """The simulated time a point of any kind asks for [s] (what its driver above runs, margins aside)."""
+    kind = point['procedure']
+    setting = runner.setting
+    if kind == 'impulse':
+        return float(setting(point, 'pre_s', 0.2)) + float(setting(point, 'record_s', 3.0)) + 0.05
+    settle = float(setting(point, 'settle_s', 2.0))
+    if kind == 'runout':
+        speed = float((point.get('set') or {}).get('speed_hz', params['speed_hz']))
+        return settle + 1.02 * int(setting(point, 'record_revolutions', 30)) / max(speed, 1e-9) + 0.2
+    if kind == 'friction':
+        return settle + float(setting(point, 'plateau_s', 1.0)) + 0.2
+    ramp = max(abs(float(setting(point, 'ramp_hz_per_s', 1.0))), 1e-9)
+    return settle + abs(float(setting(point, 'to_hz', 0.0)) - float(setting(point, 'from_hz', 0.0))) / ramp + 0.1
+
+
 # --- results.json -------------------------------------------------------------------------------------------------
 def of_kind(runner, kind: str) -> list[PointResult]:
     """The runner's points of one kind, in order."""
