@@ -143,6 +143,24 @@ def test_gap_and_reset_reach_the_output(ros):
     assert_allclose(force, 2.58, atol=3e-3)  # filter restarted at the level, no step after the gap
 
 
+def test_instrument_health_warns_of_a_gap(ros):
+    """/diagnostics: the load cell reports its rate and, after a gap in the truth's indices, a WARN naming the
+    samples missing (as its progress counts them)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    arrays = ros.subscribe(DiagnosticArray, "/diagnostics")
+    proc, truth, blocks, progress = start_and_connect(ros, "load_cell", "/sensors/load_cell")
+    indices = [k * BLOCK for k in range(5)] + [k * BLOCK for k in range(8, 12)]  # 3 blocks lost
+    publish_lockstep(ros, truth, progress, indices, "/load_cell")
+
+    def latest():
+        mine = [s for a in arrays for s in a.status if s.name == "load_cell: instrument"]
+        return mine[-1] if mine else None
+    ros.spin_until(lambda: latest() is not None and latest().level == b"\x01", 20, "a WARN from the load cell")
+    values = {kv.key: kv.value for kv in latest().values}
+    assert values["dropped_samples"] == str(3 * BLOCK) and values["sample_rate_hz"] == "1000"
+    assert f"{3 * BLOCK} truth samples missing" in latest().message
+
+
 def test_parameter_change_is_validated(ros):
     proc, truth, blocks, progress = start_and_connect(ros, "laser_displacement", "/sensors/laser_displacement")
     client = ros.node.create_client(SetParameters, "/laser_displacement/set_parameters")

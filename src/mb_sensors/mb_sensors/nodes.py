@@ -33,6 +33,7 @@ from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from mb_rig_common import topics
+from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS
 from mb_rig_common.ros_params import descriptor
@@ -91,9 +92,26 @@ class InstrumentNode(Node):
             self.progress.watch(self.create_subscription(SampleBlock, topics.TRUTH, self.on_truth, BLOCK_QOS))
         self.create_subscription(RigEvent, topics.EVENTS, self.on_event, EVENT_QOS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.samples_published = 0
+        self.health = Health(self, "instrument", self._health_status)
         self.get_logger().info(
             f"{instrument}: {self.settings.sample_rate_hz:g} Hz, location {self.settings.location!r}, "
             f"resolution {self.settings.resolution.tolist()}, noise density {self.settings.noise_density.tolist()}")
+
+    def _health_status(self) -> Status:
+        """The instrument's health for /diagnostics.
+
+        Its rate and counts; samples lost (a gap in the truth's indices) or clipped at the range are a WARN.
+        """
+        values = {"sample_rate_hz": self.settings.sample_rate_hz, "location": self.settings.location,
+                  "blocks": self.blocks_processed, "samples_published": self.samples_published,
+                  "dropped_samples": self.dropped_samples, "clipped_samples": self.saturated_samples}
+        status = Status.ok(f"{self.settings.sample_rate_hz:g} Hz at {self.settings.location}", **values)
+        if self.dropped_samples:
+            status = status.worst(Status.warn(f"{self.dropped_samples} truth samples missing (gaps)", **values))
+        if self.saturated_samples:
+            status = status.worst(Status.warn(f"{self.saturated_samples} samples clipped at the range", **values))
+        return status
 
     # -- parameters ------------------------------------------------------------------------------------------
     def _declare_parameters(self) -> InstrumentSettings:
@@ -272,6 +290,7 @@ class InstrumentNode(Node):
         msg.samples_per_channel = m
         msg.data = array.array("d", out.data.tobytes())
         self.publisher.publish(msg)
+        self.samples_published += m
 
     def _block_message(self) -> SampleBlock:
         """The outgoing message with the fields that change only with the settings already filled in.
