@@ -167,7 +167,8 @@ def test_run_up_peaks_near_the_critical_speed(tmp_path_factory):
 def test_analyze_replays_to_the_live_results(tmp_path_factory):
     doc = campaign('impulse', tmp_path_factory)
     replayed = rig_json('analyze', doc['recordings'][0])
-    assert replayed['replay_equals_live'] == {'damping': True, 'runout': True, 'friction': True}
+    # an impulse recording holds damping results only: the others are not compared (None), not "equal"
+    assert replayed['replay_equals_live'] == {'damping': True, 'runout': None, 'friction': None}
     assert replayed['dropped_samples'] == 0
     live = doc['results']['damping']['cases'][0]
     assert replayed['results']['damping']['zeta'] == live['zeta']
@@ -229,7 +230,7 @@ def test_analyze_replays_a_recording_in_blocks_of_0_1_s(tmp_path):
     block = deserialize_message(first.data, SampleBlock)
     assert block.samples_per_channel / block.sample_rate_hz == pytest.approx(0.1)
     replayed = analyze_recording(Path(recording), say=lambda text: None, env=env)
-    assert replayed['replay_equals_live'] == {'damping': True, 'runout': True, 'friction': True}
+    assert replayed['replay_equals_live'] == {'damping': True, 'runout': None, 'friction': None}
     assert replayed['dropped_samples'] == 0
     assert replayed['results']['damping']['zeta'] == point.result['zeta']
 
@@ -271,3 +272,17 @@ def test_umf_model_alone_in_the_results_is_what_the_bench_measures(tmp_path_fact
     bench, model = doc['results']['runout']['harmonics_x_um'], doc['results']['umf_model']['harmonics_x_um']
     for order in ('2X', '3X'):
         assert bench[order] == pytest.approx(model[order], rel=0.10)
+
+
+@pytest.mark.parametrize('name', ['impulse', 'runout', 'speed-sweep', 'friction'])
+def test_analyze_in_text_mode_prints_what_its_json_holds(name, tmp_path_factory):
+    """`./rig analyze REC` without --json, on each kind of recording: exit 0 and a line per result."""
+    doc = campaign(name, tmp_path_factory)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
+    out = subprocess.run([str(ROOT / 'rig'), 'analyze', doc['recordings'][0]], capture_output=True, text=True,
+                         env=env, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert 'replay equals live' in out.stdout and 'NO' not in out.stdout.split('replay equals live')[1]
+    expected = {'impulse': 'damping estimate 1  zeta', 'runout': 'RRO', 'speed-sweep': 'RRO',
+                'friction': 'friction line'}[name]
+    assert expected in out.stdout, out.stdout

@@ -62,3 +62,21 @@ def test_packages_resolve_in_the_venv(package):
     prefix = Path(get_package_prefix(package)).resolve()
     assert prefix == (ROOT / '.venv').resolve()
     assert (Path(get_package_share_directory(package)) / 'package.xml').is_file()
+
+
+def test_analyze_refuses_bad_recordings_with_one_line_and_exit_2(tmp_path):
+    """A folder without an .mcap, and a recording whose instrument topic holds a foreign type: exit 2, one line
+    naming the file (and the topic and its type), no traceback."""
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    from mb_recording.writer import McapRecordingWriter
+    (tmp_path / 'empty').mkdir()
+    out = rig('analyze', str(tmp_path / 'empty'))
+    assert out.returncode == 2 and 'holds no .mcap file' in out.stderr and 'Traceback' not in out.stderr
+    with McapRecordingWriter(tmp_path / 'foreign') as writer:
+        writer.add_topic('/sensors/accelerometer', 'std_msgs/msg/String')
+        writer.write('/sensors/accelerometer', serialize_message(String(data='not a block')), 1, 1)
+    out = rig('analyze', str(tmp_path / 'foreign'))
+    assert out.returncode == 2 and 'Traceback' not in out.stderr, out.stderr
+    assert "/sensors/accelerometer holds 'std_msgs/msg/String'" in out.stderr

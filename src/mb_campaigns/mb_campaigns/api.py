@@ -177,6 +177,35 @@ def _document(campaign: dict, procedure: str, preset: str, quick: bool, override
     return json_safe(doc)  # what results.json, --json and the action's result carry: never NaN
 
 
+def _analyze_rows(doc: dict) -> list[tuple[str, str]]:
+    """The lines of an ``analyze`` document.
+
+    Every damping estimate, every runout record, the friction curve, and whether the replay gave the live results
+    again (for each analysis that has results at all).
+    """
+    results = doc['results']
+    rows = []
+    for i, d in enumerate((results.get('damping') or {}).get('estimates', []), 1):
+        if d.get('status') != 0:
+            rows.append((f'damping estimate {i}', d.get('status_text') or 'no result'))
+            continue
+        mass = f", k {d['k_n_per_m']:.0f} N/m, c {d['c_ns_per_m']:.3f} N s/m" if d.get('mass_kg') else ''
+        rows.append((f'damping estimate {i}', f"zeta {d['zeta']:.4f} +/- {d['zeta_uncertainty']:.2g}, fn "
+                     f"{d['fn_hz']:.2f} Hz{mass} ({d['peaks_used']} peaks)"))
+    runout = results.get('runout') or {}
+    rows += points.runout_summary({'runout': {'points': runout.get('all') or [runout]}} if runout else {})
+    if runout and runout.get('records') is not None:
+        rows.append(('runout records', f"{runout['records_ok']} complete of {runout['records']}"))
+    friction = results.get('friction')
+    if friction:
+        rows += points.friction_summary({'friction': {**friction, 'ratio_to_reference': None}}) or [
+            ('friction', friction.get('status') or 'no curve')]
+    equal = doc.get('replay_equals_live') or {}
+    rows.append(('replay equals live', ', '.join(f'{k} {"yes" if v else "NO"}' for k, v in equal.items()
+                                                 if v is not None) or 'no results to compare'))
+    return rows
+
+
 def summary_rows(doc: dict) -> list[tuple[str, str]]:
     """The printed summary of a campaign's or an ``analyze`` document.
 
@@ -186,7 +215,9 @@ def summary_rows(doc: dict) -> list[tuple[str, str]]:
     results = doc['results']
     name = doc.get('procedure') or doc.get('campaign')
     procedure = find_procedure(str(name)) if name else None
-    if procedure is not None:
+    if 'replay_equals_live' in doc:  # an ``analyze`` document: what its --json holds, whatever the campaign
+        rows = _analyze_rows(doc)
+    elif procedure is not None:
         rows = procedure.summary_rows(results)
     else:
         rows = points.runout_summary(results) + points.friction_summary(results)

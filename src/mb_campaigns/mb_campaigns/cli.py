@@ -177,7 +177,7 @@ def analyze_command(argv: list[str]) -> int:
     try:
         choose_domain(args.domain)
         doc = analyze_recording(args.recording, say=say, work_dir=args.logs)
-    except CampaignError as error:
+    except (CampaignError, OSError, ValueError) as error:  # a bad file: one line, exit 2
         print(f'rig analyze: {error}', file=sys.stderr)
         return 2
     except CampaignFailure as error:

@@ -15,7 +15,7 @@ from pathlib import Path
 import yaml
 
 from mb_campaigns.procedures.points import runout_entry
-from mb_campaigns.runner import ANALYSES, CampaignFailure, GraphDriver, message_to_dict
+from mb_campaigns.runner import ANALYSES, CampaignError, CampaignFailure, GraphDriver, message_to_dict
 from mb_rig_common import topics as rig_topics
 from mb_rig_common.stamps import stamp_s
 
@@ -39,9 +39,9 @@ def recorded_results(path: Path):
         classes[rig_topics.RESULTS[key]] = (key, getattr(importlib.import_module(f'{pkg}.msg'), name))
     reader = read_recording(path)
     live = {key: [] for key in RESULT_TYPES}
-    topics = set()
+    topics = {}
     for message in reader:
-        topics.add(message.topic)
+        topics.setdefault(message.topic, message.schema_name)
         if message.topic in classes:
             key, cls = classes[message.topic]
             live[key].append(deserialize_message(message.data, cls))
@@ -167,6 +167,10 @@ def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: 
     live, config, damage, topics = recorded_results(path)
     say(f'{path}: {damage.summary()}; campaign {config.get("campaign", "?")}, run {config.get("run", "?")}')
     replayed = [t for t in CONSUMED if t in topics]
+    for topic in replayed:  # a foreign type on a topic the analyses read would never match their subscriptions
+        expected = 'mb_interfaces/msg/RigEvent' if topic == rig_topics.EVENTS else 'mb_interfaces/msg/SampleBlock'
+        if topics[topic] != expected:
+            raise CampaignError(f'{path}: {topic} holds {topics[topic]!r}; the analyses read {expected} there')
     if not any(t.startswith(rig_topics.SENSOR_PREFIX) for t in replayed):
         raise CampaignFailure(f'{path} holds none of the instrument topics {CONSUMED[:-1]}')
     with tempfile.TemporaryDirectory(prefix='rig_analyze_') as tmp:
@@ -175,8 +179,9 @@ def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: 
             replay_msgs = session.results
             dropped = session.dropped_samples
             span = max((stamp_s(m.header.stamp) for ms in replay_msgs.values() for m in ms), default=0.0)
+    # None where neither the live run nor the replay made a result of that kind: nothing was compared
     equal = {key: same([comparable(m) for m in replay_msgs[key]], [comparable(m) for m in live[key]])
-             for key in RESULT_TYPES}
+             if replay_msgs[key] or live[key] else None for key in RESULT_TYPES}
     return {'recording': str(path), 'config': {k: v for k, v in config.items() if k != 'params'},
             'params': config.get('params'), 'results': summarise(replay_msgs), 'live': summarise(live),
             'replay_equals_live': equal, 'dropped_samples': dropped, 'damage': damage.to_dict(),

@@ -235,8 +235,9 @@ def friction_summary(results: dict) -> list[tuple[str, str]]:
         return []
     pts = ', '.join(f'{s:.0f} rpm {t:.3e}' for s, t in zip(fr['speeds_rpm'], fr['torques_nm']))
     return [('friction torque [N m]', pts),
-            ('friction line', f"{fr['slope_nm_per_rpm']:.3e} N m/rpm x rpm + {fr['intercept_nm']:.3e} N m; "
-             f"{fr['ratio_to_reference']:.3f} x the ball-bearing motor at 3840 rpm")]
+            ('friction line', f"{fr['slope_nm_per_rpm']:.3e} N m/rpm x rpm + {fr['intercept_nm']:.3e} N m"
+             + (f"; {fr['ratio_to_reference']:.3f} x the ball-bearing motor at 3840 rpm"
+                if fr.get('ratio_to_reference') is not None else ''))]
 
 
 # --- the report ---------------------------------------------------------------------------------------------------
