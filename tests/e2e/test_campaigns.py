@@ -16,8 +16,6 @@ from mb_sim.linear import critical_speeds
 from mb_sim.params import resolve_params
 from mb_sim.steady import simulate
 
-_runs: dict = {}
-
 
 def rig_json(*args, timeout=600):
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
@@ -27,12 +25,16 @@ def rig_json(*args, timeout=600):
     return json.loads(out.stdout)
 
 
-def campaign(name, tmp_path_factory):
-    """Each campaign runs once per test session; the tests below read its results."""
-    if name not in _runs:
-        out = tmp_path_factory.mktemp(name)
-        _runs[name] = rig_json('campaign', name, '--quick', '--out', str(out))
-    return _runs[name]
+@pytest.fixture(scope='session')
+def campaign(tmp_path_factory):
+    """``campaign(name)``: the results.json of ``./rig campaign NAME --quick``, run once per test session."""
+    runs: dict = {}
+
+    def run(name):
+        if name not in runs:
+            runs[name] = rig_json('campaign', name, '--quick', '--out', str(tmp_path_factory.mktemp(name)))
+        return runs[name]
+    return run
 
 
 def torque_meter_reading(torque):
@@ -59,8 +61,8 @@ def check_common(doc, campaign_name):
     return html, figures
 
 
-def test_impulse(tmp_path_factory):
-    doc = campaign('impulse', tmp_path_factory)
+def test_impulse(campaign):
+    doc = campaign('impulse')
     html, figures = check_common(doc, 'impulse')
     damping = doc['results']['damping']
     for key in ('zeta', 'fn_hz', 'k_n_per_m', 'c_ns_per_m'):
@@ -91,8 +93,8 @@ def steady_rro_um(params):
     return simulate(params, duration_s=1.0, start='steady').to_dict()['rro_um']
 
 
-def test_runout_matches_the_physics_alone(tmp_path_factory):
-    doc = campaign('runout', tmp_path_factory)
+def test_runout_matches_the_physics_alone(campaign):
+    doc = campaign('runout')
     check_common(doc, 'runout')
     runout = doc['results']['runout']
     for key in ('rro_um', 'rro_x_um', 'rro_y_um'):
@@ -103,8 +105,8 @@ def test_runout_matches_the_physics_alone(tmp_path_factory):
     assert runout['harmonics_um']['2X'] < 0.01 * runout['harmonics_um']['1X']  # no 2X source in the model
 
 
-def test_umf_campaign_shows_2x_and_3x_as_the_physics_gives(tmp_path_factory):
-    doc = campaign('umf-4x4', tmp_path_factory)
+def test_umf_campaign_shows_2x_and_3x_as_the_physics_gives(campaign):
+    doc = campaign('umf-4x4')
     check_common(doc, 'umf-4x4')
     params = doc['params']
     assert params['umf_2x'] > 0 and params['umf_3x'] > 0
@@ -117,8 +119,8 @@ def test_umf_campaign_shows_2x_and_3x_as_the_physics_gives(tmp_path_factory):
         assert measured[f'{order}X'] > 0.02 * measured['1X']
 
 
-def test_speed_sweep_rro_falls_with_speed(tmp_path_factory):
-    doc = campaign('speed-sweep', tmp_path_factory)
+def test_speed_sweep_rro_falls_with_speed(campaign):
+    doc = campaign('speed-sweep')
     check_common(doc, 'speed-sweep')
     runout = doc['results']['runout']
     assert runout['speeds_rpm'] == pytest.approx([3000, 4500, 6000])
@@ -129,8 +131,8 @@ def test_speed_sweep_rro_falls_with_speed(tmp_path_factory):
         assert value == pytest.approx(steady_rro_um(params), rel=0.03)
 
 
-def test_unbalance_sweep_rro_grows_with_unbalance(tmp_path_factory):
-    doc = campaign('unbalance-sweep', tmp_path_factory)
+def test_unbalance_sweep_rro_grows_with_unbalance(campaign):
+    doc = campaign('unbalance-sweep')
     check_common(doc, 'unbalance-sweep')
     runout = doc['results']['runout']
     assert runout['U_kg_m'] == pytest.approx([1e-6, 2e-6, 3e-6])
@@ -140,8 +142,8 @@ def test_unbalance_sweep_rro_grows_with_unbalance(tmp_path_factory):
     assert max(per_unbalance) / min(per_unbalance) < 1.1  # about proportional (a linear response)
 
 
-def test_friction_curve_is_the_model_loss(tmp_path_factory):
-    doc = campaign('friction', tmp_path_factory)
+def test_friction_curve_is_the_model_loss(campaign):
+    doc = campaign('friction')
     check_common(doc, 'friction')
     friction = doc['results']['friction']
     p = doc['params']
@@ -154,8 +156,8 @@ def test_friction_curve_is_the_model_loss(tmp_path_factory):
     assert friction['ratio_to_reference'] < 1.0  # below the ball-bearing motor, as Fig. 2-16 shows
 
 
-def test_run_up_peaks_near_the_critical_speed(tmp_path_factory):
-    doc = campaign('run-up', tmp_path_factory)
+def test_run_up_peaks_near_the_critical_speed(campaign):
+    doc = campaign('run-up')
     check_common(doc, 'run-up')
     run_up = doc['results']['run_up']
     critical = critical_speeds(doc['params'], max_speed_hz=100.0)[0] * 60.0
@@ -164,8 +166,8 @@ def test_run_up_peaks_near_the_critical_speed(tmp_path_factory):
     assert critical * 0.98 < run_up['peak_speed_rpm'] < critical * 1.3
 
 
-def test_analyze_replays_to_the_live_results(tmp_path_factory):
-    doc = campaign('impulse', tmp_path_factory)
+def test_analyze_replays_to_the_live_results(campaign):
+    doc = campaign('impulse')
     replayed = rig_json('analyze', doc['recordings'][0])
     # an impulse recording holds damping results only: the others are not compared (None), not "equal"
     assert replayed['replay_equals_live'] == {'damping': True, 'runout': None, 'friction': None}
@@ -174,8 +176,8 @@ def test_analyze_replays_to_the_live_results(tmp_path_factory):
     assert replayed['results']['damping']['zeta'] == live['zeta']
 
 
-def test_mmb_beside_the_ball_bearing_motor(tmp_path_factory):
-    doc = campaign('mmb', tmp_path_factory)
+def test_mmb_beside_the_ball_bearing_motor(campaign):
+    doc = campaign('mmb')
     html, figures = check_common(doc, 'mmb')
     assert doc['presets'] == ['mmb_ch5', 'mbb_ch5']
     comparison = doc['results']['motors']
@@ -244,8 +246,8 @@ OWN_SECTIONS = {  # campaign -> (section id, figures of its own)
 
 
 @pytest.mark.parametrize('name', sorted(OWN_SECTIONS))
-def test_report_has_the_procedures_own_section_and_figures(name, tmp_path_factory):
-    doc = campaign(name, tmp_path_factory)
+def test_report_has_the_procedures_own_section_and_figures(name, campaign):
+    doc = campaign(name)
     html, figures = check_common(doc, name)
     anchor, own = OWN_SECTIONS[name]
     assert f'<h2 id="{anchor}">' in html
@@ -258,8 +260,8 @@ def test_report_has_the_procedures_own_section_and_figures(name, tmp_path_factor
     assert html.index('Reported values') < html.index(f'id="{anchor}"') < html.index('Campbell diagram')
 
 
-def test_bias_magnet_ratio_is_of_the_two_runs(tmp_path_factory):
-    doc = campaign('bias-magnet', tmp_path_factory)
+def test_bias_magnet_ratio_is_of_the_two_runs(campaign):
+    doc = campaign('bias-magnet')
     with_magnet, without = doc['results']['runout']['points']
     ratio = doc['results']['bias_magnet']['ratio_pct']
     assert ratio == pytest.approx(100.0 * with_magnet['rro_um'] / without['rro_um'])
@@ -267,17 +269,17 @@ def test_bias_magnet_ratio_is_of_the_two_runs(tmp_path_factory):
     assert row['rig'] == pytest.approx(ratio)
 
 
-def test_umf_model_alone_in_the_results_is_what_the_bench_measures(tmp_path_factory):
-    doc = campaign('umf-4x4', tmp_path_factory)
+def test_umf_model_alone_in_the_results_is_what_the_bench_measures(campaign):
+    doc = campaign('umf-4x4')
     bench, model = doc['results']['runout']['harmonics_x_um'], doc['results']['umf_model']['harmonics_x_um']
     for order in ('2X', '3X'):
         assert bench[order] == pytest.approx(model[order], rel=0.10)
 
 
 @pytest.mark.parametrize('name', ['impulse', 'runout', 'speed-sweep', 'friction'])
-def test_analyze_in_text_mode_prints_what_its_json_holds(name, tmp_path_factory):
+def test_analyze_in_text_mode_prints_what_its_json_holds(name, campaign):
     """`./rig analyze REC` without --json, on each kind of recording: exit 0 and a line per result."""
-    doc = campaign(name, tmp_path_factory)
+    doc = campaign(name)
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
     out = subprocess.run([str(ROOT / 'rig'), 'analyze', doc['recordings'][0]], capture_output=True, text=True,
                          env=env, timeout=600)

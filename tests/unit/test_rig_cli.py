@@ -80,3 +80,34 @@ def test_analyze_refuses_bad_recordings_with_one_line_and_exit_2(tmp_path):
     out = rig('analyze', str(tmp_path / 'foreign'))
     assert out.returncode == 2 and 'Traceback' not in out.stderr, out.stderr
     assert "/sensors/accelerometer holds 'std_msgs/msg/String'" in out.stderr
+
+
+@pytest.mark.parametrize('args,named', [
+    (('campaign', 'runout', '--quick', '--set', 'm=-1'), "parameter 'm': value -1"),
+    (('campaign', 'runout', '--domain', '999'), '--domain = 999: a ROS domain id from 0 to 232'),
+    (('campaign', 'no-such-campaign'), "campaign 'no-such-campaign' not found"),
+    (('modal', '--set', 'k=-5'), "parameter 'k': value -5"),
+    (('simulate', '--set', 'dt=1e-12'), "parameter 'dt': value 1e-12 is out of range"),
+    (('simulate', '--duration', '50000', '--set', 'dt=1e-8'), 'RK4 steps; the limit is 2e+09'),
+])
+def test_bad_input_exits_2_naming_the_parameter_and_the_value(args, named):
+    out = rig(*args)
+    assert out.returncode == 2, out.stderr[-2000:]
+    assert named in out.stderr and 'Traceback' not in out.stderr
+
+
+def test_modal_as_a_command_gives_the_linear_model():
+    """``./rig modal --json``: the keys of the contract, the modes of mb_sim.linear at the speed asked for."""
+    import json
+
+    from mb_sim.linear import critical_speeds, modal
+    from mb_sim.params import resolve_params
+    out = rig('modal', '--preset', 'wang2005', '--speed-rpm', '3000', '--json')
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc['speed_rpm'] == 3000
+    params = resolve_params('wang2005')
+    expected = sorted(m.frequency_hz for m in modal(params, 50.0).modes)
+    assert sorted(m['frequency_hz'] for m in doc['modes']) == pytest.approx(expected, rel=1e-9)
+    assert {m['whirl'] for m in doc['modes']} <= {'forward', 'backward', 'none'}
+    assert doc['critical_speeds_rpm'][0] == pytest.approx(critical_speeds(params)[0] * 60.0, rel=1e-6)
