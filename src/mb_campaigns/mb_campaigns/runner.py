@@ -183,9 +183,14 @@ class GraphDriver:
         log = self.log_path(name)
         return log.read_text(errors='replace')[-chars:] if log.exists() else ''
 
-    def start(self, package: str, name: str, **kwargs):
-        proc = launch(package, name, env=self.env, log_path=self.log_path(name), **kwargs)
-        self.processes.append((name, proc))
+    def start(self, package: str, name: str, *args: str, label: str | None = None, **kwargs):
+        """Launch ``ros2 run package name args`` (keyword arguments: :func:`mb_campaigns.graph.launch`'s).
+
+        ``label`` (default ``name``) names the process in :attr:`processes` and its log.
+        """
+        label = label or name
+        proc = launch(package, name, *args, env=self.env, log_path=self.log_path(label), **kwargs)
+        self.processes.append((label, proc))
         return proc
 
     def start_analysis_nodes(self, analysis_params: dict) -> None:
@@ -278,24 +283,39 @@ class RigSession(GraphDriver):
 
     def start_nodes(self) -> None:
         """Every process at once (the simulation starts paused), then wait until the recorder hears them all."""
-        sim_time = {'use_sim_time': True}
-        self.start('mb_sensors', 'instruments', params=sim_time)
+        self.start('mb_sensors', 'instruments', params={'use_sim_time': True})
         self.start_analysis_nodes(self.analysis_params)
+        self.start_recorder()
+        self.start_rotor_sim(INSTRUMENTS + ANALYSES + ('recorder',))
+        self.wait_for_graph(INSTRUMENTS + ANALYSES + ('recorder',))
+
+    def start_recorder(self) -> None:
+        """The recorder of the run into ``recording_dir``, with the run's configuration in the file."""
         recorder_file = self.run_dir / f'recorder_{self.label}.yaml'  # a JSON string is not a -p value
         recorder_file.write_text(yaml.safe_dump({'recorder': {'ros__parameters': {
-            **sim_time, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
+            'use_sim_time': True, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
             'config_json': json.dumps(self.config)}}}))
         self.start('mb_recording', 'recorder', params_file=recorder_file)
-        self.paced = [f'/{n}' for n in INSTRUMENTS + ANALYSES + ('recorder',)]
+
+    def start_rotor_sim(self, consumers, also_paced=()) -> None:
+        """rotor_sim, paused, paced with the nodes ``consumers`` (and the fully qualified names ``also_paced``).
+
+        ``paced``, the nodes :meth:`run` waits for, are the consumers.
+        """
+        self.paced = [f'/{n}' for n in consumers]
         params_file = self.run_dir / f'params_{self.label}.yaml'
         params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': {
             **{k: float(v) for k, v in self.params.items()}, **self.node_params,
-            'pace_with': self.paced, 'running': False}}}, sort_keys=False))
+            'pace_with': self.paced + list(also_paced), 'running': False}}}, sort_keys=False))
         self.start('mb_sim', 'rotor_sim', params_file=params_file)
-        self.wait_for_nodes(INSTRUMENTS + ANALYSES + ('recorder', 'rotor_sim'), 90)
-        # the recorder finds topics as they appear: every one of the run must be in the file from its start
-        self.wait_for_subscriptions(topics.RECORDER, [topics.sensor(n) for n in INSTRUMENTS]
-                                    + [topics.EVENTS, topics.STATE], 60)
+
+    def wait_for_graph(self, consumers, timeout: float = 90.0) -> None:
+        """Until rotor_sim and ``consumers`` are on the graph and the recorder, if one runs, hears every topic."""
+        self.wait_for_nodes(tuple(consumers) + ('rotor_sim',), timeout)
+        if 'recorder' in consumers:
+            # the recorder finds topics as they appear: every one of the run must be in the file from its start
+            self.wait_for_subscriptions(topics.RECORDER, [topics.sensor(n) for n in INSTRUMENTS]
+                                        + [topics.EVENTS, topics.STATE], timeout)
 
     def before_stop(self) -> None:
         from std_srvs.srv import Trigger
