@@ -29,6 +29,8 @@ setup(
     ],
     install_requires=['setuptools'],
     zip_safe=False,
+    # the rig fixture for a user's pytest (see mb_campaigns.pytest_plugin)
+    entry_points={'pytest11': ['mb_rig = mb_campaigns.pytest_plugin']},
     maintainer=manifest.findtext('maintainer'),
     maintainer_email=manifest.find('maintainer').get('email'),
     description=' '.join(manifest.findtext('description').split()),
