@@ -21,6 +21,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mb_campaigns.graph import executable, launch, stop  # noqa: F401 (executable: for the tests)
+from mb_campaigns.pytest_plugin import BlockFollower
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -47,8 +48,7 @@ class RosHarness:
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(f'test_harness_{domain_id}', context=self.context)
         self.name = self.node.get_fully_qualified_name()
-        self._reporter = None
-        self._block_ends: dict[str, int] = {}
+        self._blocks = None
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.processes: list[tuple[subprocess.Popen, Path]] = []
@@ -96,23 +96,9 @@ class RosHarness:
     def subscribe_blocks(self, topic: str) -> list:
         """Subscribe to SampleBlocks and report progress on /rig/progress, so a fast-mode simulation paced with
         this harness (``self.name``) never outruns the test."""
-        from mb_interfaces.msg import SampleBlock
-
-        from mb_rig_common.progress import ProgressReporter
-        from mb_rig_common.qos import BLOCK_QOS
-        if self._reporter is None:
-            self._reporter = ProgressReporter(self.node)
-        received: list = []
-        self._block_ends[topic] = 0
-
-        def on_block(msg):
-            received.append(msg)
-            self._block_ends[topic] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec + round(
-                msg.samples_per_channel * 1e9 / msg.sample_rate_hz)
-            # the slowest of the topics followed is how far the harness has got
-            self._reporter.update(min(self._block_ends.values()), len(received), 0)
-        self._reporter.watch(self.node.create_subscription(SampleBlock, topic, on_block, BLOCK_QOS))
-        return received
+        if self._blocks is None:
+            self._blocks = BlockFollower(self.node)
+        return self._blocks.follow(topic)
 
     def collect(self, msg_type, topic: str, count: int, timeout: float, qos: QoSProfile = RELIABLE_DEEP) -> list:
         """Wait for ``count`` messages on ``topic`` (fails on timeout) and return them."""

@@ -79,27 +79,24 @@ def test_invalid_preset_value_exits_2_naming_it(ros):
     assert '-1' in log
 
 
-def test_instruments_in_fast_mode(ros):
+def test_instruments_in_fast_mode(rig):
     """Laser at the spin speed, torque meter mean = the model's friction loss, no gap anywhere, speed change."""
-    events = ros.subscribe(RigEvent, '/rig/events', EVENTS_QOS)
-    laser = ros.subscribe_blocks('/sensors/laser_displacement')
-    torque = ros.subscribe_blocks('/sensors/torque_meter')
-    tacho = ros.subscribe_blocks('/sensors/tachometer')
-    start_instruments(ros)
-    start_sim(ros, start='spinning', run_until_s=3.0)
-    finished = lambda: any(e.type == RigEvent.RUN_FINISHED for e in events)  # noqa: E731
-    ros.spin_until(lambda: finished() and laser and end_time(laser[-1]) >= 2.999, 120, 'a 3 s run')
+    rig.start(preset='wang2005', start='spinning')  # rotor_sim paced with the instruments and the fixture
+    rig.run(3.0)
+    laser = rig.collect('/sensors/laser_displacement')  # a gap would raise
+    assert laser['t'][-1] >= 2.999 - 1e-4
 
-    rate = laser[0].sample_rate_hz
-    x = samples(laser, 'x')[int(1.0 * rate):]
+    rate = round(1.0 / (laser['t'][1] - laser['t'][0]))
+    x = laser['x'][int(1.0 * rate):]
     assert dominant_frequency(x, rate) == pytest.approx(60.5, rel=0.005)
 
     params = resolve_params('wang2005')
     normal = params['m'] * params['g'] + params['Fa']
     omega = 2 * math.pi * params['speed_hz']
     loss = 2.0 / 3.0 * params['mu'] * normal * params['a_c'] + params['b_v'] * omega
-    t_rate = torque[0].sample_rate_hz
-    measured = samples(torque, 'drive_torque')[int(1.0 * t_rate):]
+    torque = rig.collect('/sensors/torque_meter')
+    t_rate = round(1.0 / (torque['t'][1] - torque['t'][0]))
+    measured = torque['drive_torque'][int(1.0 * t_rate):]
     sigma_mean = measured.std() / math.sqrt(len(measured))
     # the meter's accuracy is a systematic error fixed by its seed (before, a white noise that averaged out)
     meter = InstrumentSettings.defaults('torque_meter')
@@ -107,19 +104,16 @@ def test_instruments_in_fast_mode(ros):
     reading = (1 + gain_error) * loss + offset
     # 2 % for the whirl's own share of the pivot losses, plus 4 standard errors of the mean
     assert abs(measured.mean() - reading) < 0.02 * loss + 4 * sigma_mean, (measured.mean(), reading)
-    samples(tacho, 'speed')
+    rig.collect('/sensors/tachometer')
 
     # change the speed while running: the tachometer follows
-    client = AsyncParameterClient(ros.node, '/rotor_sim')
-    ros.spin_until(lambda: client.services_are_ready(), 30, 'rotor_sim parameter services')
-    future = client.set_parameters([Parameter('speed_hz', value=40.0), Parameter('run_until_s', value=6.0)])
-    ros.spin_until(future.done, 30, 'set_parameters')
-    assert all(r.successful for r in future.result().results), [r.reason for r in future.result().results]
-    ros.spin_until(lambda: tacho and end_time(tacho[-1]) >= 5.999, 120, 'the run at 40 Hz')
-    speed = samples(tacho, 'speed')
-    tail = speed[-int(0.5 * tacho[0].sample_rate_hz):]
+    rig.set(speed_hz=40.0)
+    rig.run(3.0)
+    tacho = rig.collect('/sensors/tachometer')
+    assert tacho['t'][-1] >= 5.999 - (tacho['t'][1] - tacho['t'][0])
+    tail = tacho['speed'][-int(0.5 / (tacho['t'][1] - tacho['t'][0])):]
     assert np.mean(tail) == pytest.approx(40.0, rel=0.005)
-    assert any(e.type == RigEvent.SPEED_REACHED and abs(e.value - 40.0) < 0.5 for e in events)
+    assert any(e.type == RigEvent.SPEED_REACHED and abs(e.value - 40.0) < 0.5 for e in rig.messages('/rig/events'))
 
 
 def test_invalid_parameter_is_refused_and_the_node_keeps_publishing(ros):
