@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from mb_sim.elements.motor import friction_torque
 from mb_sim.params import (
     PARAMS,
     ParameterError,
@@ -11,6 +12,7 @@ from mb_sim.params import (
     list_presets,
     load_preset,
     parse_set_args,
+    pivot_load,
     resolve_params,
     validate_value,
 )
@@ -36,10 +38,17 @@ def test_table_2_1_values_and_derived_bearing_coefficients():
     assert 2 * p["c"] == pytest.approx(2 * 0.0655 * math.sqrt(2 * p["k"] * p["m"]), rel=2e-3)
 
 
-def test_b_v_is_the_couette_drag_of_the_yoke():
-    expected = 2 * math.pi * 1.81e-5 * 0.0205**3 * 1.34e-2 / 7e-4
-    assert PARAMS["b_v"].default == pytest.approx(expected, rel=1e-12)
-    assert PARAMS["b_v"].default == pytest.approx(1.9e-8, rel=0.02)
+@pytest.mark.parametrize("preset", ["wang2005", "wang2005_geometry", "wang2005_damper", "bias_magnet_ch4"])
+def test_b_v_is_the_couette_drag_of_the_motor_gap_at_the_ferrite_ring(preset):
+    # Chapter 3: the 0.7 mm air gap lies at the ferrite ring's inner surface (ID 31.4 mm), over its 13.4 mm length
+    radius, length, gap, mu_air = 31.4e-3 / 2, 13.4e-3, 0.7e-3, 1.81e-5
+    omega = 2 * math.pi * 3840 / 60
+    couette_torque = 2 * math.pi * mu_air * radius**3 * length * omega / gap
+    params = resolve_params(preset, {"mu": 0.0})
+    assert params["b_v"] == pytest.approx(PARAMS["b_v"].default, rel=1e-12)
+    assert friction_torque(params, omega, pivot_load(params)) == pytest.approx(couette_torque, rel=1e-9)
+    assert couette_torque == pytest.approx(3.39e-6, rel=0.01)  # N m at 3840 rpm (the yoke OD gave 2.2 times it)
+    assert PARAMS["b_v"].assumed and "Chapter 3" in PARAMS["b_v"].source
 
 
 @pytest.mark.parametrize("name, value, fragment", [

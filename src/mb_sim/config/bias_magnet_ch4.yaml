@@ -24,7 +24,7 @@ rotor_sim:
     l_e: 0.0  # [m] wang2005 value (assumed: not given)
     h_laser: 0.005  # [m] wang2005 value (assumed: not given)
     a_c: 0.0005  # [m] assumed: not given in Chapter 4, wang2005 value (Chapter 2: "one third in diameter of the shaft" (3 mm shaft))
-    b_v: 1.8755419601150432e-08  # [N m s] wang2005 value (assumed: derived from Chapter 3 geometry)
+    b_v: 8.424888440568746e-09  # [N m s] wang2005 value (assumed: Couette air drag of the Chapter 3 motor gap at the ferrite ring ID)
     rolling_torque: 0.0  # [N m] magnetic bearings: no rolling-element running torque
     umf_2x: 0.0  # [N] off: MODEL.md: Chapter 2 reports 2X RRO of the 4:4 slot/pole motor, no value given
     umf_3x: 0.0  # [N] off: MODEL.md: Chapter 2 reports 3X RRO of the 4:4 slot/pole motor, no value given

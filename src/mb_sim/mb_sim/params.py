@@ -79,13 +79,40 @@ class ParamSpec:
         return f"{self.minimum:g} {lo} {self.name} {hi} {self.maximum:g} {self.unit}"
 
 
-# Couette drag of the rotor yoke (OD 4.1e-2 m) over the magnet length 1.34e-2 m in the 0.7 mm motor air gap,
-# air viscosity 1.81e-5 Pa s (Chapter 3 geometry): b_v = 2 pi mu_air R^3 L / gap.
-_AIR_VISCOSITY = 1.81e-5
-_YOKE_RADIUS = 4.1e-2 / 2.0
-_MAGNET_LENGTH = 1.34e-2
-_MOTOR_AIR_GAP = 7e-4
-COUETTE_B_V = 2.0 * math.pi * _AIR_VISCOSITY * _YOKE_RADIUS**3 * _MAGNET_LENGTH / _MOTOR_AIR_GAP
+# Couette drag of the motor air gap (Chapter 3): the 0.7 mm radial gap lies between the stator and the inner surface
+# of the Ba-ferrite ring (ID 3.14e-2 m, "inner radius of 1.57e-2 m"; the iron yoke of OD 4.1e-2 m sits outside the
+# ring and faces no gap), over the ring's axial length 1.34e-2 m; air viscosity 1.81e-5 Pa s (20 C).  Thin-gap
+# Couette torque T = 2 pi mu_air R^3 L omega / gap with R = 1.57e-2 m, so b_v = 2 pi mu_air R^3 L / gap.  (The
+# exact two-cylinder Couette torque with the stator at R - gap is 7 % lower; end-face drag is not counted.)
+AIR_VISCOSITY = 1.81e-5
+FERRITE_INNER_RADIUS = 3.14e-2 / 2.0
+FERRITE_LENGTH = 1.34e-2
+MOTOR_AIR_GAP = 7e-4
+
+
+def couette_drag(radius, length, gap, viscosity=AIR_VISCOSITY):
+    """Linear spin loss [N m s] of a thin cylindrical air gap: ``2 pi mu_air R^3 L / gap``.
+
+    Parameters
+    ----------
+    radius : float
+        Radius of the rotating surface at the gap [m].
+    length : float
+        Axial length of the gap [m].
+    gap : float
+        Radial width of the gap [m].
+    viscosity : float
+        Dynamic viscosity of the air [Pa s].
+
+    Returns
+    -------
+    float
+        Torque per spin rate [N m s].
+    """
+    return 2.0 * math.pi * viscosity * radius**3 * length / gap
+
+
+COUETTE_B_V = couette_drag(FERRITE_INNER_RADIUS, FERRITE_LENGTH, MOTOR_AIR_GAP)
 
 _TABLE = [
     # name, unit, default, min, max, min_incl, max_incl, description, source, assumed
@@ -131,9 +158,10 @@ _TABLE = [
      "pivot contact radius for the spin friction torque (2/3) mu N a_c",
      'Chapter 2: "one third in diameter of the shaft" (3 mm shaft)', False),
     ("b_v", "N m s", COUETTE_B_V, 0.0, 1.0, True, True,
-     "spin torque loss per rad/s: Couette air drag of the 41 mm rotor yoke over the 13.4 mm magnet length in the "
-     "0.7 mm motor air gap, b_v = 2 pi mu_air R^3 L / gap with mu_air = 1.81e-5 Pa s",
-     "assumed: derived from Chapter 3 geometry", True),
+     "spin torque loss per rad/s: Couette air drag of the 0.7 mm motor air gap at the inner surface of the "
+     "ferrite ring (R = 15.7 mm, L = 13.4 mm), b_v = 2 pi mu_air R^3 L / gap with mu_air = 1.81e-5 Pa s",
+     "assumed: air drag alone, computed from the Chapter 3 motor geometry (ferrite ring ID 31.4 mm, length "
+     "13.4 mm, air gap 0.7 mm)", True),
     ("rolling_torque", "N m", 0.0, 0.0, 1.0, True, True,
      "load-independent running torque of rolling-element bearings (a ball-bearing motor; 0 for magnetic "
      "bearings), added to the spin loss with the sign of the spin rate",
