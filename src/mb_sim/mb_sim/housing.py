@@ -1,21 +1,24 @@
 """Radial vibration of a motor housing on a free table: what the Chapter 5 accelerometer measured.
 
 The dissertation fixed each motor (MMB and MBB) to a free table and put an accelerometer on the motor in the
-radial direction.  The housing is driven by the force the rotor puts on the stator through everything that
-holds it radially: both bearing planes and, for the MMB motor, the lateral friction force of the pivot on the
-thrust plate.  By Newton's law for the rotor, whose other horizontal forces are the mass unbalance ``U wz^2`` and
-the motor's radial magnetic force (no hammer, no bias magnet)::
+radial direction.  The housing carries the stator with everything that holds the rotor radially: both bearing
+planes, the thrust plate (the pivot's lateral friction force, for the MMB motor) and the motor stator, which the
+rotor magnet pulls with the reaction of the unbalanced magnetic force ``F_umf``.  The force of the rotor on the
+housing is the sum of these reactions, and by Newton's law for the rotor (whose horizontal forces are the bearings,
+the pivot, the mass unbalance ``U wz^2`` and ``F_umf``; no hammer, no bias magnet)::
 
-    F_stator = -(F_bearings + F_pivot) = F_unbalance + F_umf - m a_cm
+    F_stator = -(F_bearings + F_pivot + F_umf) = F_unbalance - m a_cm
 
-and the housing (with the table, mass ``M`` much larger than the rotor's) accelerates as ``a = F_stator / M``.
-This is the same computation for both motors and holds whatever carries the force; the accelerometer model's
-"base" location (``mb_sensors``) divides the bearing force alone by the base mass, which leaves out the pivot's
-lateral force and is only right with ``mu = 0``.
+``F_umf`` acts between two parts of the same housing and adds nothing of its own: it shows only through the rotor's
+motion ``a_cm`` that it drives.  The housing (with the table, mass ``M`` much larger than the rotor's) accelerates
+as ``a = F_stator / M``.  This is the same computation for both motors and holds whatever carries the force; the
+accelerometer model's "base" location (``mb_sensors``) divides the bearing force alone by the base mass, which
+leaves out the pivot's lateral force and the magnetic reaction and is only right with ``mu = 0`` and no
+unbalanced magnetic force.
 
 ``a_cm`` is the truth channel ``accel_*`` with the laser target moved to the CM (``h_laser = 0``, an output-only
 parameter); ``F_unbalance`` points at ``spin_angle + unbalance_phase`` (exact to the square of the rotor tilt, a
-few micro-radians here); ``F_umf`` at ``n spin_angle + phase`` for n = 2, 3.
+few micro-radians here).
 """
 
 from __future__ import annotations
@@ -72,23 +75,21 @@ class HousingVibration:
                 "force_pkpk_n": self.force_pkpk_n, "force_1x_0pk_n": self.force_1x_n,
                 "housing_mass_kg": self.housing_mass_kg, "revolutions": self.revolutions,
                 "speed_rpm": self.speed_hz * 60.0,
-                "kind": "housing acceleration along X on a free table: F_stator / M, F_stator = F_unbalance + "
-                        "F_umf - m a_cm (bearings and pivot together); pk-pk, 1X 0-pk and RMS over whole "
-                        "revolutions"}
+                "kind": "housing acceleration along X on a free table: F_stator / M, F_stator = F_unbalance - "
+                        "m a_cm (bearings, pivot and the magnetic reaction on the stator together); pk-pk, 1X "
+                        "0-pk and RMS over whole revolutions"}
 
 
 def stator_force(params, block):
-    """Horizontal force of the rotor on the stator [N], X and Y, from a truth block run with ``h_laser = 0``."""
-    psi = block["spin_angle"]
+    """Horizontal force of the rotor on the housing [N], X and Y, from a truth block run with ``h_laser = 0``.
+
+    The reactions of bearings, pivot and motor magnet together: ``F_unbalance - m a_cm`` (module docstring).
+    """
     rate = 2.0 * math.pi * block["speed_hz"]
     unbalance = params["U"] * rate * rate
-    angle = psi + params["unbalance_phase"]
+    angle = block["spin_angle"] + params["unbalance_phase"]
     fx = unbalance * np.cos(angle) - params["m"] * block["accel_x"]
     fy = unbalance * np.sin(angle) - params["m"] * block["accel_y"]
-    for order, name in ((2, "umf_2x"), (3, "umf_3x")):
-        if params[name] != 0.0:
-            fx = fx + params[name] * np.cos(order * psi + params[f"{name}_phase"])
-            fy = fy + params[name] * np.sin(order * psi + params[f"{name}_phase"])
     return fx, fy
 
 
