@@ -65,15 +65,21 @@ def test_unknown_start_names_the_choices():
         RotorSimulation(resolve_params(), start="centred")
 
 
-def test_simulate_cli_takes_start():
-    command = [sys.executable, "-m", "mb_sim.cli", "simulate", "--duration", "1", "--start", "steady", "--json"]
+def test_simulate_cli_starts_steady_by_default_and_takes_start():
+    # mu = 0: without the pivot's friction damping the centred start's slow transient is largest
+    command = [sys.executable, "-m", "mb_sim.cli", "simulate", "--duration", "1", "--set", "mu=0", "--json"]
     done = subprocess.run(command, capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
 
     summary = json.loads(done.stdout)
-    params = resolve_params()
+    params = resolve_params(overrides={"mu": 0.0})
     assert summary["start"] == "steady"
     np.testing.assert_allclose(summary["rro_um"] * 1e-6, steady_response(params).runout(params["h_laser"])[2],
                                rtol=1e-3)
-    bad = subprocess.run(command[:-3] + ["--start", "sideways"], capture_output=True, text=True, check=False)
+    spinning = subprocess.run(command + ["--start", "spinning"], capture_output=True, text=True, check=False)
+    assert spinning.returncode == 0, spinning.stderr
+    assert json.loads(spinning.stdout)["start"] == "spinning"
+    # the centred start leaves its slow whirl in the raw pk-pk (TIR); the steady start has none
+    assert json.loads(spinning.stdout)["tir_um"] > summary["rro_um"] * 1.01 > summary["tir_um"]
+    bad = subprocess.run(command + ["--start", "sideways"], capture_output=True, text=True, check=False)
     assert bad.returncode == 2 and "start" in bad.stderr

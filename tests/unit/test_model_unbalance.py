@@ -105,7 +105,7 @@ def test_large_unbalance_touches_down_and_returns_nothing_past_it():
     assert np.all(np.isfinite(block.as_array()))
     with pytest.raises(RuntimeError, match="touched down"):
         sim.advance(10, 10_000.0)
-    result = simulate(params, duration_s=2.0)
+    result = simulate(params, duration_s=2.0, start="spinning")
     assert result.to_dict()["touchdown"] == pytest.approx(touchdown.time_s)
     assert result.to_dict()["rro_um"] is None
 

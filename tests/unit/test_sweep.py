@@ -127,6 +127,7 @@ def test_command_json_and_files(tmp_path, capsys):
     # RRO is about proportional to the unbalance far from touchdown (MODEL.md, Fig. 2-15)
     np.testing.assert_allclose(rro[1] / rro[0], 3.0, rtol=0.1)
     assert document["grid"] == {"U": [1e-6, 3e-6]} and document["monte_carlo"] is None
+    assert document["start"] == "steady"  # the default, free of start-up transients (CLI.md)
     assert json.loads((tmp_path / "results.json").read_text())["scenarios"] == document["scenarios"]
     lines = (tmp_path / "results.csv").read_text().splitlines()
     assert lines[0].startswith("index,U,status,rro_pkpk_um") and len(lines) == 3

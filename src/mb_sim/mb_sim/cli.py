@@ -47,9 +47,10 @@ def _simulate(argv):
     parser = _Parser(prog="rig simulate", description="Steady-state run of the rotor model (no ROS).")
     _common(parser)
     parser.add_argument("--duration", type=float, default=6.0, help="rotor time in seconds (default 6)")
-    parser.add_argument("--start", choices=STARTS, default="spinning",
-                        help="initial condition: spinning (centred at speed, the default), steady (on the linear "
-                             "steady response: no slow transient) or rest")
+    parser.add_argument("--start", choices=STARTS, default="steady",
+                        help="initial condition: steady (the default: on the linear steady response, free of "
+                             "start-up transients), spinning (centred at speed: its slow backward conical mode "
+                             "still biases RRO after seconds) or rest")
     args = parser.parse_args(argv)
     params = resolve_params(args.preset, parse_set_args(args.overrides))
     if not (args.duration > 0 and args.duration < 1e5):

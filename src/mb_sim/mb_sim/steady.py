@@ -164,7 +164,7 @@ def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
                             tir_y_m=figures.tir_y, tir_m=figures.tir, laser_x=x, laser_y=yy, spin_angle=psi)
 
 
-def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning") -> SimulationResult:
+def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady") -> SimulationResult:
     """Run one scenario and summarise its steady state (last third, whole revolutions).
 
     Parameters
@@ -175,9 +175,10 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning")
         Rotor time [s].
     sample_rate_hz : float, optional
         Output rate of the window; default the largest 1/(n dt) not above 10 kHz.
-    start : {"spinning", "rest", "steady"}
-        Initial condition (``initial_state``); ``./rig simulate`` starts centred and spinning at ``speed_hz``,
-        "steady" on the linear steady response (no slow transient).
+    start : {"steady", "spinning", "rest"}
+        Initial condition (``initial_state``): by default (as ``./rig simulate``) "steady", on the linear steady
+        response, free of the slow transient that "spinning" (centred at ``speed_hz``) starts: its lightly
+        damped backward conical mode (0.45 Hz at 60.5 Hz) still biases the RRO after 4-6 s.
     """
     checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
         [params], duration_s, sample_rate_hz, start)
@@ -191,7 +192,7 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="spinning")
     return _summarise(checked[0], out[:, 0], int(n_valid[0]), touch[:, 0], bool(active[0]), duration_s, wall)
 
 
-def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="spinning"):
+def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="steady"):
     """Run many scenarios together: blocks of ``kernel.LANES`` scenarios in SIMD lanes, the blocks in threads.
 
     Results equal those of ``simulate`` for each scenario to round-off (the lane code and the one-scenario

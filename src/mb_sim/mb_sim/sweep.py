@@ -493,7 +493,7 @@ def _run_dask(jobs, duration_s, start, address, progress):
     return results
 
 
-def run_sweep(preset="wang2005", overrides=None, grid=None, monte_carlo=None, duration_s=6.0, start="spinning",
+def run_sweep(preset="wang2005", overrides=None, grid=None, monte_carlo=None, duration_s=6.0, start="steady",
               workers=None, scheduler=None, chunk=DEFAULT_CHUNK, skip_invalid=False, progress=True) -> SweepResult:
     """Build, validate and run a sweep.
 
@@ -509,7 +509,9 @@ def run_sweep(preset="wang2005", overrides=None, grid=None, monte_carlo=None, du
         Draws around the preset (at every grid point when both are given).
     duration_s : float
         Rotor time of each scenario [s].
-    start : {"spinning", "rest"}
+    start : {"steady", "spinning", "rest"}
+        Initial condition of every scenario (``simulation.initial_state``); "steady" is free of start-up
+        transients.
     workers : int, optional
         Local process-pool size (default ``os.cpu_count()``); 1 runs in this process.  The pool spawns fresh
         interpreters, so a script calling this with ``workers > 1`` needs ``if __name__ == "__main__":``.
@@ -596,7 +598,9 @@ def _sweep(argv):
                         "draws have the same standard deviation)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo draws (default 0)")
     parser.add_argument("--duration", type=float, default=6.0, help="rotor time of each scenario in s (default 6)")
-    parser.add_argument("--start", default="spinning", help="initial condition: spinning (default) or rest")
+    parser.add_argument("--start", default="steady",
+                        help="initial condition: steady (the default: on the linear steady response, free of "
+                             "start-up transients), spinning (centred at speed) or rest")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run the chunks on this Dask scheduler (e.g. tcp://host:8786) instead of locally")
