@@ -77,6 +77,6 @@ def test_rro_agrees_with_independent_solve_ivp():
     axis = z[6:15].reshape(3, 3, -1)[:, 2, :]
     laser = z[0:3] + params["h_laser"] * axis
     independent = runout(laser[0], laser[1], z[18])  # the same definition of RRO and TIR on the other solution
-    result = simulate(params, duration_s=duration, sample_rate_hz=fs)
+    result = simulate(params, duration_s=duration, sample_rate_hz=fs, start="spinning")
     np.testing.assert_allclose([result.rro_x_m, result.rro_y_m, result.rro_m, result.tir_m],
                                [independent.rro_x, independent.rro_y, independent.rro, independent.tir], rtol=5e-3)
