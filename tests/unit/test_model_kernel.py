@@ -33,8 +33,10 @@ ABSORBER = {"absorber_mass": 0.038, "absorber_stiffness": 5700.0, "absorber_damp
 @pytest.mark.parametrize("seed", range(6))
 def test_kernel_rhs_equals_reference_elements(seed):
     rng = np.random.default_rng(seed)
-    # seeds 3-5 with the bias-magnet absorber and its pull, seeds 0-2 without (its states then stay idle)
+    # seeds 3-5 with the bias-magnet absorber and its pull, seeds 0-2 without (its states then stay idle); the
+    # Contensou pivot (pivot_friction 1) on seeds 1, 2 and 5
     params = resolve_params(overrides={"k_c": 50.0, "l_e": 2e-3, "unbalance_phase": 0.7, "U": 1e-5,
+                                       "mu": 0.05, "pivot_friction": float(seed in (1, 2, 5)),
                                        "speed_kp": 1.0 if seed % 2 else 1e-3, "rolling_torque": 3e-6 * (seed % 2),
                                        **(ABSORBER if seed >= 3 else {})})
     pulse = make_pulse(peak_force_n=0.8, duration_s=2e-3, start_s=0.0, z_body_m=4e-3, direction=(0.6, -0.8))

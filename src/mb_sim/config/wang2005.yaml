@@ -22,6 +22,7 @@ rotor_sim:
     l_e: 0.0  # [m] assumed: not given
     h_laser: 0.005  # [m] assumed: not given
     a_c: 0.0005  # [m] Chapter 2: "one third in diameter of the shaft" (3 mm shaft)
+    pivot_friction: 0.0  # [-] pivot friction law: 0 = Coulomb, the dissertation's eq. 19 (MODEL.md 4); 1 = Contensou
     b_v: 8.424888440568746e-09  # [N m s] assumed: Couette air drag 2 pi mu_air R^3 L / gap of the 0.7 mm motor gap at the ferrite ring ID (R 15.7 mm, L 13.4 mm; Chapter 3), see mb_sim/params.py
     rolling_torque: 0.0  # [N m] magnetic bearings: no rolling-element running torque
     umf_2x: 0.0  # [N] off: Chapter 2 reports 2X RRO of the 4:4 slot/pole motor, no force value given

@@ -17,6 +17,13 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
+from .elements.pivot import (
+    CONTENSOU_FORCE_DEN,
+    CONTENSOU_FORCE_NUM,
+    CONTENSOU_TORQUE_DEN,
+    CONTENSOU_TORQUE_NUM,
+    polynomial,
+)
 from .state import (
     ABSORBER_VX,
     ABSORBER_VY,
@@ -48,7 +55,7 @@ KERNEL_PARAMS = (
     "m", "Ip", "It", "mu", "Fa", "k", "k_c", "c", "U", "l_up", "l_low", "l3", "r_f", "l_e", "h_laser", "a_c",
     "b_v", "g", "pivot_stiffness", "pivot_damping", "friction_v_reg", "speed_kp", "speed_ki", "torque_max",
     "clearance", "umf_2x", "umf_3x", "l_umf", "axial_6x", "axial_12x", "absorber_mass", "absorber_stiffness",
-    "absorber_damping", "absorber_coupling", "absorber_height", "bias_force", "rolling_torque",
+    "absorber_damping", "absorber_coupling", "absorber_height", "bias_force", "rolling_torque", "pivot_friction",
     # derived / run-time rows
     "unbalance_cos", "unbalance_sin", "umf_2x_cos", "umf_2x_sin", "umf_3x_cos", "umf_3x_sin", "axial_6x_cos",
     "axial_6x_sin", "axial_12x_cos", "axial_12x_sin", "commanded_rate", "hammer_start", "hammer_duration",
@@ -56,7 +63,7 @@ KERNEL_PARAMS = (
 )
 (P_M, P_IP, P_IT, P_MU, P_FA, P_K, P_KC, P_C, P_U, P_LUP, P_LLOW, P_L3, P_RF, P_LE, P_HL, P_AC, P_BV, P_G,
  P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_MA, P_KA, P_CA, P_KAB,
- P_LA, P_FBIAS, P_ROLL, P_UCOS, P_USIN,
+ P_LA, P_FBIAS, P_ROLL, P_PF, P_UCOS, P_USIN,
  P_U2COS, P_U2SIN, P_U3COS, P_U3SIN, P_A6COS, P_A6SIN, P_A12COS, P_A12SIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX,
  P_HDY, P_HZ, P_INVM, P_INVIT, P_INVIP, P_INVMA) = range(len(KERNEL_PARAMS))
 NPK = len(KERNEL_PARAMS)
@@ -132,6 +139,10 @@ def _rotation(qw, qx, qy, qz):
             2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
 
 
+# the element's Horner evaluation, compiled into the right-hand side
+_polynomial = njit(inline="always")(polynomial)
+
+
 @njit(inline="always")
 def _add_force_at(fx, fy, fz, tx, ty, tz, lx, ly, lz, gx, gy, gz):
     """Totals of force f and moment t about the CM with the force g applied at the lever l added."""
@@ -190,7 +201,15 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         cvx = vx + oy * clz - oz * cly
         cvy = vy + oz * clx - ox * clz
         vreg = P[P_VREG * L + s]
-        scale = -P[P_MU * L + s] * normal / math.sqrt(cvx * cvx + cvy * cvy + vreg * vreg)
+        # pivot.lateral_friction_scale: Coulomb (pivot_friction 0) or the Contensou patch (1, no branch)
+        law = P[P_PF * L + s]
+        slip2 = cvx * cvx + cvy * cvy
+        slip_reg = math.sqrt(slip2 + vreg * vreg)
+        rim = wz * P[P_AC * L + s]
+        t_spin = abs(rim) / slip_reg
+        lateral = 1.0 + law * (_polynomial(CONTENSOU_FORCE_NUM, t_spin) / _polynomial(CONTENSOU_FORCE_DEN, t_spin)
+                               - 1.0)
+        scale = -P[P_MU * L + s] * normal * lateral / slip_reg
         ffx = scale * cvx
         ffy = scale * cvy
         fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, clx, cly, clz, ffx, ffy, normal)
@@ -257,9 +276,13 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         limit = P[P_TMAX * L + s]
         drive = min(max(raw, -limit), limit)
         winding_up = (raw > limit and error > 0.0) or (raw < -limit and error < 0.0)
-        rim = wz * P[P_AC * L + s]
-        loss = ((2.0 / 3.0) * P[P_MU * L + s] * normal * P[P_AC * L + s] + P[P_ROLL * L + s]) \
-            * rim / math.sqrt(rim * rim + vreg * vreg) + P[P_BV * L + s] * wz
+        # pivot.spin_friction_factor: the spin torque of the sliding Contensou patch
+        rim_reg = math.sqrt(rim * rim + vreg * vreg)
+        u_slip = math.sqrt(slip2) / rim_reg
+        spin = 1.0 + law * (_polynomial(CONTENSOU_TORQUE_NUM, u_slip) / _polynomial(CONTENSOU_TORQUE_DEN, u_slip)
+                            - 1.0)
+        loss = ((2.0 / 3.0) * P[P_MU * L + s] * normal * P[P_AC * L + s] * spin + P[P_ROLL * L + s]) \
+            * rim / rim_reg + P[P_BV * L + s] * wz
         # rigid body (rotor.rigid_body_rhs): torque to body frame, Euler's equations with gyroscopic term
         tbx = r00 * tx + r10 * ty + r20 * tz
         tby = r01 * tx + r11 * ty + r21 * tz

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from .elements.pivot import lateral_friction_scale
 from .params import ParameterError, absorber_active, check_params, pivot_load
 
 PIVOTS = ("sliding", "stuck")
@@ -408,10 +409,11 @@ class SteadyResponse:
 
     The displacement is ``q(t) = Re(sum_n q_n e^(i n Omega t))`` in ``[X, Y, tilt_x, tilt_y]`` (and ``X_a, Y_a`` of
     the bias magnet with an absorber), spin angle ``Omega t``. Pivot friction (``mu > 0``) enters as the viscous
-    damper at the contact point that dissipates what the regularised Coulomb force ``mu N v / sqrt(v^2 + v_reg^2)``
-    dissipates: for the circular whirl of one order (an isotropic rotor under a rotating force) the contact speed is
-    constant and that damper gives exactly the Coulomb force, so the response is the nonlinear model's periodic
-    solution; with several orders the rms contact speed is used (an approximation).
+    damper at the contact point that dissipates what the regularised friction force (``mu N v / sqrt(v^2 +
+    v_reg^2)``, or Contensou's with ``pivot_friction = 1``, ``elements.pivot``) dissipates: for the circular
+    whirl of one order (an isotropic rotor under a rotating force) the contact speed is constant and that damper
+    gives exactly the friction force, so the response is the nonlinear model's periodic solution; with several
+    orders the rms contact speed is used (an approximation).
 
     Attributes
     ----------
@@ -516,7 +518,8 @@ def steady_response(params, speed_hz=None) -> SteadyResponse:
     -------
     SteadyResponse
         With pivot friction the contact speed ``v`` solves ``v = speed(c_f(v))``, ``c_f = mu N / sqrt(v^2 +
-        v_reg^2)`` (Brent's method), see ``SteadyResponse``.
+        v_reg^2)`` for Coulomb's law (``elements.pivot.lateral_friction_scale``; Brent's method), see
+        ``SteadyResponse``.
     """
     params, speed_hz = _checked(params, speed_hz)
     forces = periodic_forces(params, speed_hz)
@@ -525,13 +528,17 @@ def steady_response(params, speed_hz=None) -> SteadyResponse:
         return {n: harmonic_response(params, speed_hz, n, f, friction_damping) for n, f in forces.items()}
 
     friction_force = params["mu"] * pivot_load(params)
-    v_reg = params["friction_v_reg"]
     if friction_force == 0.0 or not forces:
         amplitudes = solve(0.0)
         return SteadyResponse(speed_hz, amplitudes, 0.0, _contact_speed(params, speed_hz, amplitudes))
 
+    spin_rate = 2.0 * math.pi * speed_hz
+
+    def damping(speed):
+        return friction_force * lateral_friction_scale(params, speed, spin_rate)
+
     def mismatch(speed):
-        return _contact_speed(params, speed_hz, solve(friction_force / math.hypot(speed, v_reg))) - speed
+        return _contact_speed(params, speed_hz, solve(damping(speed))) - speed
 
     upper = _contact_speed(params, speed_hz, solve(0.0))
     while mismatch(upper) > 0.0:  # more friction moving the contact faster: widen the bracket
@@ -540,7 +547,7 @@ def steady_response(params, speed_hz=None) -> SteadyResponse:
             raise ParameterError("steady_response: no periodic solution with pivot friction found "
                                  f"(mu = {params['mu']:g}, speed_hz = {speed_hz:g})")
     speed = brentq(mismatch, 0.0, upper, xtol=1e-15, rtol=1e-12)
-    friction_damping = friction_force / math.hypot(speed, v_reg)
+    friction_damping = damping(speed)
     return SteadyResponse(speed_hz, solve(friction_damping), friction_damping, speed)
 
 

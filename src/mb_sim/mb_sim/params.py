@@ -154,8 +154,13 @@ _TABLE = [
     ("h_laser", "m", 5e-3, -1.0, 1.0, True, True,
      "axial position above the CM of the laser target (a body point on the axis, on the yoke bush)",
      "assumed: not given", True),
+    ("pivot_friction", "-", 0.0, 0.0, 1.0, True, True,
+     "pivot friction law: 0 = Coulomb, the dissertation's point contact (full mu N laterally and (2/3) mu N a_c "
+     "about the spin axis at once); 1 = Contensou, a spinning patch of radius a_c whose one friction integral "
+     "gives both (fast spin leaves little lateral friction); only 0 or 1",
+     "MODEL.md 4: 0 (coulomb) is the dissertation's eq. 19", False),
     ("a_c", "m", 0.5e-3, 0.0, 0.1, True, True,
-     "pivot contact radius for the spin friction torque (2/3) mu N a_c",
+     "pivot contact radius for the spin friction torque (2/3) mu N a_c (and the Contensou patch)",
      'Chapter 2: "one third in diameter of the shaft" (3 mm shaft)', False),
     ("b_v", "N m s", COUETTE_B_V, 0.0, 1.0, True, True,
      "spin torque loss per rad/s: Couette air drag of the 0.7 mm motor air gap at the inner surface of the "
@@ -323,6 +328,8 @@ def _cross_check(p: dict[str, float]) -> None:
          f"ring_inner_od = {p['ring_inner_od']:g} m must be below ring_outer_id = {p['ring_outer_id']:g} m"),
         ("ring_outer_od", p["ring_outer_id"] < p["ring_outer_od"],
          f"ring_outer_id = {p['ring_outer_id']:g} m must be below ring_outer_od = {p['ring_outer_od']:g} m"),
+        ("pivot_friction", p["pivot_friction"] in (0.0, 1.0),
+         f"pivot_friction = {p['pivot_friction']:g} must be 0 (coulomb) or 1 (contensou)"),
         ("bias_force", p["bias_force"] == 0.0 or p["bias_force"] < p["m"] * p["g"] + p["Fa"],
          f"bias_force = {p['bias_force']:g} N must stay below m g + Fa = {p['m'] * p['g'] + p['Fa']:g} N "
          "(the rotor would lift off the pivot)"),

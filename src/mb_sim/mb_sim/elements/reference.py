@@ -37,8 +37,8 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
     parts = [gravity_and_preload(params), unbalance_force(params, state), hammer_force(pulse, t, state),
              magnetic_force(params, state)]
     bearing_f, bearing_t, radial = bearing_forces(params, state)
-    pivot_f, pivot_t, normal = pivot_contact(params, state)
-    motor_t, drive, loss, integral_rate = motor_torque(params, state, commanded_rate, normal)
+    pivot_f, pivot_t, normal, slip = pivot_contact(params, state)
+    motor_t, drive, loss, integral_rate = motor_torque(params, state, commanded_rate, normal, slip)
     absorber_f, absorber_t, absorber_rates = absorber_forces(params, state)
     force = bearing_f + pivot_f + absorber_f + sum(p[0] for p in parts)
     torque = bearing_t + pivot_t + motor_t + absorber_t + sum(p[1] for p in parts)
