@@ -194,6 +194,10 @@ class AnalysisNode(Node):
         self.progress = ProgressReporter(self)
         self.last_result = None
         self.health = Health(self, 'analysis', self._health_status)
+        # before any block subscription: an executor takes ready callbacks in the order their subscriptions were
+        # made, so an event and a block that are both waiting are handled event first, as they were published
+        self.create_subscription(RigEvent, topics.EVENTS, self._event_callback, EVENT_QOS)
+        self.optional_subscriptions: dict[str, object] = {}
 
     # --- parameters -------------------------------------------------------------------------------------------
     def _declare(self, name: str, default, description: str, low=None, high=None, read_only: bool = False):
@@ -221,7 +225,6 @@ class AnalysisNode(Node):
         """Validate the parameters as declared (AnalysisParameterError), then take set-parameter requests."""
         self._validate(self._values)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_subscription(RigEvent, topics.EVENTS, self._event_callback, EVENT_QOS)
         self.create_service(Trigger, '~/analyze', self._on_analyze)
         self.create_service(Trigger, '~/clear', self._on_clear)
 
@@ -249,6 +252,13 @@ class AnalysisNode(Node):
         if required:
             self.required.add(key)
             self.progress.watch(subscription)
+        else:
+            self.optional_subscriptions[key] = subscription
+
+    def published(self, key: str) -> bool:
+        """Whether an optional input has a publisher on the graph (its data will come, so a record waits for it)."""
+        subscription = self.optional_subscriptions.get(key)
+        return subscription is not None and subscription.get_publisher_count() > 0
 
     def _block_callback(self, key: str, block: SampleBlock) -> None:
         stream = self.streams[key]
@@ -404,9 +414,11 @@ class DampingEstimator(AnalysisNode):
     def _on_block(self, key: str, lost: int) -> None:
         while self.pending:
             end = self._record_end(0)
-            # the hammer force, once heard of, must cover the record as well
-            heard = [k for k, stream in self.streams.items() if stream.end_s is not None]
-            data_end = self.data_end_s(['response'] + [k for k in heard if k == 'force'])
+            # the hammer force, once heard of or published, must cover the record as well (whichever of the two
+            # streams arrives first, the record is analysed with both)
+            waited = [k for k, stream in self.streams.items()
+                      if k == 'force' and (stream.end_s is not None or self.published(k))]
+            data_end = self.data_end_s(['response'] + waited)
             if data_end is None or data_end < end - TIME_TOLERANCE_S:
                 return
             t_impulse = self.pending.pop(0)
