@@ -652,6 +652,7 @@ class FrictionAnalyzer(AnalysisNode):
         if self.value('tachometer_topic'):
             self._subscribe('speed', self.value('tachometer_topic'), ('speed',), keep_s, required=False)
         self.plateau: tuple[float, float] | None = None  # (start [s], speed of the event [Hz])
+        self.closing: list[tuple[float, float, float]] = []  # plateaus ended by an event: (start, speed, end)
         self.points: list[tuple[float, float, float]] = []  # (rpm, mean torque, standard error)
         self._start()
         self.get_logger().info(f"plateaus of {self.value('plateau_s'):g} s on {self.value('input_topic')}, "
@@ -665,6 +666,7 @@ class FrictionAnalyzer(AnalysisNode):
 
     def _clear(self) -> None:
         self.plateau = None
+        self.closing.clear()
         self.points.clear()
 
     def _on_event(self, event: RigEvent, t: float) -> None:
@@ -674,12 +676,18 @@ class FrictionAnalyzer(AnalysisNode):
         elif (event.type == RigEvent.PARAMETER_CHANGED and event_detail(event, 'parameter') == 'speed_hz') or \
                 event.type in (RigEvent.RESET, RigEvent.TOUCHDOWN):
             if self.plateau is not None:
-                self._close_plateau(min(t, self.streams['torque'].end_s or t), early=True)
+                # the plateau ends at the event: closed once the torque has arrived up to it (the torque comes
+                # later than the event, by the instrument's delay), so the record is the same however they arrive
+                self.closing.append((*self.plateau, t))
+                self.plateau = None
+                self._on_block('torque', 0)
 
     def _on_block(self, key: str, lost: int) -> None:
+        stream = self.streams['torque']
+        while self.closing and stream.end_s is not None and stream.end_s >= self.closing[0][2] - TIME_TOLERANCE_S:
+            self._close_plateau(self.closing.pop(0), early=True)
         if self.plateau is None:
             return
-        stream = self.streams['torque']
         if lost and key == 'torque' and stream.end_s > self.plateau[0]:
             self.plateau = None
             self.publish_result(self._curve(FrictionStatus.GAP, f'{lost} samples missing in {stream.topic} before '
@@ -687,11 +695,12 @@ class FrictionAnalyzer(AnalysisNode):
             return
         end = self.plateau[0] + self.value('plateau_s')
         if stream.end_s is not None and stream.end_s >= end - TIME_TOLERANCE_S:
-            self._close_plateau(end)
+            plateau, self.plateau = self.plateau, None
+            self._close_plateau((*plateau, end))
 
-    def _close_plateau(self, end: float, early: bool = False) -> FrictionCurve | None:
-        start, event_speed_hz = self.plateau
-        self.plateau = None
+    def _close_plateau(self, plateau: tuple[float, float, float], early: bool = False) -> FrictionCurve | None:
+        """Average the torque over the plateau ``(start, speed at its event [Hz], end)`` and refit the curve."""
+        start, event_speed_hz, end = plateau
         _, torque = self.streams['torque'].window(start, end)
         torque = torque['drive_torque']
         if early and torque.size < 0.5 * self.value('plateau_s') * self.streams['torque'].rate:
@@ -742,8 +751,12 @@ class FrictionAnalyzer(AnalysisNode):
         if end is None:
             return None
         msg = None
+        for plateau in self.closing:
+            msg = self._close_plateau((plateau[0], plateau[1], min(plateau[2], end)), early=True) or msg
+        self.closing.clear()
         if self.plateau is not None and end > self.plateau[0]:
-            msg = self._close_plateau(end, early=True)
+            plateau, self.plateau = self.plateau, None
+            msg = self._close_plateau((*plateau, end), early=True)
         if msg is None:
             msg = self._fit(end)
             self.publish_result(msg)

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import rclpy
 import rclpy.executors
 import yaml
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -37,6 +38,9 @@ from .schema import QosProfile
 
 __all__ = ["Replay", "ReplayResult", "RecordingDamage", "read_recording", "main"]
 
+EVENT_TYPE = "mb_interfaces/msg/RigEvent"
+#: Longest wait for the consumers to acknowledge a replayed event before the replay goes on [s].
+EVENT_ACK_TIMEOUT_S = 5.0
 #: Publisher history depth: deep enough that a reliable subscriber keeps up within a pacing window.
 PUBLISH_DEPTH = 1000
 # recorded topics not replayed by default (the past progress of the consumers, graph chatter)
@@ -263,6 +267,10 @@ class Replay(Node):
                 clock.clock.sec, clock.clock.nanosec = divmod(message.log_time, 1_000_000_000)
                 self.clock_publisher.publish(clock)
             publisher.publish(message.data)
+            if message.schema_name == EVENT_TYPE:
+                # an event is delivered before anything published after it: the consumers order their data by the
+                # events (a record starts or ends at one), so an event overtaken by later blocks would change results
+                publisher.wait_for_all_acked(Duration(seconds=EVENT_ACK_TIMEOUT_S))
             if message.schema_name == SAMPLE_BLOCK_TYPE:
                 last_block_end[message.topic] = block_end_ns(block)
             result.published[message.topic] = result.published.get(message.topic, 0) + 1
