@@ -288,3 +288,17 @@ def test_analyze_in_text_mode_prints_what_its_json_holds(name, campaign):
     expected = {'impulse': 'damping estimate 1  zeta', 'runout': 'RRO', 'speed-sweep': 'RRO',
                 'friction': 'friction line'}[name]
     assert expected in out.stdout, out.stdout
+
+
+def test_view_topics_written_beside_the_recording_on_request(tmp_path):
+    """`--view-topics`: each recording's instrument samples as the live view's /view/* channels, in a file of their
+    own beside the recording, as many per second as the view rate keeps."""
+    from mcap.reader import make_reader
+    doc = rig_json('campaign', 'runout', '--quick', '--view-topics', '--out', str(tmp_path))
+    (view,) = doc['view_recordings']
+    with open(view, 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
+    assert {'/view/laser_displacement', '/view/accelerometer', '/view/tachometer'} <= set(counts)
+    span_s = doc['windows'][-1]['t_end_s']
+    assert counts['/view/laser_displacement'] == pytest.approx(200.0 * span_s, rel=0.05)  # 200 Hz of 10 kHz

@@ -16,8 +16,8 @@ from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
 from mb_recording.schema import message_definition
+from mb_recording.view_records import view_stride
 from mb_rig_common.stamps import stamp_ns
-from mb_view.samples import view_stride
 
 ROOT = Path(__file__).resolve().parents[2]
 PRESET = ROOT / 'src/mb_sim/config/wang2005.yaml'

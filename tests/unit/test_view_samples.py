@@ -7,10 +7,10 @@ import numpy as np
 from mb_interfaces.msg import RotorState
 from synthetic import sample_block
 
+from mb_recording.view_records import view_records, view_schema, view_stride
 from mb_sensors.models import INSTRUMENTS
 from mb_view.foxglove_view import ROTOR_MARKERS, VIEW_PREFIX
 from mb_view.markers import RotorGeometry, RotorMarkers, tilt_quaternion
-from mb_view.samples import view_records, view_schema, view_stride
 
 LAYOUT = Path(__file__).resolve().parents[2] / 'src/mb_view/layouts/mb_rig.json'
 
@@ -75,3 +75,43 @@ def test_layout_plots_what_the_view_serves():
     def leaves(node):
         return [node] if isinstance(node, str) else leaves(node['first']) + leaves(node['second'])
     assert sorted(leaves(layout['layout'])) == sorted(panels)
+
+
+def test_a_recording_s_view_records_are_its_samples_at_the_view_rate(tmp_path):
+    """write_view_file: every /sensors/* stream of a recording as /view/* JSON messages, the kept samples equal to
+    the block values at their simulated times, at the view rate, readable by the mcap reader."""
+    import array
+    import json
+
+    import numpy as np
+    from mcap.reader import make_reader
+    from mb_interfaces.msg import SampleBlock
+    from rclpy.serialization import serialize_message
+
+    from mb_recording.view_records import view_file_of, write_view_file
+    from mb_recording.writer import McapRecordingWriter
+    rate, n = 10_000.0, 500
+    values = np.sin(np.arange(4 * n) * 0.01)
+    with McapRecordingWriter(tmp_path / 'bag') as writer:
+        writer.add_topic('/sensors/laser_displacement', 'mb_interfaces/msg/SampleBlock')
+        for k in range(4):
+            block = SampleBlock(sensor='laser_displacement', sample_rate_hz=rate, first_index=k * n,
+                                channel_names=['x', 'y'], units=['m', 'm'], samples_per_channel=n,
+                                resolution=[0.0, 0.0])
+            block.header.stamp.sec, block.header.stamp.nanosec = divmod(k * n * 100_000, 1_000_000_000)
+            block.data = array.array('d', np.concatenate([values[k * n:(k + 1) * n], -values[k * n:(k + 1) * n]]))
+            writer.write('/sensors/laser_displacement', serialize_message(block), k * n * 100_000, k * n * 100_000)
+    out = view_file_of(tmp_path / 'bag')
+    assert out == tmp_path / 'bag_view.mcap'
+    assert write_view_file(tmp_path / 'bag', out, view_rate_hz=200.0) == {'/view/laser_displacement': 40}
+    with open(out, 'rb') as stream:
+        reader = make_reader(stream)
+        got = [(schema, channel, message) for schema, channel, message in reader.iter_messages()]
+    assert {c.topic for _, c, _ in got} == {'/view/laser_displacement'}
+    assert got[0][1].message_encoding == 'json' and got[0][0].encoding == 'jsonschema'
+    for _, _, message in got:
+        record = json.loads(message.data)
+        i = record['index']
+        assert i % 50 == 0  # 10 kHz to 200 Hz: every 50th sample
+        assert record['x'] == values[i] and record['y'] == -values[i]
+        assert message.log_time == i * 100_000  # the sample's simulated time [ns]

@@ -73,7 +73,7 @@ def campaign_cost(name: str, preset: str | None, overrides: dict, quick: bool) -
 
 
 def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool, env: dict | None = None,
-                 say=_stderr, on_point=None, stop_requested=None) -> tuple[dict, Path]:
+                 say=_stderr, on_point=None, stop_requested=None, view_topics: bool = False) -> tuple[dict, Path]:
     """Run campaign ``name`` and write its run folder.
 
     Parameters
@@ -96,6 +96,9 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
         ``on_point(index, total, label, sim_time_s)``, called as each point starts.
     stop_requested : callable, optional
         Returns None to go on, or why to stop; checked while the graph runs.
+    view_topics : bool
+        Also write each recording's instrument samples unpacked as the live view serves them (``/view/*``, one
+        JSON message per sample) into ``<recording>_view.mcap`` beside it, listed under ``view_recordings``.
 
     Returns
     -------
@@ -133,6 +136,13 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
         partial = {'campaign': campaign['name'], 'preset': preset, 'sessions': runner.sessions}
         (run_dir / 'sessions.json').write_text(json.dumps(partial, indent=1, default=str))
     doc = _document(campaign, procedure, preset, quick, overrides, started, run_dir, runner, complete=True)
+    if view_topics:
+        from mb_recording.view_records import view_file_of, write_view_file
+        doc['view_recordings'] = []
+        for recording in doc['recordings']:
+            view = view_file_of(recording)
+            write_view_file(recording, view)
+            doc['view_recordings'].append(str(view))
     (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
     try:
         from mb_campaigns.report import build_report

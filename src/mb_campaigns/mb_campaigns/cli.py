@@ -100,6 +100,8 @@ def common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     parser.add_argument('--domain', type=int, help='ROS domain id of the run (default ROS_DOMAIN_ID if set, else a '
                         'free random one, printed)')
+    parser.add_argument('--view-topics', action='store_true', help='also write the instrument samples unpacked as '
+                        'the live view serves them (/view/*) beside each recording, for Foxglove\'s Plot panel')
 
 
 def parse_overrides(items) -> dict:
@@ -137,7 +139,7 @@ def execute(names: list[str], args) -> int:
                 f'{os.environ["ROS_DOMAIN_ID"]})')
             for name in names:
                 doc, run_dir = run_campaign(name, args.preset, overrides, args.out, args.quick, say=say,
-                                            stop_requested=stop.requested)
+                                            stop_requested=stop.requested, view_topics=args.view_topics)
                 docs.append(doc)
                 if not args.json:
                     print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",

@@ -29,13 +29,13 @@ from mb_recording.cdr import leading_stamp_ns, read_sample_block
 from mb_recording.recorder import RELIABLE_DEPTH, header_first
 from mb_recording.ros_support import SAMPLE_BLOCK_TYPE, matching_qos, message_class
 from mb_recording.schema import InterfaceNotFoundError, message_definition
+from mb_recording.view_records import view_records, view_schema, view_stride
 from mb_rig_common.ros_params import declare_plain
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.topics import CLOCK, SENSOR_PREFIX, STATE, sensor
 
 from . import graph
 from .markers import RotorGeometry, RotorMarkers
-from .samples import view_records, view_schema, view_stride
 
 VIEW_PREFIX = '/view/'
 ROTOR_MARKERS = VIEW_PREFIX + 'rotor'

@@ -1,13 +1,21 @@
 """A SampleBlock unpacked into one timestamped record per sample, decimated to a rate a viewer can plot.
 
-Pure Python and numpy, no ROS: the view node feeds it the CDR bytes it receives (decoded by
-:func:`mb_recording.cdr.read_sample_block`), and the tests check its records against the blocks they came from.
+Pure Python and numpy, no ROS: the live view node (``mb_view``) feeds it the CDR bytes it receives (decoded by
+:func:`mb_recording.cdr.read_sample_block`), :func:`write_view_file` writes the same records of a recording into
+an MCAP file of their own (JSON, one channel ``/view/<instrument>`` each) for Foxglove's Plot panel, and the
+tests check its records against the blocks they came from.
 """
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
+from mb_rig_common import topics
 from mb_rig_common.stamps import NS, stamp_ns
+
+VIEW_PREFIX = '/view/'
+SAMPLE_BLOCK_TYPE = 'mb_interfaces/msg/SampleBlock'
 
 
 def view_stride(sample_rate_hz: float, view_rate_hz: float) -> int:
@@ -89,3 +97,66 @@ def view_records(block, stride: int) -> list[tuple[int, dict]]:
             record[name] = float(data[c * n + i])
         records.append((t_ns, record))
     return records
+
+
+def write_view_file(recording, out_path, view_rate_hz: float = 200.0) -> dict[str, int]:
+    """Write the view records of every instrument topic of ``recording`` into the MCAP file ``out_path``.
+
+    Each ``/sensors/<instrument>`` SampleBlock stream becomes ``/view/<instrument>``: one JSON message per kept
+    sample (:func:`view_records`, at most about ``view_rate_hz`` per second), log time the sample's simulated time,
+    schema :func:`view_schema` (jsonschema). These are the channels the live view serves, so the shipped layout
+    plots them from the file as it does live.
+
+    Parameters
+    ----------
+    recording : str or Path
+        A recording folder or ``.mcap`` file (as :func:`mb_recording.reader.read_recording` takes).
+    out_path : str or Path
+        The file written (replaced if it exists).
+    view_rate_hz : float
+        The rate of the records [Hz].
+
+    Returns
+    -------
+    dict
+        Records written per view topic.
+    """
+    from mcap.writer import Writer
+
+    from mb_recording.cdr import read_sample_block
+    from mb_recording.reader import read_recording
+    if not view_rate_hz > 0:
+        raise ValueError(f'view_rate_hz = {view_rate_hz!r}: a rate > 0 Hz')
+    counts: dict[str, int] = {}
+    channels: dict[str, int] = {}
+    with open(out_path, 'wb') as stream:
+        writer = Writer(stream)
+        writer.start(profile='', library='mb-rig view records')
+        for message in read_recording(recording):
+            if not (message.topic.startswith(topics.SENSOR_PREFIX) and message.schema_name == SAMPLE_BLOCK_TYPE):
+                continue
+            block = read_sample_block(message.data)
+            topic = VIEW_PREFIX + message.topic[len(topics.SENSOR_PREFIX):]
+            if topic not in channels:
+                schema = view_schema(block.sensor, block.channel_names, block.units)
+                schema_id = writer.register_schema(name=schema['title'], encoding='jsonschema',
+                                                   data=json.dumps(schema).encode())
+                channels[topic] = writer.register_channel(topic=topic, message_encoding='json', schema_id=schema_id)
+                counts[topic] = 0
+            for t_ns, record in view_records(block, view_stride(block.sample_rate_hz, view_rate_hz)):
+                writer.add_message(channels[topic], log_time=t_ns, publish_time=t_ns,
+                                   data=json.dumps(record).encode())
+                counts[topic] += 1
+        writer.finish()
+    return counts
+
+
+def view_file_of(recording) -> Path:
+    """Where a recording's view records go: ``<recording folder>_view.mcap`` beside the folder.
+
+    Not inside it, so that the bag's own files stay those its metadata lists.
+    """
+    folder = Path(recording)
+    folder = folder.parent if folder.suffix == '.mcap' else folder
+    return folder.with_name(folder.name + '_view.mcap')
+
