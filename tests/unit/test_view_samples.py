@@ -84,8 +84,8 @@ def test_a_recording_s_view_records_are_its_samples_at_the_view_rate(tmp_path):
     import json
 
     import numpy as np
-    from mcap.reader import make_reader
     from mb_interfaces.msg import SampleBlock
+    from mcap.reader import make_reader
     from rclpy.serialization import serialize_message
 
     from mb_recording.view_records import view_file_of, write_view_file
