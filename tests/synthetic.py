@@ -7,13 +7,7 @@ import numpy as np
 from mb_interfaces.msg import RigEvent, SampleBlock
 from scipy import signal
 
-
-def to_stamp(header, seconds: float) -> None:
-    header.stamp.sec, header.stamp.nanosec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
-
-
-def stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
+from mb_rig_common.stamps import set_stamp_s, stamp_s  # noqa: F401 (stamp_s: for the tests)
 
 
 def sample_block(sensor: str, channels: dict, rate: float, first_index: int) -> SampleBlock:
@@ -22,7 +16,7 @@ def sample_block(sensor: str, channels: dict, rate: float, first_index: int) -> 
     n = len(channels[names[0]])
     msg = SampleBlock(sensor=sensor, sample_rate_hz=rate, first_index=first_index, channel_names=names,
                       units=['-'] * len(names), samples_per_channel=n, resolution=[0.0] * len(names))
-    to_stamp(msg.header, first_index / rate)
+    set_stamp_s(msg.header.stamp, first_index / rate)
     msg.data = array.array('d', np.concatenate([np.asarray(channels[c], dtype=float) for c in names]).tobytes())
     return msg
 
@@ -30,7 +24,7 @@ def sample_block(sensor: str, channels: dict, rate: float, first_index: int) -> 
 def rig_event(kind: int, t: float, value: float = 0.0, **details) -> RigEvent:
     msg = RigEvent(type=kind, source='/test', description='synthetic', value=value, keys=list(details),
                    values=[str(v) for v in details.values()])
-    to_stamp(msg.header, t)
+    set_stamp_s(msg.header.stamp, t)
     return msg
 
 

@@ -34,7 +34,6 @@ from synthetic import (  # noqa: E402,F401
     sample_block,
     sdof_hammer_test,
     stamp_s,
-    to_stamp,
 )
 
 from mb_rig_common.qos import BLOCK_QOS  # noqa: E402 (the rig's block QoS)

@@ -30,7 +30,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from mb_rig_common import topics
 from mb_rig_common.qos import CLOCK_QOS, PROGRESS_QOS
-from mb_rig_common.stamps import block_end_ns, stamp_ns
+from mb_rig_common.stamps import block_end_ns, set_stamp_ns, stamp_ns
 
 from .reader import RecordingDamage, RecordingReader, read_recording
 from .ros_support import SAMPLE_BLOCK_TYPE, from_bag_qos, message_class
@@ -264,7 +264,7 @@ class Replay(Node):
                            f"{', '.join(self.pace_with)} to reach {frontier_ns * 1e-9:.6f} s")
             if self.clock_publisher is not None and message.log_time > result.last_log_ns:
                 clock = self.clock_class()
-                clock.clock.sec, clock.clock.nanosec = divmod(message.log_time, 1_000_000_000)
+                set_stamp_ns(clock.clock, message.log_time)
                 self.clock_publisher.publish(clock)
             publisher.publish(message.data)
             if message.schema_name == EVENT_TYPE:

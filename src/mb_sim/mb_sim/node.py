@@ -47,7 +47,7 @@ from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STATE_QOS
 from mb_rig_common.ros_params import declare_plain, declare_table
 from mb_rig_common.spin import start_and_spin
-from mb_rig_common.stamps import to_time_msg
+from mb_rig_common.stamps import stamp_s, to_time_msg
 from mb_sim.params import PARAMS, ParameterError, check_params
 from mb_sim.simulation import STARTS, RotorSimulation
 from mb_sim.state import TRUTH_CHANNELS
@@ -221,7 +221,7 @@ class RotorSimNode(Node):
         return self.time_offset_s + self.sim.t
 
     def _on_progress(self, msg: Progress) -> None:
-        self.progress[msg.node] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.progress[msg.node] = stamp_s(msg.header.stamp)
 
     def _paced_nodes(self) -> list[str]:
         return [n for n in self._param('pace_with') if n]
