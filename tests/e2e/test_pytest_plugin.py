@@ -40,7 +40,8 @@ def test_my_runout_analyzer(rig):
     results = rig.wait_for("/analysis/runout", 1)
     assert results[0].status == RunoutHarmonics.OK, results[0].status_text
     assert abs(results[0].speed_hz - 60.5) < 0.5
-    assert rig.messages("/analysis/runout") == results
+    # later records may have come in meanwhile: what wait_for returned is where the messages begin
+    assert rig.messages("/analysis/runout")[:len(results)] == results
 '''
 
 BAD_OVERRIDE = '''

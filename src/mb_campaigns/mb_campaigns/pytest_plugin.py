@@ -167,21 +167,16 @@ class _UserSession(RigSession):
 
     def discover(self) -> None:
         """Follow every topic on the graph not followed yet (and not excluded), with its publishers' QoS."""
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-        from mb_recording.ros_support import message_class
+        from mb_recording.ros_support import matching_qos, message_class
         self._last_look = time.monotonic()
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.followed or self.exclude.search(topic) or len(types) != 1:
                 continue
-            offered = [info.qos_profile for info in self.node.get_publishers_info_by_topic(topic)]
-            if not offered:
+            publishers = self.node.get_publishers_info_by_topic(topic)
+            if not publishers:
                 continue
-            reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-            latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            qos = matching_qos(publishers, 1000)
+            qos.depth = 1000  # a test reads every message it was sent, of a best-effort topic too
             received: list = []
             self.node.create_subscription(message_class(types[0]), topic, received.append, qos)
             self.followed[topic] = received
