@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from mb_interfaces.msg import SampleBlock
 from numpy.testing import assert_array_equal
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from mb_recording.cdr import read_sample_block
 
@@ -34,3 +34,33 @@ def test_truncated_payload_is_refused():
     msg.data = array.array('d', [1.0, 2.0, 3.0])
     with pytest.raises(ValueError):
         read_sample_block(serialize_message(msg)[:-20])
+
+
+def test_sample_block_writer_gives_what_rclpy_reads():
+    from mb_recording.cdr import write_sample_block
+    values = np.arange(6.0).reshape(2, 3) * 1e-6
+    msg = SampleBlock(sensor='laser_displacement', location='yoke_bush', sample_rate_hz=5000.0, first_index=42,
+                      channel_names=['x', 'y'], units=['m', 'm'], samples_per_channel=3)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 3, 5
+    msg.header.frame_id = 'stator'
+    msg.data = array.array('d', values.ravel().tobytes())
+    msg.resolution = array.array('d', [5e-7, 5e-7])
+    data = write_sample_block(3_000_000_005, 'stator', 'laser_displacement', 'yoke_bush', 5000.0, 42, ['x', 'y'],
+                              ['m', 'm'], values, [5e-7, 5e-7])
+    assert deserialize_message(data, SampleBlock) == msg
+    assert len(data) == len(serialize_message(msg))  # the same layout (rclpy leaves its padding bytes unset)
+
+
+def test_rig_event_writer_gives_what_rclpy_reads():
+    from mb_interfaces.msg import RigEvent
+
+    from mb_recording.cdr import write_rig_event
+    msg = RigEvent(type=RigEvent.IMPULSE_APPLIED, source='/bench_import', description='hammer blow', value=1e-3,
+                   value_unit='N s', keys=['start_s', 'peak_force_n'], values=['1.5', '2'])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 500_000_000
+    data = write_rig_event(1_500_000_000, RigEvent.IMPULSE_APPLIED, '/bench_import', 'hammer blow', 1e-3, 'N s',
+                           {'start_s': 1.5, 'peak_force_n': 2})
+    assert deserialize_message(data, RigEvent) == msg
+    assert len(data) == len(serialize_message(msg))
+    empty = RigEvent(type=RigEvent.RUN_STARTED)
+    assert deserialize_message(write_rig_event(0, RigEvent.RUN_STARTED, '', ''), RigEvent) == empty

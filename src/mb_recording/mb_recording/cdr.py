@@ -1,5 +1,7 @@
 """A fast reader of one message type in CDR: ``mb_interfaces/msg/SampleBlock``, the bulk of every recording.
 
+And writers, without rclpy, of the two message types a bench data import writes (SampleBlock and RigEvent).
+
 A generic decoder walks ``float64[]`` sequences element by element in Python; here the sample array is one
 ``numpy.frombuffer`` view. Layout (XCDR1, as rclpy serialises it): a 4-byte encapsulation header, then the fields
 in ``SampleBlock.msg`` order, each primitive aligned to its size counted from the end of that header; strings are a
@@ -102,3 +104,82 @@ def read_sample_block(payload: bytes) -> SampleBlockView:
                                data=c.doubles(), resolution=c.doubles())
     except struct.error as error:
         raise ValueError(f'malformed SampleBlock: {error}') from None
+
+
+class _Builder:
+    """Little-endian XCDR1 bytes, aligned from the end of the 4-byte encapsulation header, as rclpy writes them."""
+
+    def __init__(self):
+        self.parts = bytearray(b'\x00\x01\x00\x00')
+
+    def align(self, size: int) -> None:
+        self.parts += b'\0' * ((-(len(self.parts) - 4)) % size)
+
+    def pack(self, fmt: str, value) -> None:
+        size = struct.calcsize(fmt)
+        self.align(size)
+        self.parts += struct.pack('<' + fmt, value)
+
+    def string(self, text: str) -> None:
+        data = text.encode() + b'\0'
+        self.pack('I', len(data))
+        self.parts += data
+
+    def strings(self, texts) -> None:
+        texts = list(texts)
+        self.pack('I', len(texts))
+        for text in texts:
+            self.string(text)
+
+    def doubles(self, values) -> None:
+        array = np.ascontiguousarray(values, dtype='<f8').ravel()
+        self.pack('I', array.size)
+        if array.size:
+            self.align(8)
+            self.parts += array.tobytes()
+
+    def header(self, stamp_ns: int, frame_id: str) -> None:
+        self.pack('i', int(stamp_ns // 1_000_000_000))
+        self.pack('I', int(stamp_ns % 1_000_000_000))
+        self.string(frame_id)
+
+
+def write_sample_block(stamp_ns: int, frame_id: str, sensor: str, location: str, sample_rate_hz: float,
+                       first_index: int, channel_names, units, data: np.ndarray, resolution) -> bytes:
+    """The CDR bytes of one ``mb_interfaces/msg/SampleBlock`` as rclpy serialises them.
+
+    The inverse of :func:`read_sample_block`. ``data`` has shape (n_channels, n_samples), in the channels'
+    units; it is stored channel-major.
+    """
+    data = np.asarray(data, dtype=float)
+    if data.ndim != 2 or data.shape[0] != len(channel_names) or len(units) != len(channel_names):
+        raise ValueError(f'SampleBlock: data of shape {data.shape} for channels {list(channel_names)} '
+                         f'with units {list(units)}')
+    b = _Builder()
+    b.header(stamp_ns, frame_id)
+    b.string(sensor)
+    b.string(location)
+    b.pack('d', float(sample_rate_hz))
+    b.pack('Q', int(first_index))
+    b.strings(channel_names)
+    b.strings(units)
+    b.pack('I', data.shape[1])
+    b.doubles(data)
+    b.doubles(resolution)
+    return bytes(b.parts)
+
+
+def write_rig_event(stamp_ns: int, kind: int, source: str, description: str, value: float = 0.0,
+                    value_unit: str = '', details: dict | None = None) -> bytes:
+    """The CDR bytes of one ``mb_interfaces/msg/RigEvent`` (its ``keys`` and ``values`` from ``details``)."""
+    details = {str(k): str(v) for k, v in (details or {}).items()}
+    b = _Builder()
+    b.header(stamp_ns, '')
+    b.pack('B', int(kind))
+    b.string(source)
+    b.string(description)
+    b.pack('d', float(value))
+    b.string(value_unit)
+    b.strings(details.keys())
+    b.strings(details.values())
+    return bytes(b.parts)
