@@ -25,6 +25,8 @@ COMMANDS = {
                  'one test procedure through the ROS graph, recorded, analysed, reported'),
     'analyze': ('mb_campaigns.cli', 'analyze_command',
                 'replay a recording into the analysis nodes and print their results'),
+    'import': ('mb_campaigns.cli', 'import_command',
+               'measured bench data (CSV, NI TDMS, WAV through a manifest) into one recording of the rig'),
     'sweep': ('mb_sim.sweep', 'sweep_command', 'parameter grids and Monte Carlo tolerances on the batch integrator'),
     'bench': ('bench.run', 'bench_command', 'performance figures, each beside its baseline measured in the same run'),
     'view': ('mb_view.foxglove_view', 'view_command',

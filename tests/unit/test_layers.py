@@ -13,7 +13,7 @@ KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'numba': 'python3-nu
         'matplotlib': 'python3-matplotlib', 'mpl_toolkits': 'python3-matplotlib', 'magpylib': 'python3-magpylib-pip',
         'dask': 'python3-dask', 'distributed': 'python3-distributed', 'rich': 'python3-rich', 'mcap': 'python3-mcap',
         'mcap_ros2': 'python3-mcap-ros2-support-pip', 'foxglove': 'python3-foxglove-sdk-pip',
-        'pytest': 'python3-pytest'}
+        'pytest': 'python3-pytest', 'nptdms': 'python3-nptdms-pip'}
 LAYER = {'mb_interfaces': 0, 'mb_rig_common': 1, 'mb_sim': 2, 'mb_sensors': 2, 'mb_analysis': 2, 'mb_recording': 2,
          'mb_campaigns': 3, 'mb_view': 3}
 PACKAGES = ['mb_rig_common', 'mb_sim', 'mb_sensors', 'mb_analysis', 'mb_recording', 'mb_campaigns', 'mb_view']

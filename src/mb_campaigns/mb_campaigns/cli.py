@@ -192,5 +192,29 @@ def analyze_command(argv: list[str]) -> int:
     return 0
 
 
+def import_command(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog='rig import', description='Measured bench data (a manifest of CSV, NI '
+                                     'TDMS and WAV files) into one recording of the rig, for ./rig analyze.')
+    parser.add_argument('manifest', type=Path, help='the manifest (YAML)')
+    parser.add_argument('--out', type=Path, help='the recording folder to write (default <name>-recording beside '
+                        'the manifest); it must not exist')
+    parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
+    args = parser.parse_args(argv)
+    from mb_campaigns.bench_import import import_bench_data
+    from mb_recording.bench_data import BenchDataError
+    try:
+        doc = import_bench_data(args.manifest, args.out)
+    except BenchDataError as error:
+        print(f'rig import: {error}', file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(json_safe(doc)))
+    else:
+        print_table(f"imported {doc['name']}: {doc['recording']}",
+                    [(f"{p['kind']} {p['label']}", f"{p['speed_rpm']:g} rpm, {p['t_start_s']:.3f}-{p['t_end_s']:.3f} s")
+                     for p in doc['points']] + [('topics', ', '.join(doc['topics']))])
+    return 0
+
+
 if __name__ == '__main__':
     sys.exit(campaign_command(sys.argv[1:]))

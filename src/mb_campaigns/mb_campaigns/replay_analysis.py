@@ -22,6 +22,10 @@ from mb_rig_common.stamps import stamp_s
 # What the analysis nodes consume; the rest of a recording is not replayed (the replay's own /clock is).
 CONSUMED = tuple(rig_topics.sensor(n) for n in ('accelerometer', 'hammer_force', 'laser_displacement', 'tachometer',
                                                 'torque_meter')) + (rig_topics.EVENTS,)
+# the instrument topics each analysis node needs before it reports progress (a recording without them, an
+# import of bench data of some kinds only, does not pace the replay on that node)
+REQUIRED = {'damping_estimator': ('accelerometer',), 'runout_analyzer': ('laser_displacement', 'tachometer'),
+            'friction_analyzer': ('torque_meter',)}
 RESULT_TYPES = {'damping': 'mb_interfaces/msg/DampingEstimate', 'runout': 'mb_interfaces/msg/RunoutHarmonics',
                 'friction': 'mb_interfaces/msg/FrictionCurve'}
 
@@ -53,21 +57,23 @@ class ReplaySession(GraphDriver):
     """The three analysis nodes fed by a replay of a recording."""
 
     def __init__(self, run_dir: Path, recording: Path, analysis_params: dict, replayed: list[str],
-                 env: dict | None = None):
+                 env: dict | None = None, events_after_blocks: bool = False):
         super().__init__(run_dir, 'analyze', env)
         self.recording, self.analysis_params, self.replayed = recording, analysis_params, replayed
+        self.events_after_blocks = events_after_blocks
 
     def start_nodes(self) -> None:
         self.start_analysis_nodes(self.analysis_params)
         self.wait_for_nodes(ANALYSES, 60)
         for name in ANALYSES:  # every input subscribed before a message is replayed
             self.spin_until(lambda n=name: bool(self._subscriptions_of(n)), 60, f'{name} subscriptions')
-        self.paced = [f'/{n}' for n in ANALYSES]
+        self.paced = [f'/{n}' for n in ANALYSES
+                      if all(rig_topics.sensor(i) in self.replayed for i in REQUIRED[n])]
         params_file = self.run_dir / 'replay.yaml'
         exclude = '^(?!(' + '|'.join(t.replace('/', r'\/') for t in self.replayed) + ')$)'
         params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
             'recording': str(self.recording), 'rate': 0.0, 'pace_with': self.paced, 'exclude': exclude,
-            'wait_for_matched': 1, 'match_timeout': 60.0}}}))
+            'wait_for_matched': 1, 'match_timeout': 60.0, 'events_after_blocks': self.events_after_blocks}}}))
         self.replay = self.start('mb_recording', 'replay', params_file=params_file)
 
     def _subscriptions_of(self, name: str):
@@ -122,8 +128,55 @@ def same(a, b, rel: float = 1e-9) -> bool:
     return a == b
 
 
-def summarise(messages: dict) -> dict:
-    """The results as the CLI's keys: the first OK damping estimate and runout record, the last friction curve."""
+#: The result kind of each point kind.
+POINT_RESULTS = {'impulse': 'damping', 'runout': 'runout', 'friction': 'friction'}
+
+
+def _within(msg, window: dict) -> bool:
+    return window['t_start_s'] - 1e-6 <= stamp_s(msg.header.stamp) <= window['t_end_s'] + 1e-3
+
+
+def point_results(messages: dict, windows: list[dict]) -> list[dict]:
+    """One entry per point of a recording that lists its points (an import), in order.
+
+    Each with its label, kind and speed and the result of its kind made within its window (the first complete
+    one; for a friction point the curve closed in it).
+    """
+    out = []
+    for window in windows:
+        key = POINT_RESULTS[window['kind']]
+        mine = [m for m in messages[key] if _within(m, window)]
+        ok = [m for m in mine if m.status == 0]
+        entry = {k: window.get(k) for k in ('label', 'kind', 'speed_rpm', 't_start_s', 't_end_s')}
+        if window.get('hammer'):
+            entry['hammer'] = window['hammer']
+        if window.get('set'):
+            entry['set'] = window['set']
+        chosen = (ok or mine or [None])[-1 if key == 'friction' else 0]
+        result = message_to_dict(chosen) if chosen is not None else None
+        entry['status'] = result['status_text'] if result else 'no result in the point\'s window'
+        if result is not None and key == 'damping':
+            entry.update({k: result.get(k) if result['status'] == 0 else None for k in (
+                'zeta', 'zeta_uncertainty', 'fn_hz', 'fn_hz_uncertainty', 'k_n_per_m', 'c_ns_per_m', 'peaks_used')})
+        elif result is not None and key == 'runout':
+            entry.update(runout_entry(result) if result['status'] == 0 else {'rro_um': None})
+            entry['speed_rpm'] = window.get('speed_rpm')
+            if result['status'] == 0:
+                entry['measured_speed_rpm'] = result['speed_hz'] * 60.0
+        elif result is not None:
+            entry.update({'speeds_rpm': result['speeds_rpm'], 'torques_nm': result['torques_nm'],
+                          'torque_std_err_nm': result['torque_std_err_nm']})
+        out.append(entry)
+    return out
+
+
+def summarise(messages: dict, windows: list[dict] | None = None) -> dict:
+    """The results as the CLI's keys: the first OK damping estimate and runout record, the last friction curve.
+
+    With the recording's points (``windows``), also one entry per point: ``points`` in order, and by kind
+    ``damping.cases`` and ``runout.points`` (as a campaign's results hold them, ``runout.rro_um`` then one value
+    per point).
+    """
     out = {}
     damping = [message_to_dict(m) for m in messages['damping']]
     ok = [d for d in damping if d['status'] == 0]
@@ -143,6 +196,19 @@ def summarise(messages: dict) -> dict:
                            'slope_nm_per_rpm': last['slope_nm_per_rpm'] if last['status'] == 0 else None,
                            'intercept_nm': last['intercept_nm'] if last['status'] == 0 else None,
                            'status': last['status_text']}
+    if windows:
+        entries = point_results(messages, windows)
+        out['points'] = entries
+        cases = [e for e in entries if e['kind'] == 'impulse']
+        if cases:
+            out.setdefault('damping', {}).update({k: cases[0].get(k) for k in ('zeta', 'fn_hz', 'k_n_per_m',
+                                                                                'c_ns_per_m')})
+            out['damping']['cases'] = cases
+        runouts = [e for e in entries if e['kind'] == 'runout']
+        if runouts:
+            out.setdefault('runout', {})
+            out['runout'].update({'points': runouts, 'rro_um': [e.get('rro_um') for e in runouts],
+                                  'speeds_rpm': [e.get('speed_rpm') for e in runouts]})
     return out
 
 
@@ -174,8 +240,15 @@ def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: 
     if not any(t.startswith(rig_topics.SENSOR_PREFIX) for t in replayed):
         raise CampaignFailure(f'{path} holds none of the instrument topics {CONSUMED[:-1]}')
     with tempfile.TemporaryDirectory(prefix='rig_analyze_') as tmp:
-        with ReplaySession(Path(work_dir or tmp), path, replay_analysis_params(config), replayed, env) as session:
-            wall = session.wait_for_replay(600.0, {key: len(messages) for key, messages in live.items()})
+        # an import's points follow each other with instruments of their own: its events wait for the blocks
+        # before them to be processed, as the live runner waits for the consumers between points
+        with ReplaySession(Path(work_dir or tmp), path, replay_analysis_params(config), replayed, env,
+                           events_after_blocks=bool(config.get('points'))) as session:
+            expected = {key: len(messages) for key, messages in live.items()}
+            for window in config.get('points') or []:  # an import: one result per point at least
+                key = POINT_RESULTS[window['kind']]
+                expected[key] = max(expected[key], sum(w['kind'] == window['kind'] for w in config['points']))
+            wall = session.wait_for_replay(600.0, expected)
             replay_msgs = session.results
             dropped = session.dropped_samples
             span = max((stamp_s(m.header.stamp) for ms in replay_msgs.values() for m in ms), default=0.0)
@@ -183,6 +256,7 @@ def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: 
     equal = {key: same([comparable(m) for m in replay_msgs[key]], [comparable(m) for m in live[key]])
              if replay_msgs[key] or live[key] else None for key in RESULT_TYPES}
     return {'recording': str(path), 'config': {k: v for k, v in config.items() if k != 'params'},
-            'params': config.get('params'), 'results': summarise(replay_msgs), 'live': summarise(live),
+            'params': config.get('params'), 'results': summarise(replay_msgs, config.get('points')),
+            'live': summarise(live),
             'replay_equals_live': equal, 'dropped_samples': dropped, 'damage': damage.to_dict(),
             'wall_s': wall, 'replay_rtf': span / wall if wall > 0 else None}

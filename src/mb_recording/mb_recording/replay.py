@@ -107,7 +107,10 @@ class Replay(Node):
         self.declare_parameter("match_timeout", 10.0)
         self.declare_parameter("publish_clock", True)
         self.declare_parameter("exclude", DEFAULT_EXCLUDE)
+        self.declare_parameter("events_after_blocks", False)
         get = self.get_parameter
+        self.events_after_blocks = bool(get("events_after_blocks").value)
+        self.blocks_done: dict[str, int] = {}
         try:
             self.exclude = re.compile(get("exclude").value) if get("exclude").value else None
         except re.error as error:
@@ -143,6 +146,17 @@ class Replay(Node):
         if message.node in self.pace_with:
             stamp = stamp_ns(message.header.stamp)
             self.progress[message.node] = max(stamp, self.progress.get(message.node, 0))
+            self.blocks_done[message.node] = max(int(message.blocks_processed), self.blocks_done.get(message.node, 0))
+
+    def _blocks_owed(self, published: dict[str, int]) -> dict[str, int]:
+        """Blocks each paced node subscribes to that have been published so far (from the graph's endpoints)."""
+        owed = {n: 0 for n in self.pace_with}
+        for topic in self.block_topics or published:
+            for info in self.get_subscriptions_info_by_topic(topic):
+                name = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+                if name in owed:
+                    owed[name] += published.get(topic, 0)
+        return owed
 
     def _prepare_publishers(self) -> None:
         """Publishers for every channel the summary names (a damaged file's are made as its channels appear)."""
@@ -262,6 +276,12 @@ class Replay(Node):
                 # a topic's first block is never held back (a consumer of that topic alone cannot move without it)
                 self._wait(lambda: frontier_ns <= self._paced_until() + self.window_ns,
                            f"{', '.join(self.pace_with)} to reach {frontier_ns * 1e-9:.6f} s")
+            if self.events_after_blocks and self.pace_with and self.rate == 0 and message.schema_name == EVENT_TYPE:
+                # every block out processed by the nodes that read it before the event: as a live campaign runs,
+                # where the runner waits for every consumer before it resets, hammers or changes the speed
+                owed = self._blocks_owed(result.published)
+                self._wait(lambda: all(self.blocks_done.get(n, 0) >= k for n, k in owed.items()),
+                           "the consumers to process every block before an event")
             if self.clock_publisher is not None and message.log_time > result.last_log_ns:
                 clock = self.clock_class()
                 set_stamp_ns(clock.clock, message.log_time)
