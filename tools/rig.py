@@ -27,6 +27,8 @@ COMMANDS = {
                 'replay a recording into the analysis nodes and print their results'),
     'import': ('mb_campaigns.cli', 'import_command',
                'measured bench data (CSV, NI TDMS, WAV through a manifest) into one recording of the rig'),
+    'calibrate': ('mb_campaigns.cli', 'calibrate_command',
+                  'fit parameters of the model to measured results (least squares weighted by uncertainties)'),
     'sweep': ('mb_sim.sweep', 'sweep_command', 'parameter grids and Monte Carlo tolerances on the batch integrator'),
     'bench': ('bench.run', 'bench_command', 'performance figures, each beside its baseline measured in the same run'),
     'view': ('mb_view.foxglove_view', 'view_command',

@@ -216,5 +216,53 @@ def import_command(argv: list[str]) -> int:
     return 0
 
 
+def calibrate_command(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog='rig calibrate', description='Fit parameters of the model so that the '
+                                     'measured test points, run on the model through the same analysis, give the '
+                                     'measured results (least squares weighted by their uncertainties).')
+    parser.add_argument('--preset', default='wang2005', help='the starting parameter set (default wang2005)')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='override a parameter of MODEL.md (repeatable)')
+    parser.add_argument('--fit', required=True, metavar='NAME[,NAME...]', help='the parameters to fit, e.g. k,c,U')
+    parser.add_argument('--measured', required=True, type=Path, metavar='DIR_OR_RESULTS_JSON',
+                        help='an imported recording (analysed first) or a results JSON with results.points')
+    parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
+    args = parser.parse_args(argv)
+    from mb_campaigns.calibrate import CalibrationError, calibrate, measured_points
+    from mb_sim.params import ParameterError
+    from mb_sim.sweep import _Progress
+    if not args.measured.exists():
+        print(f'rig calibrate: --measured {args.measured}: no such file or folder', file=sys.stderr)
+        return 2
+    try:
+        overrides = parse_overrides(args.set)
+        if args.measured.is_dir():
+            choose_domain(None)
+        points = measured_points(args.measured, say=say)
+        fit = [n.strip() for n in args.fit.split(',') if n.strip()]
+        with _Progress(None, 'calibrating (model evaluations)') as bar:
+            doc = calibrate(args.preset, overrides, fit, points, progress=lambda n: bar.advance(1))
+    except (CalibrationError, ParameterError, CampaignError, OSError) as error:
+        print(f'rig calibrate: {error}', file=sys.stderr)
+        return 2
+    except CampaignFailure as error:
+        print(f'rig calibrate: {error}', file=sys.stderr)
+        return 1
+    doc['measured'] = str(args.measured)
+    if args.json:
+        print(json.dumps(json_safe(doc)))
+        return 0
+    rows = [(name, f"{p['value']:.5g} +/- {p['std']:.2g} {p['unit']} (1-sigma; start {p['start']:.5g})")
+            for name, p in doc['params'].items()]
+    rows += [(f"{r['point']} {r['quantity']}", f"measured {r['measured']:.5g} +/- {r['sigma']:.2g}, model "
+              f"{r['model']:.5g} ({r['normalised']:+.2f} sigma)" if r['model'] is not None else 'model: no result')
+             for r in doc['residuals']]
+    rows.append(('consistent', f"{'yes' if doc['consistent'] else 'NO'}: chi-square {doc['chi_square']:.3g} "
+                 f"for {doc['dof']} degrees of freedom; {doc['evaluations']} model evaluations"))
+    print_table(f"calibration of {', '.join(doc['fit'])} on {args.preset} to {args.measured} "
+                '(rro_um: RRO pk-pk)', rows)
+    return 0
+
+
 if __name__ == '__main__':
     sys.exit(campaign_command(sys.argv[1:]))

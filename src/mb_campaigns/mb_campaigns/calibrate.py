@@ -1,0 +1,239 @@
+"""``./rig calibrate``: the model's parameters fitted to measured results.
+
+The measured set is the ``results`` of ``./rig analyze`` on an imported recording (one entry per point under
+``results.points``), or a JSON file of the same shape written by hand (the dissertation's figures). Each
+measured point is run on the model as the bench ran it, and analysed by the same analysis functions the analysis
+nodes call (:func:`mb_analysis.damping.log_decrement`, :func:`mb_analysis.runout.runout_figures`):
+
+``impulse``
+    at rest with the point's ``set`` (e.g. ``mu = 0``), a half-sine blow of the measured hammer's peak force and
+    duration (``hammer``), ``PRE_S`` before it and ``DECAY_S`` after it through the accelerometer's chain with
+    its noise and resolution off; quantities ``fn_hz`` and ``zeta``.
+``runout``
+    on the steady orbit at the measured speed (``speed_rpm``; the point's ``set``, and ``U_factor`` times the
+    fitted U where a point names its unbalance as a multiple), ``RECORD_REVOLUTIONS`` whole revolutions of the
+    laser target through the laser's chain, noise and resolution off; quantity ``rro_um`` (pk-pk).
+
+The model runs are the rig's numba integrator (:mod:`mb_sim.simulation`) in-process, without ROS: a calibration
+takes a few hundred point runs, each a few milliseconds of wall time.
+
+The named parameters are adjusted by :func:`scipy.optimize.least_squares` (trust-region reflective, bounded by
+the parameter table's limits) on the residuals ``(model - measured) / sigma``. Sigma is each quantity's
+measurement uncertainty: the analysis's own 1-sigma for ``fn_hz`` and ``zeta``; for ``rro_um`` the point's
+``rro_uncertainty_um`` where given, else the laser's 0.5 um resolution and 1 % of the value (the spread from
+record to record) in quadrature. The fitted values' 1-sigma and correlation come from the covariance
+``(J^T J)^-1`` of the weighted residuals at the solution. The set is ``consistent`` with the model when the
+chi-square of the weighted residuals is within its 95 % quantile for the degrees of freedom left (n - p; with
+none left, when every residual is within its sigma) and no residual exceeds three sigma.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import optimize, stats
+
+from mb_analysis.damping import log_decrement
+from mb_analysis.runout import runout_figures
+from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
+from mb_sim.params import PARAMS, ParameterError, check_params, resolve_params
+from mb_sim.simulation import RotorSimulation
+
+FS_HZ = 10_000.0
+PRE_S = 0.1
+DECAY_S = 2.5
+RECORD_REVOLUTIONS = 30
+SETTLE_S = 0.2
+LASER_RESOLUTION_UM = 0.5
+RRO_RELATIVE = 0.01
+
+
+class CalibrationError(ValueError):
+    """A bad measured set or fit request: the message names what and what is allowed."""
+
+
+@dataclass
+class Quantity:
+    point: str
+    quantity: str
+    measured: float
+    sigma: float
+
+
+def _chain(instrument: str) -> InstrumentChain:
+    settings = InstrumentSettings.defaults(instrument)
+    settings.noise_density = np.zeros_like(settings.noise_density)
+    settings.resolution = np.zeros_like(settings.resolution)
+    return InstrumentChain(INSTRUMENTS[instrument], settings, FS_HZ)
+
+
+def _measure(instrument: str, data: dict) -> np.ndarray:
+    chain = _chain(instrument)
+    truth = np.vstack([data[name] for name in chain.source_channels])
+    return np.hstack([chain.process(truth, 0).data, chain.drain().data])[:, :truth.shape[1]]
+
+
+def run_impulse(params: dict, point: dict) -> dict:
+    """The model's hammer test of a point: ``fn_hz`` and ``zeta`` of the log decrement (None if it fails)."""
+    hammer = point.get('hammer') or {}
+    sim = RotorSimulation({**params, 'speed_hz': 0.0}, start='rest')
+    before = sim.advance(int(round(PRE_S * FS_HZ)), FS_HZ)
+    sim.fire_hammer(peak_force_n=float(hammer.get('peak_force_n', 0.5)),
+                    duration_s=float(hammer.get('duration_s', 1e-3)))
+    after = sim.advance(int(round(DECAY_S * FS_HZ)), FS_HZ)
+    data = {k: np.concatenate([before[k], after[k]]) for k in before.data}
+    x = _measure('accelerometer', data)[0]
+    result = log_decrement(x, FS_HZ, params['m'])
+    return {'fn_hz': result.fn_hz, 'zeta': result.zeta} if result.ok else {'fn_hz': None, 'zeta': None}
+
+
+def run_runout(params: dict, point: dict) -> dict:
+    """The model's runout of a point: ``rro_um`` pk-pk over RECORD_REVOLUTIONS whole revolutions."""
+    speed_hz = float(point['speed_rpm']) / 60.0
+    n = int(math.ceil((RECORD_REVOLUTIONS + 1) / speed_hz * FS_HZ + SETTLE_S * FS_HZ))
+    sim = RotorSimulation({**params, 'speed_hz': speed_hz}, start='steady')
+    data = sim.advance(n, FS_HZ).data
+    laser = _measure('laser_displacement', data)
+    skip = int(SETTLE_S * FS_HZ)
+    angle = data['spin_angle'][skip:] - data['spin_angle'][skip]
+    end = int(np.searchsorted(angle, 2.0 * math.pi * RECORD_REVOLUTIONS))
+    result = runout_figures(laser[0, skip:skip + end], laser[1, skip:skip + end], FS_HZ,
+                            shaft_angle=data['spin_angle'][skip:skip + end])
+    return {'rro_um': result.rro_pkpk * 1e6 if result.ok else None}
+
+
+RUNS = {'impulse': run_impulse, 'runout': run_runout}
+
+
+def measured_points(source: Path, say=None) -> list[dict]:
+    """The measured points of a results JSON (``results.points``) or of a recording (through ``./rig analyze``)."""
+    if source.is_dir() or source.suffix == '.mcap':
+        from mb_campaigns.replay_analysis import analyze_recording
+        doc = analyze_recording(source, say=say or (lambda text: print(text, file=sys.stderr)))
+    else:
+        try:
+            doc = json.loads(source.read_text())
+        except (OSError, json.JSONDecodeError) as error:
+            raise CalibrationError(f'--measured {source}: not a readable JSON file ({error})') from None
+    points = (doc.get('results') or doc).get('points') if isinstance(doc, dict) else None
+    if not isinstance(points, list) or not points:
+        raise CalibrationError(f'--measured {source}: no results.points (one entry per measured point, as '
+                               './rig analyze gives for an imported recording)')
+    return points
+
+
+def quantities(points: list[dict]) -> list[Quantity]:
+    """The measured quantities with their 1-sigma (see the module notes)."""
+    out = []
+    for p in points:
+        label = str(p.get('label'))
+        if p.get('kind') == 'impulse' and p.get('zeta') is not None:
+            for name in ('fn_hz', 'zeta'):
+                sigma = p.get(f'{name}_uncertainty')
+                if not sigma or sigma <= 0:
+                    raise CalibrationError(f'point {label!r}: {name} has no uncertainty ({name}_uncertainty > 0)')
+                out.append(Quantity(label, name, float(p[name]), float(sigma)))
+        elif p.get('kind') == 'runout' and p.get('rro_um') is not None:
+            rro = float(p['rro_um'])
+            sigma = p.get('rro_uncertainty_um') or math.hypot(LASER_RESOLUTION_UM, RRO_RELATIVE * rro)
+            out.append(Quantity(label, 'rro_um', rro, float(sigma)))
+    if not out:
+        raise CalibrationError('the measured set holds no impulse or runout result to fit')
+    return out
+
+
+def model_values(params: dict, points: list[dict]) -> dict[tuple[str, str], float | None]:
+    """Every measured point run on the model with ``params``: (point, quantity) -> value."""
+    out = {}
+    for p in points:
+        run = RUNS.get(p.get('kind'))
+        if run is None:
+            continue
+        point_params = dict(params)
+        for name, value in (p.get('set') or {}).items():
+            point_params[name] = float(value)
+        if p.get('U_factor') is not None:
+            point_params['U'] = params['U'] * float(p['U_factor'])
+        for name, value in run(check_params(point_params), p).items():
+            out[(str(p.get('label')), name)] = value
+    return out
+
+
+def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], progress=None) -> dict:
+    """Fit the parameters ``fit`` so that the model's analysed results match the measured ``points``."""
+    unknown = [n for n in fit if n not in PARAMS]
+    if unknown or not fit:
+        raise CalibrationError(f'--fit {",".join(fit)}: names of the parameter table, e.g. k,c,U '
+                               f'(unknown: {", ".join(unknown) or "none given"})')
+    if len(set(fit)) != len(fit):
+        raise CalibrationError(f'--fit {",".join(fit)}: each parameter once')
+    base = resolve_params(preset, overrides)
+    measured = quantities(points)
+    if len(measured) < len(fit):
+        raise CalibrationError(f'--fit names {len(fit)} parameters but the measured set holds {len(measured)} '
+                               'quantities: at least as many quantities as parameters are needed')
+    start = np.array([base[n] for n in fit])
+    scale = np.array([abs(v) if v != 0 else _natural_scale(n) for n, v in zip(fit, start)])
+    low = np.array([PARAMS[n].minimum for n in fit], dtype=float)
+    high = np.array([PARAMS[n].maximum for n in fit], dtype=float)
+    low = np.where(start > 0, np.maximum(low, start * 1e-3), low)
+    evaluations = [0]
+
+    def params_at(z):
+        return {**base, **{n: float(v) for n, v in zip(fit, z * scale)}}
+
+    def residuals(z):
+        evaluations[0] += 1
+        if progress is not None:
+            progress(evaluations[0])
+        try:
+            values = model_values(params_at(z), points)
+        except ParameterError:
+            return np.full(len(measured), 1e3)
+        return np.array([((values.get((q.point, q.quantity)) if values.get((q.point, q.quantity)) is not None
+                           else q.measured * 10.0) - q.measured) / q.sigma for q in measured])
+
+    initial = model_values(base, points)
+    solution = optimize.least_squares(residuals, start / scale, bounds=(low / scale, high / scale),
+                                      x_scale='jac', diff_step=1e-3, xtol=1e-8, ftol=1e-10, max_nfev=200)
+    fitted = params_at(solution.x)
+    final = model_values(fitted, points)
+    jac = solution.jac * (1.0 / scale)  # d r / d p
+    try:
+        cov = np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        cov = np.linalg.pinv(jac.T @ jac)
+    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    corr = cov / np.outer(std, std) if np.all(std > 0) else np.full_like(cov, np.nan)
+    weighted = residuals(solution.x)
+    chi2 = float(np.sum(weighted**2))
+    dof = len(measured) - len(fit)
+    p_value = float(stats.chi2.sf(chi2, dof)) if dof > 0 else None
+    within = bool(np.all(np.abs(weighted) <= 3.0)) and (
+        chi2 <= float(stats.chi2.ppf(0.95, dof)) if dof > 0 else bool(np.all(np.abs(weighted) <= 1.0)))
+    rows = []
+    for q, r in zip(measured, weighted):
+        model = final.get((q.point, q.quantity))
+        rows.append({'point': q.point, 'quantity': q.quantity, 'measured': q.measured, 'sigma': q.sigma,
+                     'model': model, 'model_before': initial.get((q.point, q.quantity)),
+                     'relative': (model / q.measured - 1.0) if model is not None and q.measured else None,
+                     'normalised': float(r)})
+    return {'preset': preset, 'overrides': overrides, 'fit': fit,
+            'params': {n: {'value': fitted[n], 'std': float(s), 'start': float(v0), 'unit': PARAMS[n].unit}
+                       for n, s, v0 in zip(fit, std, start)},
+            'correlation': [[float(v) for v in row] for row in corr], 'residuals': rows, 'cost': float(solution.cost),
+            'chi_square': chi2, 'dof': dof, 'p_value': p_value, 'consistent': within,
+            'evaluations': evaluations[0], 'status': solution.message,
+            'set': [f'{n}={fitted[n]:.6g}' for n in fit],
+            'notes': 'model runs: the numba integrator and the analysis functions in-process (no ROS); '
+                     'rro_um pk-pk; consistent: chi-square within its 95 % quantile and every residual within '
+                     '3 sigma (with no degree of freedom left, within 1 sigma)'}
+
+
+def _natural_scale(name: str) -> float:
+    return {'l_e': 1e-3, 'h_laser': 1e-3, 'k_c': 10.0}.get(name, 1.0)
