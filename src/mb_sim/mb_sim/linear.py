@@ -59,8 +59,11 @@ def _checked(params, speed_hz):
 def _padded(matrix_or_vector, n):
     """Zero-pad the rotor-coordinate columns (last axis, length 4) of ``matrix_or_vector`` to ``n``."""
     array = np.asarray(matrix_or_vector)
-    width = [(0, 0)] * (array.ndim - 1) + [(0, n - array.shape[-1])]
-    return np.pad(array, width)
+    if array.shape[-1] == n:
+        return array
+    out = np.zeros(array.shape[:-1] + (n,), dtype=array.dtype)
+    out[..., :array.shape[-1]] = array
+    return out
 
 
 def _full_shape(shape, params, pivot):

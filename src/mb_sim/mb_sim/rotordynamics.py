@@ -27,7 +27,8 @@ from .linear import modal, steady_response
 from .params import ParameterError, check_params
 
 __all__ = ["API_AF_CRITICALLY_DAMPED", "CriticalSpeedMargin", "HalfPower", "ModeShape", "UnbalanceResponse",
-           "critical_speed_margins", "half_power", "mode_shapes", "required_separation_margin", "stations",
+           "critical_speed_margins", "half_power", "mode_shapes", "required_separation_margin", "rotordynamic_summary",
+           "stations",
            "unbalance_response"]
 
 #: Below this amplification factor API 684 calls a resonance critically damped: no separation margin required.
@@ -238,7 +239,8 @@ def half_power(speeds_hz, amplitudes, near_hz=None, response=None) -> HalfPower:
     Parameters
     ----------
     speeds_hz, amplitudes : array_like
-        A sampled response curve (amplitudes of one kind, e.g. 0-pk), speeds increasing.
+        A sampled response curve (amplitudes of one kind, e.g. 0-pk), speeds increasing; None or NaN samples
+        are left out.
     near_hz : float, optional
         Take the local maximum nearest this speed (e.g. a critical speed); default the largest sample.
     response : callable, optional
@@ -256,8 +258,8 @@ def half_power(speeds_hz, amplitudes, near_hz=None, response=None) -> HalfPower:
     >>> round(half_power(s, a).amplification_factor, 2)   # 1 / (2 zeta) = 10 to O(zeta^2)
     9.95
     """
-    speeds = np.asarray(speeds_hz, dtype=float).ravel()
-    values = np.asarray(amplitudes, dtype=float).ravel()
+    speeds = np.array([np.nan if v is None else v for v in np.ravel(np.asarray(speeds_hz, dtype=object))], float)
+    values = np.array([np.nan if v is None else v for v in np.ravel(np.asarray(amplitudes, dtype=object))], float)
     keep = np.isfinite(speeds) & np.isfinite(values)
     speeds, values = speeds[keep], values[keep]
     if speeds.size < 3:
@@ -360,7 +362,7 @@ class CriticalSpeedMargin:
 
 
 def critical_speed_margins(params, rated_speed_hz=None, friction=True, z_body=None, max_speed_hz=500.0,
-                           n_grid=801) -> list[CriticalSpeedMargin]:
+                           n_grid=241) -> list[CriticalSpeedMargin]:
     """Amplification factor and separation margin of every forward critical speed below ``max_speed_hz``.
 
     Parameters
@@ -539,3 +541,42 @@ def mode_shapes(params, speed_hz=None, pivot="sliding"):
         out.append(ModeShape(mode.frequency_hz, mode.zeta, "planar" if mode.whirl == "none" else mode.whirl,
                              "cylindrical" if translation >= rotation else "conical", mode.eigenvalue, q, points))
     return out
+
+
+def rotordynamic_summary(params, rated_speed_hz=None) -> dict:
+    """JSON-ready critical-speed margins (with and without pivot friction) and the modes at rest and rated speed.
+
+    Parameters
+    ----------
+    params : dict
+    rated_speed_hz : float, optional
+        Default the ``speed_hz`` parameter.
+
+    Returns
+    -------
+    dict
+        ``rated_speed_rpm``, ``critical_speeds`` (one entry per forward critical speed and condition, see
+        :meth:`CriticalSpeedMargin.to_dict`), ``modes_at_rest`` and ``modes_at_rated`` (frequency, damping ratio,
+        whirl, kind), ``status``.
+
+    Examples
+    --------
+    >>> from mb_sim.params import default_params
+    >>> summary = rotordynamic_summary(default_params())
+    >>> [round(c["amplification_factor"], 1) for c in summary["critical_speeds"]]   # with friction, mu = 0
+    [2.5, 7.6]
+    """
+    params = check_params(dict(params))
+    rated = params["speed_hz"] if rated_speed_hz is None else float(rated_speed_hz)
+    margins = []
+    for friction in ((True, False) if params["mu"] > 0.0 else (False,)):
+        margins += [m.to_dict() for m in critical_speed_margins(params, rated, friction=friction)]
+    margins.sort(key=lambda m: m["critical_speed_rpm"])
+
+    def modes(speed):
+        return [{"frequency_hz": m.frequency_hz, "zeta": m.zeta, "whirl": m.whirl, "kind": m.kind}
+                for m in mode_shapes(params, speed)]
+
+    return {"rated_speed_rpm": 60.0 * rated, "critical_speeds": margins, "modes_at_rest": modes(0.0),
+            "modes_at_rated": modes(rated), "amplitude_kind": "1X 0-pk along X at the laser target",
+            "status": "ok"}
