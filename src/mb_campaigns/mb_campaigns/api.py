@@ -131,6 +131,7 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
             doc['interrupted'] = interrupted.reason
             (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
             interrupted.doc, interrupted.run_dir = doc, run_dir
+        _rebuild_index(out, say)
         raise
     finally:
         partial = {'campaign': campaign['name'], 'preset': preset, 'sessions': runner.sessions}
@@ -150,7 +151,19 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
         build_report(run_dir)
     except ImportError:
         doc['report'] = None
+    _rebuild_index(out, say)
     return doc, run_dir
+
+
+def _rebuild_index(out: Path, say) -> None:
+    """``out/index.html`` over every run folder (a failure is said, never raised: the run is written)."""
+    try:
+        from mb_campaigns.report.index import build_index
+        build_index(out)
+    except ImportError:
+        return
+    except OSError as error:
+        say(f'runs index not written: {error}')
 
 
 def _document(campaign: dict, procedure: str, preset: str, quick: bool, overrides: dict, started: float,
@@ -166,6 +179,7 @@ def _document(campaign: dict, procedure: str, preset: str, quick: bool, override
         if complete:
             raise
         results = {'error': f'the points so far do not make the procedure\'s results: {error!r}'}
+    results = {**results, 'rotordynamics': _rotordynamics(main_params)}
     doc = {
         'campaign': campaign['name'], 'procedure': procedure, 'description': campaign.get('description', ''),
         'preset': preset, 'presets': [s['preset'] for s in runner.sessions], 'quick': quick,
@@ -185,6 +199,15 @@ def _document(campaign: dict, procedure: str, preset: str, quick: bool, override
     except ImportError:
         doc['reported_values'] = []
     return json_safe(doc)  # what results.json, --json and the action's result carry: never NaN
+
+
+def _rotordynamics(params: dict) -> dict:
+    """The linear model's critical-speed margins (API 684) and modes for results.json, or why they are missing."""
+    try:
+        from mb_sim.rotordynamics import rotordynamic_summary
+        return rotordynamic_summary(params)
+    except (ImportError, ValueError) as error:
+        return {'status': f'not evaluated: {error}', 'critical_speeds': []}
 
 
 def _analyze_rows(doc: dict) -> list[tuple[str, str]]:

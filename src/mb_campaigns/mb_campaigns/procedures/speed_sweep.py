@@ -13,6 +13,6 @@ RRO_BY_SPEED = ((3000.0, 64.0), (4500.0, 51.0), (6000.0, 47.0))
 SWEEP = Sweep(swept="speed_rpm", values_key="speeds_rpm", title="Runout against speed", xlabel="spin speed [rpm]",
               figure_title="RRO against speed", source="Fig. 2-13", reference=RRO_BY_SPEED, anchor="speed-sweep",
               at=lambda speed: f"{speed:g} rpm", quantity=lambda at: f"RRO at {at}",
-              note=lambda point, params: f"rig: U = {params.get('U', '?')} kg m")
+              note=lambda point, params: f"rig: U = {params.get('U', '?')} kg m", bode=True)
 
 POINTS, results, summary_rows, report, reported_values = SWEEP.procedure()

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,6 +36,8 @@ class Sweep:
     at, quantity, note : callable
         ``at(value)`` names a swept value, ``quantity(at)`` a reported-values row, ``note(point, params)`` the
         rig's conditions of a point.
+    bode : bool
+        The sweep is over speed: the report draws the linear model's unbalance response through its points.
     """
 
     swept: str
@@ -48,6 +51,7 @@ class Sweep:
     at: Callable
     quantity: Callable
     note: Callable
+    bode: bool = False
 
     def procedure(self) -> tuple:
         """The members of a procedure module for this sweep.
@@ -97,7 +101,31 @@ class Sweep:
                             xlabel=self.xlabel, title=self.figure_title, reference=self.reference))
         else:
             page.note("no sweep point with both the swept value and an RRO; no sweep figure")
+        if self.bode:
+            self._bode(page, plotted)
         points.runout_point_figures(page, rows, "point")
+
+    def _bode(self, page, plotted: list[dict]) -> None:
+        """The unbalance response over the sweep's speeds (and down to rest) with the points and the dissertation's."""
+        from mb_campaigns.report.rotordynamics import bode_section
+
+        page.section("Unbalance response (Bode) through the sweep's points", f"{self.anchor}-bode")
+        speeds = [number_or_none(p.get(self.swept)) for p in plotted] + [v for v, _ in self.reference]
+        unbalance_deg = math.degrees(number_or_none(page.params.get("unbalance_phase")) or 0.0)
+
+        def lag(point):
+            phase = number_or_none((point.get("phases_x_deg") or {}).get("1X"))
+            return None if phase is None else (unbalance_deg - phase) % 360.0
+
+        rro = [{"speed_rpm": p.get(self.swept), "amplitude_um": p.get("rro_um"), "phase_lag_deg": lag(p)}
+               for p in plotted]
+        ones = [{"speed_rpm": p.get(self.swept), "amplitude_um": (p.get("harmonics_x_um") or {}).get("1X")}
+                for p in plotted if (p.get("harmonics_x_um") or {}).get("1X") is not None]
+        marks = {"rig RRO pk-pk (bench points)": ("rro", rro)}
+        if ones:
+            marks["rig 1X 0-pk along X (bench points)"] = ("1x", ones)
+        bode_section(page, max_rpm=1.1 * max(s for s in speeds if s is not None), points=marks,
+                     reference=self.reference, name="bode", title="unbalance response at the laser target")
 
     def _points(self, runout: dict) -> list[tuple[float, dict]]:
         """(swept value, point) pairs, from ``points`` or from the parallel lists."""

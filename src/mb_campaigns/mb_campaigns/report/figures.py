@@ -20,7 +20,8 @@ from matplotlib.figure import Figure  # noqa: E402
 
 __all__ = ["amplitude_spectrum", "decay_figure", "spectrum_figure", "runout_time_orbit_figure",
            "trajectory_figure", "order_spectrum_figure", "sweep_figure", "friction_figure", "motor_comparison_figure",
-           "run_up_figure", "campbell_figure", "timeline_figure", "runout_comparison_figure", "order_bars_figure"]
+           "run_up_figure", "campbell_figure", "timeline_figure", "runout_comparison_figure", "order_bars_figure",
+           "bode_figure", "mode_shapes_figure"]
 
 
 def _figure(width: float = 8.0, height: float = 4.5) -> Figure:
@@ -279,4 +280,82 @@ def order_bars_figure(groups: dict, path: Path, *, title: str, ylabel: str) -> P
     ax = fig.add_subplot()
     _order_bars(ax, groups, ylabel)
     ax.set_title(title)
+    return _save(fig, path)
+
+
+def bode_figure(curves: dict, path: Path, *, title: str, points: dict | None = None, reference=None,
+                critical_rpm=(), rated_rpm=None, amplitude: str = "rro") -> Path:
+    """Unbalance response (Bode): amplitude (top) and phase lag (bottom) against speed.
+
+    ``curves``: label -> :class:`mb_sim.rotordynamics.UnbalanceResponse` (solid, then dashed); ``points``: label ->
+    ``(speeds_rpm, amplitudes_um, phase_lags_deg or None, marker)``; ``reference``: the dissertation's (rpm, um
+    pk-pk) points. ``amplitude`` "rro" plots the 1X RRO pk-pk and the 1X 0-pk along X, "1x" the 0-pk only.
+    """
+    fig = _figure(9.0, 7.0)
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    for i, (label, curve) in enumerate(curves.items()):
+        rpm = curve.speeds_hz * 60.0
+        style = "-" if i == 0 else "--"
+        if amplitude == "rro":
+            top.plot(rpm, curve.rro_pkpk_m * 1e6, style, color="C0", lw=1.2, label=f"model 1X RRO pk-pk, {label}")
+        top.plot(rpm, curve.amplitude_x_0pk_m * 1e6, style, color="C1", lw=0.9, label=f"model 1X 0-pk (X), {label}")
+        bottom.plot(rpm, curve.phase_lag_deg, style, color="C1", lw=0.9, label=label)
+    for j, (label, (speeds, values, lags, marker)) in enumerate((points or {}).items()):
+        top.plot(speeds, values, marker, ms=7, color=f"C{2 + j}", label=label)
+        if lags is not None and any(v is not None for v in lags):
+            bottom.plot(speeds, [np.nan if v is None else v for v in lags], marker, ms=7, color=f"C{2 + j}")
+    if reference:
+        ref_x, ref_y = zip(*reference)
+        top.plot(ref_x, ref_y, "k*", ms=11, label="dissertation RRO pk-pk")
+    for i, speed in enumerate(critical_rpm):
+        for ax in (top, bottom):
+            ax.axvline(speed, color="C3", ls=":", lw=1.0,
+                       label=f"forward critical speed {speed:.0f} rpm" if i == 0 and ax is top else None)
+    if rated_rpm is not None:
+        for ax in (top, bottom):
+            ax.axvline(rated_rpm, color="0.5", ls="-.", lw=0.9,
+                       label=f"rated speed {rated_rpm:.0f} rpm" if ax is top else None)
+    top.set_ylabel("1X RRO pk-pk / 1X 0-pk [um]" if amplitude == "rro" else "1X radial amplitude 0-pk [um]")
+    top.set_title(title)
+    top.legend(fontsize="x-small")
+    bottom.set_ylabel("phase lag of X behind\nthe unbalance [deg]")
+    bottom.set_ylim(0.0, 360.0)
+    bottom.set_yticks([0, 90, 180, 270, 360])
+    bottom.set_xlabel("spin speed [rpm]")
+    return _save(fig, path)
+
+
+def mode_shapes_figure(shapes: list, path: Path, *, title: str) -> Path:
+    """Mode shapes as ROSS draws them: each station's whirl orbit along the rotor axis (height up).
+
+    One panel per mode: the axis at one instant through the stations, a dot where each orbit starts and a cross
+    a quarter period later (the whirl direction).
+    """
+    n = max(len(shapes), 1)
+    fig = _figure(3.6 * n, 4.6)
+    for i, shape in enumerate(shapes):
+        ax = fig.add_subplot(1, n, i + 1, projection="3d")
+        names = list(shape.stations)
+        heights = np.array([shape.stations[name][0] * 1e3 for name in names])
+        order = np.argsort(heights)
+        now = [shape.orbit(name, 5) for name in names]
+        for (x, y), z in zip((shape.orbit(name) for name in names), heights):
+            ax.plot(x, y, np.full_like(x, z), lw=0.9, color="C0")
+        ax.plot([now[k][0][0] for k in order], [now[k][1][0] for k in order], heights[order], "-", color="C3",
+                lw=1.4)
+        ax.plot([0.0, 0.0], [0.0, 0.0], [heights.min(), heights.max()], color="0.6", lw=0.6, ls="--")
+        for k, name in enumerate(names):
+            ax.plot([now[k][0][0]], [now[k][1][0]], [heights[k]], "o", color="C3", ms=3)
+            ax.plot([now[k][0][1]], [now[k][1][1]], [heights[k]], "x", color="C2", ms=4)
+            if i == 0:
+                ax.text(1.15, 0.0, heights[k], name, fontsize=6)
+        ax.set_xlim(-1.0, 1.0)
+        ax.set_ylim(-1.0, 1.0)
+        ax.set_xlabel("X", fontsize=7)
+        ax.set_ylabel("Y", fontsize=7)
+        ax.set_zlabel("height above CM [mm]", fontsize=7)
+        ax.tick_params(labelsize=6)
+        ax.set_title(f"mode {i + 1}: {shape.frequency_hz:.2f} Hz, zeta {shape.zeta:.4f}\n{shape.whirl} "
+                     f"{shape.kind}", fontsize=8)
+    fig.suptitle(title)
     return _save(fig, path)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mb_campaigns.report import figures
+from mb_campaigns.report import figures, rotordynamics
 from mb_campaigns.report.page import (
     ACCELEROMETER,
     CAMPBELL_MAX_RPM,
@@ -23,7 +23,6 @@ from mb_campaigns.report.page import (
     Page,
     esc,
     has_window,
-    table,
 )
 from mb_campaigns.report.values import number_or_none, reported_values
 
@@ -39,6 +38,7 @@ tr.assumed td { background: #fff4d6; }
 .note { background: #fdecea; border-left: 4px solid #c0392b; padding: 0.3em 0.8em; margin: 0.3em 0; }
 figure { margin: 1em 0; } figcaption { font-size: 0.9em; color: #444; }
 img { max-width: 100%; border: 1px solid #ddd; }
+p.csv { font-size: 0.8em; margin: -1.2em 0 1.5em 0; }
 """
 
 
@@ -90,15 +90,15 @@ def _timeline_section(page: Page) -> None:
 
 # -- tables --------------------------------------------------------------------------------------------------------
 
-def _reported_table(rows: list[dict]) -> str:
+def _reported_table(page: Page, rows: list[dict]) -> str:
     table_rows = [[r.get("quantity"), r.get("rig"), r.get("dissertation"), r.get("unit"),
                    None if r.get("relative_difference") is None else 100.0 * r["relative_difference"],
                    r.get("note")] for r in rows]
-    return table(["quantity", "rig", "dissertation", "unit", "(rig - dissertation) / dissertation [%]", "note"],
-                 table_rows)
+    return page.table_markup(["quantity", "rig", "dissertation", "unit", "(rig - dissertation) / dissertation [%]",
+                              "note"], table_rows, "reported_values")
 
 
-def _parameter_table(data: dict, params: dict) -> str:
+def _parameter_table(page: Page, data: dict, params: dict) -> str:
     from mb_sim.params import PARAMS
 
     given = data.get("params") if isinstance(data.get("params"), dict) and data.get("params") else params
@@ -110,13 +110,14 @@ def _parameter_table(data: dict, params: dict) -> str:
         rows.append([name, value, spec.unit if spec else "?", spec.source if spec else "not in the parameter table",
                      "ASSUMED" if flagged else "", spec.description if spec else ""])
         classes.append("assumed" if flagged else "")
-    return table(["parameter", "value", "unit", "source", "assumed", "description"], rows, classes)
+    return page.table_markup(["parameter", "value", "unit", "source", "assumed", "description"], rows, "parameters",
+                             classes)
 
 
-def _windows_table(data: dict) -> str:
+def _windows_table(page: Page, data: dict) -> str:
     rows = [[w.get("label"), w.get("kind"), w.get("t_start_s"), w.get("t_end_s")]
             for w in data.get("windows") or [] if isinstance(w, dict)]
-    return table(["step", "kind", "start [s]", "end [s]"], rows)
+    return page.table_markup(["step", "kind", "start [s]", "end [s]"], rows, "windows")
 
 
 def build_report(run_dir) -> Path:
@@ -153,6 +154,8 @@ def build_report(run_dir) -> Path:
     else:
         procedure.report(page)
     _campbell_section(page)
+    rotordynamics.margins_section(page)
+    rotordynamics.mode_shapes_section(page)
     if data.get("recording"):
         page.section("Record overview")
         _timeline_section(page)
@@ -160,12 +163,14 @@ def build_report(run_dir) -> Path:
         page.note("results.json names no recording; no figures from recorded signals")
     sections = page.parts[body_start:]
 
-    summary = table(["item", "value"], [
+    summary = page.table_markup(["item", "value"], [
         ["campaign", campaign], ["preset", data.get("preset")], ["presets", data.get("presets")],
         ["started", data.get("started")], ["wall time [s]", data.get("wall_s")],
         ["recordings", data.get("recordings") or data.get("recording")],
-        ["dropped samples", data.get("dropped_samples")]])
+        ["dropped samples", data.get("dropped_samples")]], "summary")
     rows = reported_values(name, page.results, page.params)
+    reported = _reported_table(page, rows)
+    windows, parameters = _windows_table(page, data), _parameter_table(page, data, page.params)
     html = [f"<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>mb-rig {esc(campaign)} report</title>"
             f"<style>{_STYLE}</style></head><body>",
             f"<h1>mb-rig campaign report: {esc(campaign)}</h1>", summary,
@@ -174,10 +179,10 @@ def build_report(run_dir) -> Path:
             "<h2>Reported values: rig beside the dissertation</h2>",
             "<p>The dissertation's figures disagree with each other in places (64 um at 3000 rpm in Fig. 2-13, "
             "40.2 um at the same speed in Fig. 2-15); the rig does not tune itself to any of them.</p>",
-            _reported_table(rows), *sections,
-            "<h2>Procedure windows (simulated time)</h2>", _windows_table(data),
+            reported, *sections,
+            "<h2>Procedure windows (simulated time)</h2>", windows,
             "<h2>Parameters used</h2><p>Rows marked ASSUMED are values the dissertation does not give.</p>",
-            _parameter_table(data, page.params), "</body></html>"]
+            parameters, "</body></html>"]
     path = run_dir / "report.html"
     path.write_text("\n".join(html))
     return path

@@ -7,8 +7,11 @@ key gives a note, never an exception.
 
 from __future__ import annotations
 
+import csv
 import html
+import io
 import json
+import re
 from functools import cached_property
 from pathlib import Path
 
@@ -18,8 +21,8 @@ from mb_campaigns.report.records import Recording, Stream, load_recording
 from mb_campaigns.report.values import number_or_none
 from mb_rig_common import topics
 
-__all__ = ["ACCELEROMETER", "HAMMER", "LASER", "LOAD_CELL", "TACHOMETER", "TORQUE_METER", "Page", "esc", "has_window",
-           "table", "window_of"]
+__all__ = ["ACCELEROMETER", "HAMMER", "LASER", "LOAD_CELL", "TACHOMETER", "TORQUE_METER", "Page", "csv_text", "esc",
+           "has_window", "table", "window_of"]
 
 ACCELEROMETER = topics.sensor("accelerometer")
 LASER = topics.sensor("laser_displacement")
@@ -75,6 +78,32 @@ def table(headers: list[str], rows: list[list], row_classes: list[str] | None = 
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
 
+def _csv_cell(value) -> str:
+    """A table cell as CSV text: numbers at full precision, None empty, lists and dicts as the HTML shows them."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return str(value)
+    number = number_or_none(value)
+    if number is not None:
+        return repr(number)
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_csv_cell(v)}" for k, v in value.items())
+    if isinstance(value, (list, tuple)):
+        return ", ".join(_csv_cell(v) for v in value)
+    return str(value)
+
+
+def csv_text(headers: list[str], rows: list[list]) -> str:
+    """The CSV of a table: a header row, then one row per table row (:func:`_csv_cell` of each cell)."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(headers)
+    for row in rows:
+        writer.writerow([_csv_cell(c) for c in row])
+    return out.getvalue()
+
+
 def window_of(windows: list[dict], label: str | None, time_s: float | None, index: int, kinds: tuple):
     """The window of a procedure step, or None.
 
@@ -112,13 +141,15 @@ class Page:
         ``results.json`` (empty when it cannot be read).
     params : dict
         Every parameter for the model: the run's values over the defaults.
-    parts, notes, figures : list
-        HTML parts in page order, the notes, the figure files written.
+    parts, notes, figures, tables : list
+        HTML parts in page order, the notes, the figure files and the table CSVs written.
     """
 
     def __init__(self, run_dir: Path):
         self.run_dir = run_dir
         self.figure_dir = run_dir / "figures"
+        self.table_dir = run_dir / "tables"
+        self.tables: list[Path] = []
         self.parts: list[str] = []
         self.notes: list[str] = []
         self.figures: list[Path] = []
@@ -134,6 +165,7 @@ class Page:
     # --- parts ------------------------------------------------------------------------------------------------
     def section(self, title: str, anchor: str | None = None) -> None:
         """A section heading; ``anchor`` gives it an id to link to."""
+        self._section = anchor or title
         ident = f' id="{esc(anchor)}"' if anchor else ""
         self.parts.append(f"<h2{ident}>{esc(title)}</h2>")
 
@@ -143,9 +175,33 @@ class Page:
     def raw(self, markup: str) -> None:
         self.parts.append(markup)
 
-    def table(self, headers: list[str], rows: list[list]) -> None:
-        """Add :func:`table` of ``headers`` and ``rows``."""
-        self.raw(table(headers, rows))
+    def table(self, headers: list[str], rows: list[list], name: str | None = None) -> None:
+        """Add :func:`table` of ``headers`` and ``rows``, written as CSV beside the report (:meth:`table_markup`)."""
+        self.raw(self.table_markup(headers, rows, name))
+
+    def table_markup(self, headers: list[str], rows: list[list], name: str | None = None,
+                     row_classes: list[str] | None = None) -> str:
+        """The HTML of a table with a link to its CSV, ``tables/<name>.csv`` in the run folder (written here).
+
+        ``name`` defaults to the current section's; a name used before gets a number.
+        """
+        stem = re.sub(r"[^a-z0-9]+", "_", (name or getattr(self, "_section", "table")).lower()).strip("_") or "table"
+        used = getattr(self, "_table_names", set())
+        self._table_names = used
+        unique, n = stem, 1
+        while unique in used:
+            n += 1
+            unique = f"{stem}_{n}"
+        used.add(unique)
+        path = self.table_dir / f"{unique}.csv"
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(csv_text(headers, rows))
+            self.tables.append(path)
+            link = f'<p class="csv"><a href="tables/{esc(path.name)}">{esc(path.name)}</a></p>'
+        except OSError as error:
+            link = f'<p class="note">{esc(f"table CSV not written: {error}")}</p>'
+        return table(headers, rows, row_classes) + link
 
     def note(self, text: str) -> None:
         self.notes.append(text)
