@@ -22,12 +22,14 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mb_campaigns.graph import executable, launch, stop  # noqa: F401 (executable: for the tests)
 from mb_campaigns.pytest_plugin import BlockFollower
+from mb_rig_common.domains import DRAWN_DOMAINS
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# Fast DDS maps domain d to UDP ports 7400 + 250 d (+ offsets): ids up to 232 are valid. Each test run walks the
-# ids in its own random order, so two runs on one machine rarely share a domain at the same moment.
-_domains = itertools.cycle(random.Random(os.getpid() ^ time.time_ns()).sample(range(10, 230), 220))
+# Fast DDS maps domain d to UDP ports 7400 + 250 d (+ offsets); the ids whose ports stay clear of Linux's ephemeral
+# range (where any client socket may already hold a discovery port) are mb_rig_common.domains.DRAWN_DOMAINS. Each
+# test run walks them in its own random order, so two runs on one machine rarely share a domain at one moment.
+_domains = itertools.cycle(random.Random(os.getpid() ^ time.time_ns()).sample(DRAWN_DOMAINS, len(DRAWN_DOMAINS)))
 
 
 def next_domain_id() -> int:
@@ -84,8 +86,13 @@ class RosHarness:
                     raise AssertionError(f'a process ended with {proc.returncode} while waiting for {what}:\n'
                                          f'{log.read_text(errors="replace")[-3000:]}')
             if time.monotonic() > deadline:
-                raise TimeoutError(f'timed out after {timeout} s waiting for {what}')
+                raise TimeoutError(f'timed out after {timeout} s waiting for {what}\n' + self.log_tails())
             self.executor.spin_once(timeout_sec=0.05)
+
+    def log_tails(self, chars: int = 1500) -> str:
+        """The end of every started process's log, for a failure's message."""
+        return '\n'.join(f'--- {log.name} (exit {proc.poll()}):\n{log.read_text(errors="replace")[-chars:]}'
+                         for proc, log in self.processes)
 
     def subscribe(self, msg_type, topic: str, qos: QoSProfile = RELIABLE_DEEP) -> list:
         """Subscribe and return the list the messages arrive in."""

@@ -97,6 +97,9 @@ def ros_env() -> dict[str, str]:
     env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('MPLBACKEND', 'Agg')
+    # the rig's Fast DDS writer settings (mb_rig_common.qos.DDS_PROFILES_FILE, which says why)
+    env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
+                   str(ROOT / 'src' / 'mb_rig_common' / 'mb_rig_common' / 'fastdds_profiles.xml'))
     return env
 
 

@@ -166,14 +166,25 @@ def test_run_up_peaks_near_the_critical_speed(campaign):
     assert critical * 0.98 < run_up['peak_speed_rpm'] < critical * 1.3
 
 
-def test_analyze_replays_to_the_live_results(campaign):
-    doc = campaign('impulse')
+# what each kind of recording holds results of: the others are not compared (None), not "equal"
+HELD = {'impulse': {'damping': True, 'runout': None, 'friction': None},
+        'speed-sweep': {'damping': None, 'runout': True, 'friction': True},
+        'friction': {'damping': None, 'runout': True, 'friction': True}}
+
+
+@pytest.mark.parametrize('name', sorted(HELD))
+def test_analyze_replays_to_the_live_results(name, campaign):
+    """Every result of the live run again, point by point: in the multi-point recordings an event that overtook
+    the last blocks of a point (another topic) used to end its record early and lose the first RRO."""
+    doc = campaign(name)
     replayed = rig_json('analyze', doc['recordings'][0])
-    # an impulse recording holds damping results only: the others are not compared (None), not "equal"
-    assert replayed['replay_equals_live'] == {'damping': True, 'runout': None, 'friction': None}
+    assert replayed['replay_equals_live'] == HELD[name]
     assert replayed['dropped_samples'] == 0
-    live = doc['results']['damping']['cases'][0]
-    assert replayed['results']['damping']['zeta'] == live['zeta']
+    if name == 'impulse':
+        live = doc['results']['damping']['cases'][0]
+        assert replayed['results']['damping']['zeta'] == live['zeta']
+    else:
+        assert replayed['results']['runout']['records'] == replayed['live']['runout']['records'] > 1
 
 
 def test_mmb_beside_the_ball_bearing_motor(campaign):

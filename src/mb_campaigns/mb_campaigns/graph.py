@@ -10,6 +10,8 @@ import signal
 import subprocess
 from pathlib import Path
 
+from mb_rig_common.qos import with_dds_profiles
+
 
 def executable(package: str, name: str) -> Path:
     """The installed launcher of ``ros2 run package name``, found through the ament index."""
@@ -56,8 +58,8 @@ def launch(package: str, name: str, *args: str, params: dict | None = None, para
     """
     cmd = [str(executable(package, name)), *args, *ros_args(params, params_file, node_name)]
     out = open(log_path, 'w') if log_path else subprocess.DEVNULL
-    return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, cwd=cwd,
-                            preexec_fn=_end_with_parent)
+    return subprocess.Popen(cmd, env=with_dds_profiles(env), stdout=out, stderr=subprocess.STDOUT,
+                            start_new_session=True, cwd=cwd, preexec_fn=_end_with_parent)
 
 
 def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:

@@ -57,7 +57,7 @@ class ReplaySession(GraphDriver):
     """The three analysis nodes fed by a replay of a recording."""
 
     def __init__(self, run_dir: Path, recording: Path, analysis_params: dict, replayed: list[str],
-                 env: dict | None = None, events_after_blocks: bool = False):
+                 env: dict | None = None, events_after_blocks: bool = True):
         super().__init__(run_dir, 'analyze', env)
         self.recording, self.analysis_params, self.replayed = recording, analysis_params, replayed
         self.events_after_blocks = events_after_blocks
@@ -240,10 +240,10 @@ def analyze_recording(path: Path, say=print, env: dict | None = None, work_dir: 
     if not any(t.startswith(rig_topics.SENSOR_PREFIX) for t in replayed):
         raise CampaignFailure(f'{path} holds none of the instrument topics {CONSUMED[:-1]}')
     with tempfile.TemporaryDirectory(prefix='rig_analyze_') as tmp:
-        # an import's points follow each other with instruments of their own: its events wait for the blocks
-        # before them to be processed, as the live runner waits for the consumers between points
-        with ReplaySession(Path(work_dir or tmp), path, replay_analysis_params(config), replayed, env,
-                           events_after_blocks=bool(config.get('points'))) as session:
+        # each event waits for the blocks before it to be processed, as the live runner waits for the consumers
+        # before it resets, hammers or changes the speed: an event that overtook the last blocks of a point (another
+        # topic: DDS keeps no order between topics) ended that point's record early and lost its result
+        with ReplaySession(Path(work_dir or tmp), path, replay_analysis_params(config), replayed, env) as session:
             expected = {key: len(messages) for key, messages in live.items()}
             for window in config.get('points') or []:  # an import: one result per point at least
                 key = POINT_RESULTS[window['kind']]

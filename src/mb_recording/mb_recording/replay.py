@@ -92,6 +92,11 @@ class Replay(Node):
         Longest wait for matches, for the first progress of each paced consumer and for it to catch up [s].
     publish_clock : bool
         Publish ``/clock`` (rosgraph_msgs/Clock) from the log times (default true).
+    events_after_blocks : bool
+        With ``rate`` 0 and ``pace_with``: publish an event only when every paced node has processed every block
+        published before it on the topics it subscribes to (default false). DDS keeps no order between topics, so
+        an event can otherwise overtake the last blocks of its time, as it cannot in a live campaign whose runner
+        waits for the consumers before it resets, hammers or changes the speed.
     exclude : string
         Regular expression of topics not to replay. By default the recorded ``/rig/progress`` (replaying it would
         pace the replay on the past), ``/parameter_events`` and ``/rosout``.

@@ -1,6 +1,9 @@
 """The rig's QoS profiles, one per kind of stream (each chosen on purpose; see the comments)."""
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 # Sample blocks (/rig/truth, /sensors/*), on both ends: reliable, and transient-local with a history deeper than
@@ -22,3 +25,15 @@ RESULT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryP
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # /diagnostics: as diagnostic_updater publishes it (reliable, volatile, a short history).
 DIAGNOSTICS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
+
+# What the ROS QoS cannot say: Fast DDS writer timing per topic (the file's comments say why). Every process of the
+# rig is started with it (mb_campaigns.graph.launch, ./rig); a profiles file of the user's own comes first.
+DDS_PROFILES_FILE = Path(__file__).with_name("fastdds_profiles.xml")
+DDS_PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def with_dds_profiles(env: dict | None = None) -> dict:
+    """``env`` (default: this process's environment) with the rig's Fast DDS profiles unless it names its own."""
+    env = dict(os.environ if env is None else env)
+    env.setdefault(DDS_PROFILES_VARIABLE, str(DDS_PROFILES_FILE))
+    return env
