@@ -64,6 +64,9 @@ def step_inputs() -> dict[str, str]:
     stamps['interfaces'] = stamps['wheels'] + digest(files_under(interfaces, ['CMakeLists.txt', 'package.xml',
                                                                               'msg/*', 'srv/*', 'action/*']))
     stamps['packages'] = stamps['interfaces'] + digest(packages)
+    sim = ROOT / 'src' / 'mb_sim' / 'mb_sim'
+    stamps['kernels'] = stamps['packages'] + digest(files_under(sim, ['kernel.py', 'compile_kernels.py',
+                                                                      'elements/*.py']))
     return stamps
 
 
@@ -150,7 +153,8 @@ def ensure_environment() -> None:
     for step, label, seconds in (('venv', 'creating the virtualenv .venv', 5),
                                  ('wheels', 'installing the pinned ROS 2 Jazzy wheels and libraries', 60),
                                  ('interfaces', 'building mb_interfaces with CMake', 40),
-                                 ('packages', 'installing the rig\'s own packages', 15)):
+                                 ('packages', 'installing the rig\'s own packages', 15),
+                                 ('kernels', 'compiling the simulation kernels', 30)):
         if not stale and done.get(step) == wanted[step] and PY.exists():
             continue
         stale = True
@@ -180,6 +184,10 @@ def ensure_environment() -> None:
             for name in PY_PACKAGES:
                 run_logged(f'data-{name}', [str(PY), 'setup.py', '-q', 'install_data', '-d', str(VENV)], ros_env(),
                            f'could not install the data files of {name}.', cwd=ROOT / 'src' / name)
+        elif step == 'kernels':
+            # numba's on-disk cache: no campaign, node or test compiles them on its first run
+            run_logged('kernels', [str(PY), '-m', 'mb_sim.compile_kernels'], ros_env(),
+                       'the simulation kernels did not compile (numba).')
         done[step] = wanted[step]
         STAMPS.write_text(json.dumps(done, indent=1))
         say(f'  done in {time.monotonic() - start:.0f} s')
