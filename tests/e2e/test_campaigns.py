@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from harness import ROOT, next_domain_id
 
+from mb_campaigns.cli import DEMO_CAMPAIGNS
 from mb_sensors.models import InstrumentSettings, calibration_error
 from mb_sim.linear import critical_speeds
 from mb_sim.params import resolve_params
@@ -27,14 +28,32 @@ def rig_json(*args, timeout=600):
 
 @pytest.fixture(scope='session')
 def campaign(tmp_path_factory):
-    """``campaign(name)``: the results.json of ``./rig campaign NAME --quick``, run once per test session."""
+    """``campaign(name)``: the results.json of ``./rig campaign NAME --quick``, run once per test session; the
+    demo's campaigns all come from one ``./rig demo --quick`` (``campaign('demo')``: its whole output)."""
     runs: dict = {}
 
     def run(name):
+        if name not in runs and (name == 'demo' or name in DEMO_CAMPAIGNS):
+            runs['demo'] = rig_json('demo', '--quick', '--out', str(tmp_path_factory.mktemp('demo')))
+            runs.update((doc['campaign'], doc) for doc in runs['demo']['campaigns'])
         if name not in runs:
             runs[name] = rig_json('campaign', name, '--quick', '--out', str(tmp_path_factory.mktemp(name)))
         return runs[name]
     return run
+
+
+def test_demo_runs_its_campaigns_on_the_wang2005_preset_with_a_report_each(campaign):
+    demo = campaign('demo')
+    assert [doc['campaign'] for doc in demo['campaigns']] == list(DEMO_CAMPAIGNS)
+    for doc in demo['campaigns']:
+        check_common(doc, doc['campaign'])
+        assert doc['preset'] == 'wang2005'
+        assert doc['complete'] is True
+    # one run folder each, and the index over them (rebuilt after each run)
+    folders = {Path(doc['report']).parent for doc in demo['campaigns']}
+    assert len(folders) == len(DEMO_CAMPAIGNS)
+    index = (next(iter(folders)).parent / 'index.html').read_text()
+    assert all(folder.name in index for folder in folders)
 
 
 def torque_meter_reading(torque):
