@@ -2,7 +2,6 @@
 SIGINT, through the same launcher `ros2 run` uses."""
 from pathlib import Path
 
-import pytest
 from harness import executable
 
 # executable -> node names it brings up
@@ -48,15 +47,21 @@ def test_the_list_covers_every_installed_executable():
     assert installed == set(EXECUTABLES)
 
 
-@pytest.mark.parametrize('package,name', sorted(EXECUTABLES))
-def test_starts_and_stops_on_sigint(ros, package, name, tmp_path):
-    params = {'use_sim_time': True}
-    args = []
-    if name == 'recorder':
-        params['output'] = str(tmp_path / 'bag')
-    if name == 'replay':
-        params['recording'] = str(slow_recording(tmp_path))
-    proc = ros.start(package, name, *args, params=params)
-    wanted = set(EXECUTABLES[(package, name)])
-    ros.spin_until(lambda: wanted <= set(ros.node.get_node_names()), 60, f'nodes {sorted(wanted)} on the graph')
-    assert ros.stop(proc) == 0, ros.log_of(proc)
+def test_every_executable_starts_and_stops_on_sigint(ros, tmp_path):
+    """All at once, each in a namespace of its own (so that each one's nodes are told apart on the graph)."""
+    procs = {}
+    for i, (package, name) in enumerate(sorted(EXECUTABLES)):
+        params = {'use_sim_time': True}
+        if name == 'recorder':
+            params['output'] = str(tmp_path / 'bag')
+        if name == 'replay':
+            params['recording'] = str(slow_recording(tmp_path))
+        procs[(package, name)] = (f'/x{i}', ros.start(package, name, '--ros-args', '-r', f'__ns:=/x{i}',
+                                                     params=params))
+
+    def missing():
+        up = {f"{ns.rstrip('/')}/{n}" for n, ns in ros.node.get_node_names_and_namespaces()}
+        return {f'{ns}/{n}' for key, (ns, _) in procs.items() for n in EXECUTABLES[key]} - up
+    ros.spin_until(lambda: not missing(), 120, 'every executable\'s nodes on the graph')
+    for key, (_, proc) in procs.items():
+        assert ros.stop(proc) == 0, (key, ros.log_of(proc))

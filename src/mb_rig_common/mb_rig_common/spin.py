@@ -21,6 +21,11 @@ def spin_nodes(nodes, executor=None) -> int:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # SIGINT shuts the context down from the signal handler; a message being taken at that moment fails in
+        # rclpy ("Unable to convert call argument", an invalid handle): that is the shutdown, not an error
+        if rclpy.ok():
+            raise
     finally:
         shut_down(nodes)
     return 0
