@@ -195,17 +195,21 @@ def test_topic_tools_on_a_running_rig(ros):
     start_rig(ros)
     ros.spin_until(lambda: len(blocks) >= 2, 90, 'laser blocks')
 
+    # all at once (each is a process of its own, as a user's shells would be), then each one's answer
     bad = rig_tool(ros, 'topic', 'echo', 'not a topic')
+    state = rig_tool(ros, 'topic', 'echo', '/rig/state', '--once', '--timeout', '60')
+    laser = rig_tool(ros, 'topic', 'echo', LASER, '--once', '--timeout', '60')
+    listing = rig_tool(ros, 'topic', 'list', '--timeout', '60', '--spin-time', '3')
+    nodes = rig_tool(ros, 'node', 'list', '--timeout', '60', '--spin-time', '3')
+
     assert bad.wait(60) == 2 and 'not a valid topic name' in bad.stderr.read()
 
-    state = rig_tool(ros, 'topic', 'echo', '/rig/state', '--once', '--timeout', '60')
     out, err = state.communicate(timeout=120)
     assert state.returncode == 0, err
     fields = yaml_doc(out)
     assert fields['header']['frame_id'] == 'stator' and fields['speed_hz'] > 0
     assert set(fields) >= {'position', 'tilt_x', 'tilt_y', 'orientation', 'touchdown'}
 
-    laser = rig_tool(ros, 'topic', 'echo', LASER, '--once', '--timeout', '60')
     out, err = laser.communicate(timeout=120)
     assert laser.returncode == 0, err
     summary = yaml_doc(out)
@@ -214,15 +218,14 @@ def test_topic_tools_on_a_running_rig(ros):
     assert summary['channels']['x']['min'] <= summary['channels']['x']['mean'] <= summary['channels']['x']['max']
     assert len(out.splitlines()) < 40  # a summary, not the samples
 
-    listing = rig_tool(ros, 'topic', 'list', '--timeout', '60', '--spin-time', '3')
     out, _ = listing.communicate(timeout=120)
     assert '/rig/state [mb_interfaces/msg/RotorState]' in out.splitlines()
-    nodes = rig_tool(ros, 'node', 'list', '--timeout', '60', '--spin-time', '3')
     out, _ = nodes.communicate(timeout=120)
     assert {'/rotor_sim', '/accelerometer', '/laser_displacement'} <= set(out.splitlines())
 
-    expected = blocks[-1].sample_rate_hz / blocks[-1].samples_per_channel
+    # alone, once the others have ended: their start-up would hold the real-time rig back, then let it catch up
     hz = rig_tool(ros, 'topic', 'hz', LASER, '--timeout', '60')
+    expected = blocks[-1].sample_rate_hz / blocks[-1].samples_per_channel
     rates = []
     try:
         for line in hz.stdout:
