@@ -10,7 +10,7 @@ def test_a_domain_with_the_rig_on_it_is_refused_naming_what_runs_there(ros, monk
     ros.start('mb_sim', 'rotor_sim', params={'running': False})
     ros.spin_until(lambda: 'rotor_sim' in ros.node.get_node_names(), 60, 'rotor_sim on the graph')
     wait = 5.0  # discovery under load: generous (a false 'free' is what the check exists to avoid)
-    found = domains.nodes_on_domain(ros.domain_id, wait)
+    found = domains.nodes_on_domain(ros.domain_id, wait, until=lambda names: {'/rotor_sim', ros.name} <= set(names))
     assert '/rotor_sim' in found and ros.name in found
     assert domains.rig_nodes(found) == ['/rotor_sim']  # the harness is not a node of the rig
     with pytest.raises(domains.DomainBusy, match=rf'ROS domain {ros.domain_id} already has a graph of the rig '

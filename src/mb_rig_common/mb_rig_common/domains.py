@@ -25,10 +25,11 @@ class DomainBusy(RuntimeError):
     """Another graph of the rig runs on the domain; the message names the domain and what was found there."""
 
 
-def nodes_on_domain(domain: int, wait_s: float = DISCOVERY_S) -> list[str]:
+def nodes_on_domain(domain: int, wait_s: float = DISCOVERY_S, until=None) -> list[str]:
     """The fully qualified names of the nodes discovery finds on ``domain`` within ``wait_s`` of wall time.
 
-    The look is through a private context and a listening node, both removed afterwards.
+    The look is through a private context and a listening node, both removed afterwards; it ends early once
+    ``until(names)`` is true (e.g. as soon as a node is found that makes the domain busy).
     """
     import rclpy
     from rclpy.context import Context
@@ -44,6 +45,8 @@ def nodes_on_domain(domain: int, wait_s: float = DISCOVERY_S) -> list[str]:
             while time.monotonic() < deadline:
                 found |= {ns.rstrip('/') + '/' + name for name, ns in node.get_node_names_and_namespaces()
                           if name != own}
+                if until is not None and until(sorted(found)):
+                    break
                 time.sleep(0.05)
             return sorted(found)
         finally:
@@ -61,7 +64,7 @@ def check_domain(domain: int, wait_s: float = DISCOVERY_S) -> None:
     """Refuse ``domain`` (DomainBusy) when nodes of the rig already run on it."""
     if int(domain) not in VALID_DOMAINS:
         raise ValueError(f'ROS domain {domain}: a ROS domain id is from 0 to 232')
-    busy = rig_nodes(nodes_on_domain(domain, wait_s))
+    busy = rig_nodes(nodes_on_domain(domain, wait_s, until=rig_nodes))
     if busy:
         raise DomainBusy(f'ROS domain {domain} already has a graph of the rig ({", ".join(busy[:8])}'
                          f'{", ..." if len(busy) > 8 else ""}): two runs on one domain mix their data; stop it, '
@@ -79,7 +82,7 @@ def free_domain(avoid=(), attempts: int = 8, wait_s: float = DISCOVERY_S, rng=ra
     candidates = [d for d in DRAWN_DOMAINS if d not in set(avoid)]
     tried = []
     for domain in rng.sample(candidates, min(attempts, len(candidates))):
-        if not nodes_on_domain(domain, wait_s):
+        if not nodes_on_domain(domain, wait_s, until=bool):
             return domain
         tried.append(domain)
     raise DomainBusy(f'no free ROS domain among {tried}: each had nodes on it; pass --domain N')
