@@ -6,7 +6,7 @@ from pathlib import Path
 
 MESSAGES = ['SampleBlock', 'RotorState', 'RigEvent', 'DampingEstimate', 'RunoutHarmonics', 'FrictionCurve',
             'Progress']
-SERVICES = ['FireHammer']
+SERVICES = ['FireHammer', 'InjectFault']
 ACTIONS = ['RunProcedure']
 
 

@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FrictionCurve.msg"
   "msg/Progress.msg"
   "srv/FireHammer.srv"
+  "srv/InjectFault.srv"
   "action/RunProcedure.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )

@@ -11,6 +11,14 @@ uint8 STEP_STARTED = 7
 uint8 ERROR = 8
 # real-time mode fell behind the wall clock (value: the real-time factor achieved); once per episode
 uint8 REALTIME_LAG = 9
+# a fault began on the rig (keys: fault, target, mode, ...); value: its magnitude in value_unit
+uint8 FAULT_INJECTED = 10
+# a fault ended (its duration ran out or it was cleared): the rig is as it was before it
+uint8 FAULT_CLEARED = 11
+# a monitor raised an alarm (keys: check, category, level, ...); value: the figure that crossed its limit
+uint8 ALARM = 12
+# a monitor's alarm went back below its limit
+uint8 ALARM_CLEARED = 13
 
 # stamp: simulated time of the event.
 std_msgs/Header header
