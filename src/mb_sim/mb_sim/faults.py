@@ -1,0 +1,202 @@
+"""Mechanical faults of the rotor as schedules of the model's parameters: plain Python, no ROS.
+
+A fault has an onset in simulated time, reaches its full size as a step (``ramp_s = 0``) or a linear ramp over
+``ramp_s``, and lasts ``duration_s`` (0: until cleared); when it ends, the parameters it moved return to what they
+were before it. Each kind moves parameters the kernel already has:
+
+``unbalance`` [kg m]
+    a mass unbalance added as a vector at the body angle ``phase`` (rad, default 0): ``U e^{i phi}`` becomes
+    ``U_0 e^{i phi_0} + level * dU e^{i phase}`` (a part lost, a deposit; a ramp is a growth).
+``pivot_wear`` [1/m]
+    the pivot's friction coefficient rises with the sliding distance ``s`` of its contact patch since the onset,
+    ``mu = mu_0 + magnitude * s`` (capped at ``mu_max``, default 0.5), and the fillet radius with it,
+    ``r_f = r_f0 + r_f_per_m * s`` (option, m per m of sliding, default 0; capped below ``l3``). The sliding
+    distance grows at the rim speed of the contact patch, ``2 pi |speed_hz| a_c`` (the spin sliding, which
+    dominates the lateral slip by orders of magnitude at speed).
+``stiffness_loss`` [-]
+    the radial stiffness ``k`` falls by the fraction ``magnitude`` (a demagnetised or cracked ring). The kernel
+    has one ``k`` shared by both bearing planes, so the loss is of both planes: an asymmetry of one plane is not
+    modelled.
+
+The schedule is stepped by the owner of the simulation: :meth:`FaultSchedule.changes` gives the parameter values
+at a time, :meth:`FaultSchedule.next_transition` the next onset or end so that a block can stop there, and
+:meth:`FaultSchedule.accumulate` advances the wear.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass, field
+
+from .params import ParameterError
+
+__all__ = ["MECHANICAL_FAULTS", "Fault", "FaultSchedule", "make_fault"]
+
+#: kind -> (unit of the magnitude, parameters it moves, what it is)
+MECHANICAL_FAULTS = {
+    "unbalance": ("kg m", ("U", "unbalance_phase"), "unbalance step or growth: dU at the body angle 'phase'"),
+    "pivot_wear": ("1/m", ("mu", "r_f"), "pivot wear: mu (and r_f with r_f_per_m) rising with sliding distance"),
+    "stiffness_loss": ("-", ("k",), "loss of radial bearing stiffness: k falls by the fraction given (both planes)"),
+}
+_OPTIONS = {"unbalance": {"phase": 0.0}, "pivot_wear": {"r_f_per_m": 0.0, "mu_max": 0.5},
+            "stiffness_loss": {}}
+
+
+@dataclass
+class Fault:
+    """One scheduled fault (times in the simulation's own time) [s]."""
+
+    kind: str
+    magnitude: float
+    start_s: float
+    ramp_s: float = 0.0
+    duration_s: float = 0.0
+    options: dict = field(default_factory=dict)
+    sliding_m: float = 0.0  # pivot_wear: sliding distance of the contact since the onset
+    started: bool = False
+    ended: bool = False
+
+    @property
+    def end_s(self) -> float:
+        return self.start_s + self.duration_s if self.duration_s > 0 else math.inf
+
+    @property
+    def unit(self) -> str:
+        return MECHANICAL_FAULTS[self.kind][0]
+
+    def level(self, t: float) -> float:
+        """0 before the onset and after the end, 1 at full size, linear on the ramp."""
+        if t < self.start_s or t >= self.end_s:
+            return 0.0
+        if self.ramp_s <= 0:
+            return 1.0
+        return min(1.0, (t - self.start_s) / self.ramp_s)
+
+    def describe(self) -> str:
+        shape = f"ramp over {self.ramp_s:g} s" if self.ramp_s > 0 else "step"
+        lasting = f" for {self.duration_s:g} s" if self.duration_s > 0 else ""
+        extra = "".join(f", {k} {v:g}" for k, v in self.options.items())
+        return f"{self.kind} {self.magnitude:g} {self.unit} ({shape}{lasting}{extra}) at {self.start_s:.3f} s"
+
+
+def make_fault(kind: str, magnitude: float, start_s: float, ramp_s: float = 0.0, duration_s: float = 0.0,
+               options: dict | None = None) -> Fault:
+    """A checked :class:`Fault`; a ParameterError naming the setting, its value and what is allowed."""
+    if kind not in MECHANICAL_FAULTS:
+        raise ParameterError(f"fault kind {kind!r}: one of {', '.join(MECHANICAL_FAULTS)}")
+    for name, value in (("magnitude", magnitude), ("start_s", start_s), ("ramp_s", ramp_s),
+                        ("duration_s", duration_s)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise ParameterError(f"fault {kind}: {name} = {value!r}: a finite number >= 0")
+    if kind == "stiffness_loss" and not magnitude < 1.0:
+        raise ParameterError(f"fault stiffness_loss: magnitude = {magnitude!r}: a fraction of k in [0, 1)")
+    allowed = _OPTIONS[kind]
+    merged = dict(allowed)
+    for name, value in (options or {}).items():
+        if name not in allowed:
+            raise ParameterError(f"fault {kind}: option {name!r}: one of {sorted(allowed) or 'none'}")
+        try:
+            merged[name] = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"fault {kind}: option {name} = {value!r}: a number") from None
+        if not math.isfinite(merged[name]):
+            raise ParameterError(f"fault {kind}: option {name} = {value!r}: a finite number")
+    return Fault(kind, float(magnitude), float(start_s), float(ramp_s), float(duration_s), merged)
+
+
+class FaultSchedule:
+    """The faults of one simulation and the parameters they move.
+
+    Parameters
+    ----------
+    params : dict
+        The healthy parameter values (updated with :meth:`set_healthy` when the user changes one).
+    """
+
+    def __init__(self, params: dict):
+        self.healthy = dict(params)
+        self.faults: list[Fault] = []
+
+    def add(self, fault: Fault) -> None:
+        self.faults.append(fault)
+
+    def set_healthy(self, **values) -> None:
+        """Parameters the user set: the healthy values the faults start from."""
+        self.healthy.update(values)
+
+    def clear(self, t: float) -> list[Fault]:
+        """End every fault now; the ones that had started (to be reported as cleared)."""
+        ended = [f for f in self.faults if f.started and not f.ended]
+        for f in self.faults:
+            f.duration_s = max(t - f.start_s, 1e-12) if f.started else f.duration_s
+            f.ended = True
+        self.faults = [f for f in self.faults if not f.ended]
+        return ended
+
+    @property
+    def moved(self) -> set:
+        """Names of the parameters some fault of the schedule moves."""
+        return {p for f in self.faults for p in MECHANICAL_FAULTS[f.kind][1]}
+
+    def next_transition(self, t: float) -> float:
+        """The next onset, end of a ramp or end of a fault after ``t`` (inf when none)."""
+        times = []
+        for f in self.faults:
+            times += [f.start_s, f.start_s + f.ramp_s, f.end_s]
+        later = [x for x in times if x > t + 1e-12]
+        return min(later, default=math.inf)
+
+    def accumulate(self, t0: float, t1: float, speed_hz: float) -> None:
+        """Advance the wear over ``[t0, t1]`` at the spin speed ``speed_hz``."""
+        for f in self.faults:
+            if f.kind == "pivot_wear":
+                overlap = max(0.0, min(t1, f.end_s) - max(t0, f.start_s))
+                f.sliding_m += overlap * 2.0 * math.pi * abs(speed_hz) * self.healthy["a_c"]
+
+    def changes(self, t: float) -> dict:
+        """The values of every parameter the faults move, at time ``t`` (the healthy ones where none acts)."""
+        p = {name: self.healthy[name] for name in self.moved}
+        unbalance = self.healthy["U"] * cmath.exp(1j * self.healthy["unbalance_phase"])
+        for f in self.faults:
+            level = f.level(t)
+            if f.kind == "unbalance":
+                unbalance += level * f.magnitude * cmath.exp(1j * f.options["phase"])
+            elif f.kind == "pivot_wear" and level > 0:
+                p["mu"] = min(p["mu"] + f.magnitude * f.sliding_m, max(f.options["mu_max"], self.healthy["mu"]))
+                p["r_f"] = min(p["r_f"] + f.options["r_f_per_m"] * f.sliding_m, 0.99 * self.healthy["l3"])
+            elif f.kind == "stiffness_loss":
+                p["k"] = p["k"] * (1.0 - level * f.magnitude)
+        if "U" in p:
+            p["U"] = abs(unbalance)
+            p["unbalance_phase"] = cmath.phase(unbalance) if abs(unbalance) > 0 else self.healthy["unbalance_phase"]
+        return p
+
+    def transitions(self, t: float) -> tuple[list[Fault], list[Fault]]:
+        """Faults that began and that ended by ``t`` since the last call (each reported once)."""
+        began = [f for f in self.faults if not f.started and t >= f.start_s - 1e-12]
+        for f in began:
+            f.started = True
+        ended = [f for f in self.faults if f.started and not f.ended and t >= f.end_s - 1e-12]
+        for f in ended:
+            f.ended = True
+        return began, ended
+
+    def apply(self, sim, t: float) -> tuple[list[Fault], list[Fault]]:
+        """Bring ``sim`` (a :class:`~mb_sim.simulation.RotorSimulation`) to the faults' parameters at ``t``.
+
+        Returns the faults that began and ended (each once); the ended ones are then forgotten.
+        """
+        began, ended = self.transitions(t)
+        if self.faults:
+            changes = self.changes(t)
+            current = sim.params
+            moved = {k: v for k, v in changes.items() if current[k] != v}
+            if moved:
+                sim.set_params(**moved)
+        self.prune()
+        return began, ended
+
+    def prune(self) -> None:
+        """Forget the faults that ended (their parameters are back to healthy)."""
+        self.faults = [f for f in self.faults if not f.ended]
