@@ -61,6 +61,13 @@ def test_unbalance_ramp_and_the_end_restore_the_healthy_unbalance():
     assert sim.params["U"] == pytest.approx(params["U"] + 2e-6 * (0.3 - 0.01 - 0.1) / 0.4, rel=1e-9)
     run(sim, schedule, 0.5, block=100)
     assert sim.params["U"] == params["U"] and not schedule.faults
+    # times summed block by block miss the end by round-off: the fault ends there all the same
+    schedule.add(make_fault("unbalance", 2e-6, start_s=0.0, duration_s=0.3))
+    t = 0.0
+    for _ in range(4):
+        schedule.apply(sim, t)
+        t += 0.1  # 0.30000000000000004 after three
+    assert sim.params["U"] == params["U"] and not schedule.faults
 
 
 def test_pivot_wear_follows_the_sliding_distance():

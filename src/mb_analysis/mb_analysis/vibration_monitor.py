@@ -24,9 +24,9 @@ tachometer gives one :class:`WindowResult`, made of checks, each with a status i
     sensor checks that need no baseline: a stuck channel or flat line (a run of identical samples longer than
     ``stuck_samples``), saturation (runs of samples held at the record's extreme value, the flat top of a clipped
     signal), gaps in the sample index, mains pick-up (a line at 50/60 Hz or a harmonic in the record with the shaft
-    orders removed, standing above the spectrum around it), spikes (samples beyond ``spike_sigma`` robust standard
-    deviations of the same residual) and bias drift (the mean of a window away from the baseline's mean, the
-    accelerometer being AC-coupled).
+    orders removed, standing above the spectrum around it), spikes (samples away from the mean of their two
+    neighbours by ``spike_sigma`` robust standard deviations of that distance) and bias drift (the mean of a window
+    away from the baseline's mean, the accelerometer being AC-coupled).
 
 :class:`VibrationMonitor` keeps the baseline and the alarm states across windows; :func:`analyse_window` is the
 stateless part. The windows come from :func:`windows_of` for a record, or the node's own assembly of blocks.
@@ -316,13 +316,17 @@ def analyse_window(accel, angle, fs: float, t_end_s: float, settings: MonitorSet
                         settings.mains_floor, "m/s^2 0-pk",
                         f"line at {worst_line:g} Hz, {worst_amp:.3g} m/s^2 0-pk, {worst_db:.1f} dB above its "
                         f"surroundings" if mains else "no mains line"))
-    # -- spikes: beyond k robust sigmas of the residual -----------------------------------------------------
-    mad = np.median(np.abs(residual - np.median(residual, axis=1, keepdims=True)), axis=1) * 1.4826
-    sigma = np.maximum(mad, 1e-12)
-    spikes = int(np.sum(np.abs(residual - np.median(residual, axis=1, keepdims=True)) > settings.spike_sigma
-                        * sigma[:, None]))
-    checks.append(Check("spikes", CheckStatus.ALARM if spikes else CheckStatus.OK, float(spikes), 0.0, "samples",
-                        f"{spikes} samples beyond {settings.spike_sigma:g} robust sigma"))
+    # -- spikes: single samples off their neighbours by k robust sigmas --------------------------------------
+    # the distance of a sample from the mean of its two neighbours: a smooth motion (a transient of the rotor, a
+    # low mode) gives next to nothing, a spike its full height, white noise sqrt(1.5) of its sigma
+    jump = residual[:, 1:-1] - 0.5 * (residual[:, :-2] + residual[:, 2:])
+    centre = np.median(jump, axis=1, keepdims=True)
+    sigma = np.maximum(np.median(np.abs(jump - centre), axis=1) * 1.4826, 1e-12)
+    flagged = np.abs(jump - centre) > settings.spike_sigma * sigma[:, None]
+    # a spike flags itself and, at half its height, its two neighbours: one spike per run of flagged samples
+    spikes = int(sum(np.sum(np.diff(np.concatenate([[0], row.astype(np.int8), [0]])) == 1) for row in flagged))
+    checks.append(Check("spikes", CheckStatus.ALARM if spikes else CheckStatus.OK, float(spikes), 0.0, "spikes",
+                        f"{spikes} spikes beyond {settings.spike_sigma:g} robust sigma of their neighbours"))
     # -- against the baseline -------------------------------------------------------------------------------
     if baseline is None:
         for name in ("1X", "bands", "bias"):

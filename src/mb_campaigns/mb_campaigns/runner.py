@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 import time
+import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -407,6 +408,21 @@ class RigSession(GraphDriver):
             raise CampaignError(f'hammer refused: {reply.message}')
         return stamp_s(reply.start_time)
 
+    def inject(self, target: str, kind: str, magnitude: float = 0.0, start_s: float = 0.0, ramp_s: float = 0.0,
+               duration_s: float = 0.0, options: dict | None = None) -> str:
+        """A fault on ``target`` (``rotor_sim`` or an instrument) through its ``~/inject_fault``; its description."""
+        from mb_interfaces.srv import InjectFault
+        client = self.node.create_client(InjectFault, f'/{target}/inject_fault')
+        options = {k: str(v) for k, v in (options or {}).items()}
+        request = InjectFault.Request(kind=kind, magnitude=float(magnitude), start_s=float(start_s),
+                                      ramp_s=float(ramp_s), duration_s=float(duration_s), keys=list(options),
+                                      values=list(options.values()))
+        reply = self._call(client, request)
+        self.node.destroy_client(client)
+        if not reply.accepted:
+            raise CampaignError(f'fault on {target} refused: {reply.message}')
+        return reply.message
+
     def results_between(self, key: str, t_start: float, t_end: float) -> list:
         """Analysis results of ``key`` stamped within [t_start, t_end] (with a sample's tolerance)."""
         return [m for m in self.results[key] if t_start - 1e-4 <= stamp_s(m.header.stamp) <= t_end + 1e-4]
@@ -471,6 +487,8 @@ class CampaignRunner:
             session = RigSession(self.run_dir, label, params, node_params, self.analysis_params(run, params), config,
                                  self.env)
             session.stop_requested = self.stop_requested
+            if hasattr(self.procedure, 'start_nodes'):  # a procedure with a graph of its own
+                session.start_nodes = types.MethodType(self.procedure.start_nodes, session)
             try:
                 with session:
                     self.say('  graph up')

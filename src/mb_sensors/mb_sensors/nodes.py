@@ -27,6 +27,7 @@ from dataclasses import replace
 import numpy as np
 import rclpy
 from mb_interfaces.msg import RigEvent, SampleBlock
+from mb_interfaces.srv import InjectFault
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
@@ -38,7 +39,8 @@ from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS
 from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
-from mb_rig_common.stamps import set_stamp_ns, stamp_ns
+from mb_rig_common.stamps import set_stamp_ns, set_stamp_s, stamp_ns
+from mb_sensors.faults import INSTRUMENT_FAULTS, InstrumentFaultError, InstrumentFaults, make_instrument_fault
 from mb_sensors.models import (
     INSTRUMENTS,
     InstrumentChain,
@@ -91,6 +93,9 @@ class InstrumentNode(Node):
         if subscribe:
             self.progress.watch(self.create_subscription(SampleBlock, topics.TRUTH, self.on_truth, BLOCK_QOS))
         self.create_subscription(RigEvent, topics.EVENTS, self.on_event, EVENT_QOS)
+        self.faults = InstrumentFaults([c.name for c in self.spec.channels], self.settings.sample_rate_hz)
+        self.event_pub = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS)
+        self.create_service(InjectFault, '~/inject_fault', self._on_inject_fault)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.samples_published = 0
         self.health = Health(self, "instrument", self._health_status)
@@ -197,6 +202,43 @@ class InstrumentNode(Node):
         self.get_logger().info("parameters changed: " + ", ".join(f"{p.name}={p.value}" for p in parameters))
         return SetParametersResult(successful=True)
 
+    # -- faults ----------------------------------------------------------------------------------------------
+    def _on_inject_fault(self, request, response):
+        """An instrument fault (``mb_sensors.faults``) from ``start_s`` (0 or past: now), or clear them all."""
+        now = (self._truth_end_ns or 0) * 1e-9
+        if request.clear:
+            for fault in self.faults.clear(now):
+                self._fault_event(RigEvent.FAULT_CLEARED, fault, now)
+            response.accepted, response.message = True, f'faults cleared at {now:.6f} s'
+            return response
+        try:
+            fault = make_instrument_fault(request.kind, request.magnitude, max(request.start_s, now), request.ramp_s,
+                                          request.duration_s, dict(zip(request.keys, request.values)),
+                                          self.faults.channels)
+        except InstrumentFaultError as error:
+            response.accepted, response.message = False, f'{error} (kinds: {", ".join(INSTRUMENT_FAULTS)})'
+            return response
+        self.faults.add(fault)
+        response.accepted, response.message = True, f'scheduled: {fault.describe(self.spec.channels[0].unit)}'
+        self.get_logger().info(response.message)
+        return response
+
+    def _fault_event(self, kind: int, fault, t: float) -> None:
+        msg = RigEvent()
+        set_stamp_s(msg.header.stamp, t)
+        msg.type, msg.source = kind, self.get_fully_qualified_name()
+        what = 'began' if kind == RigEvent.FAULT_INJECTED else 'ended'
+        msg.description = f'fault {what}: {self.spec.name} {fault.describe(self.spec.channels[0].unit)}'
+        msg.value = float(fault.magnitude)
+        unit = INSTRUMENT_FAULTS[fault.kind][0]
+        msg.value_unit = unit.replace('unit', self.spec.channels[0].unit) if unit != '-' else '-'
+        details = {'fault': fault.kind, 'target': self.get_fully_qualified_name(),
+                   'mode': 'ramp' if fault.ramp_s > 0 else 'step', 'start_s': f'{fault.start_s:.9f}',
+                   'ramp_s': f'{fault.ramp_s:g}', 'duration_s': f'{fault.duration_s:g}', 'channel': fault.channel,
+                   **{k: f'{v:g}' for k, v in fault.options.items()}}
+        msg.keys, msg.values = list(details), [str(v) for v in details.values()]
+        self.event_pub.publish(msg)
+
     # -- truth blocks ----------------------------------------------------------------------------------------
     def _configure(self, truth: SampleBlock) -> None:
         """Build the chain for this truth stream (rate and channel layout); log why if it cannot."""
@@ -284,13 +326,27 @@ class InstrumentNode(Node):
         if m == 0:
             return
         stamp, first_index, rate = reference
-        msg = self._block_message()
-        set_stamp_ns(msg.header.stamp, stamp + round((out.truth_index - first_index) * 1e9 / rate))
-        msg.first_index = out.first_index
-        msg.samples_per_channel = m
-        msg.data = array.array("d", out.data.tobytes())
-        self.publisher.publish(msg)
-        self.samples_published += m
+        start_ns = stamp + round((out.truth_index - first_index) * 1e9 / rate)
+        pieces = [(out.data, out.first_index)]
+        if self.faults.faults:
+            fs = self.settings.sample_rate_hz
+            self.faults.fs = fs
+            times = start_ns * 1e-9 + np.arange(m) / fs
+            pieces = self.faults.apply(out.data, times, out.first_index)
+            began, ended = self.faults.transitions(float(times[-1]))
+            for fault in began:
+                self._fault_event(RigEvent.FAULT_INJECTED, fault, fault.start_s)
+            for fault in ended:
+                self._fault_event(RigEvent.FAULT_CLEARED, fault, fault.end_s)
+        for data, first in pieces:
+            msg = self._block_message()
+            set_stamp_ns(msg.header.stamp, start_ns + round((first - out.first_index) * 1e9
+                                                            / self.settings.sample_rate_hz))
+            msg.first_index = first
+            msg.samples_per_channel = data.shape[1]
+            msg.data = array.array("d", np.ascontiguousarray(data).tobytes())
+            self.publisher.publish(msg)
+            self.samples_published += data.shape[1]
 
     def _block_message(self) -> SampleBlock:
         """The outgoing message with the fields that change only with the settings already filled in.

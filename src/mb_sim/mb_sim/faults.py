@@ -33,6 +33,8 @@ from .params import ParameterError
 
 __all__ = ["MECHANICAL_FAULTS", "Fault", "FaultSchedule", "make_fault"]
 
+_EPS = 1e-9  # s: times summed block by block differ from the schedule's by round-off
+
 #: kind -> (unit of the magnitude, parameters it moves, what it is)
 MECHANICAL_FAULTS = {
     "unbalance": ("kg m", ("U", "unbalance_phase"), "unbalance step or growth: dU at the body angle 'phase'"),
@@ -67,7 +69,7 @@ class Fault:
 
     def level(self, t: float) -> float:
         """0 before the onset and after the end, 1 at full size, linear on the ramp."""
-        if t < self.start_s or t >= self.end_s:
+        if self.ended or t < self.start_s - _EPS or t >= self.end_s - _EPS:
             return 0.0
         if self.ramp_s <= 0:
             return 1.0
@@ -126,13 +128,13 @@ class FaultSchedule:
         self.healthy.update(values)
 
     def clear(self, t: float) -> list[Fault]:
-        """End every fault now; the ones that had started (to be reported as cleared)."""
-        ended = [f for f in self.faults if f.started and not f.ended]
-        for f in self.faults:
-            f.duration_s = max(t - f.start_s, 1e-12) if f.started else f.duration_s
+        """End every fault at ``t`` (the next :meth:`apply` restores the healthy values); those that had begun."""
+        began = [f for f in self.faults if f.started and not f.ended]
+        for f in began:
+            f.duration_s = max(t - f.start_s, 1e-12)
             f.ended = True
-        self.faults = [f for f in self.faults if not f.ended]
-        return ended
+        self.faults = began
+        return began
 
     @property
     def moved(self) -> set:
@@ -144,7 +146,7 @@ class FaultSchedule:
         times = []
         for f in self.faults:
             times += [f.start_s, f.start_s + f.ramp_s, f.end_s]
-        later = [x for x in times if x > t + 1e-12]
+        later = [x for x in times if x > t + _EPS]
         return min(later, default=math.inf)
 
     def accumulate(self, t0: float, t1: float, speed_hz: float) -> None:
@@ -174,10 +176,10 @@ class FaultSchedule:
 
     def transitions(self, t: float) -> tuple[list[Fault], list[Fault]]:
         """Faults that began and that ended by ``t`` since the last call (each reported once)."""
-        began = [f for f in self.faults if not f.started and t >= f.start_s - 1e-12]
+        began = [f for f in self.faults if not f.started and t >= f.start_s - _EPS]
         for f in began:
             f.started = True
-        ended = [f for f in self.faults if f.started and not f.ended and t >= f.end_s - 1e-12]
+        ended = [f for f in self.faults if f.started and not f.ended and t >= f.end_s - _EPS]
         for f in ended:
             f.ended = True
         return began, ended

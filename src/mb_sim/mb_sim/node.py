@@ -33,7 +33,7 @@ import time
 import numpy as np
 import rclpy
 from mb_interfaces.msg import Progress, RigEvent, RotorState, SampleBlock
-from mb_interfaces.srv import FireHammer
+from mb_interfaces.srv import FireHammer, InjectFault
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -48,6 +48,7 @@ from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STA
 from mb_rig_common.ros_params import declare_plain, declare_table
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import stamp_s, to_time_msg
+from mb_sim.faults import MECHANICAL_FAULTS, FaultSchedule, make_fault
 from mb_sim.params import PARAMS, ParameterError, check_params
 from mb_sim.simulation import STARTS, RotorSimulation
 from mb_sim.state import TRUTH_CHANNELS
@@ -100,6 +101,8 @@ class RotorSimNode(Node):
         self.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
         self.create_service(FireHammer, '~/fire_hammer', self._on_fire_hammer)
         self.create_service(Trigger, '~/reset', self._on_reset)
+        self.faults = FaultSchedule(self.sim.params)
+        self.create_service(InjectFault, '~/inject_fault', self._on_inject_fault)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         # The node owns simulated time, so it paces itself on the steady clock whatever use_sim_time says.
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -170,6 +173,7 @@ class RotorSimNode(Node):
                 self.sim.set_params(**physical)
             except ParameterError as error:
                 return SetParametersResult(successful=False, reason=str(error))
+            self.faults.set_healthy(**physical)  # what a fault starts from and returns to
             for name, value in physical.items():
                 self._event(RigEvent.PARAMETER_CHANGED, f'{name} = {value:g} {PARAMS[name].unit}', value,
                             PARAMS[name].unit, parameter=name)
@@ -204,6 +208,34 @@ class RotorSimNode(Node):
                     start_s=f'{start:.9f}', z_body_m=f'{request.z_body_m:g}',
                     direction=f'{direction[0]:g},{direction[1]:g}')
         return response
+
+    def _on_inject_fault(self, request, response):
+        """A mechanical fault (``mb_sim.faults``) from ``start_s`` (at the next block when 0 or past), or clear."""
+        now = self.sim_time
+        if request.clear:
+            for fault in self.faults.clear(now):
+                self._fault_event(RigEvent.FAULT_CLEARED, fault, now)
+            self.faults.apply(self.sim, now)
+            response.accepted, response.message = True, f'faults cleared at {now:.6f} s'
+            return response
+        try:
+            fault = make_fault(request.kind, request.magnitude, max(request.start_s, now), request.ramp_s,
+                               request.duration_s, dict(zip(request.keys, request.values)))
+        except ParameterError as error:
+            response.accepted, response.message = False, f'{error} (kinds: {", ".join(MECHANICAL_FAULTS)})'
+            return response
+        self.faults.add(fault)
+        response.accepted, response.message = True, f'scheduled: {fault.describe()}'
+        self.get_logger().info(response.message)
+        return response
+
+    def _fault_event(self, kind: int, fault, t: float) -> None:
+        what = 'began' if kind == RigEvent.FAULT_INJECTED else 'ended'
+        self._event(kind, f'fault {what}: {fault.describe()}', fault.magnitude, fault.unit, stamp=t,
+                    fault=fault.kind, target=self.get_fully_qualified_name(),
+                    mode='ramp' if fault.ramp_s > 0 else 'step', start_s=f'{fault.start_s:.9f}',
+                    ramp_s=f'{fault.ramp_s:g}', duration_s=f'{fault.duration_s:g}',
+                    **{k: f'{v:g}' for k, v in fault.options.items()})
 
     def _on_reset(self, request, response):
         self.time_offset_s = self.sim_time
@@ -276,6 +308,9 @@ class RotorSimNode(Node):
             n = self.block_samples
             if until > 0:
                 n = min(n, max(1, int(round((until - self.sim_time) * self.truth_rate_hz))))
+            transition = self.faults.next_transition(self.sim_time)
+            if math.isfinite(transition):  # a block ends where a fault begins, ends or reaches its full size
+                n = min(n, max(1, int(round((transition - self.sim_time) * self.truth_rate_hz))))
             if self.sim_time + n / self.truth_rate_hz > self._allowed_until() + 1e-12:
                 if self._param('mode') == 'fast' and self.paced_ready:
                     slowest = min(self._paced_nodes(), key=lambda name: self.progress.get(name, 0.0))
@@ -357,7 +392,13 @@ class RotorSimNode(Node):
         t0 = self.sim_time
         if self.ramp_target_hz is not None:
             self._ramp_command(n / self.truth_rate_hz)
+        began, ended = self.faults.apply(self.sim, t0)
+        for fault in began:
+            self._fault_event(RigEvent.FAULT_INJECTED, fault, t0)
+        for fault in ended:
+            self._fault_event(RigEvent.FAULT_CLEARED, fault, t0)
         block = self.sim.advance(n, self.truth_rate_hz)
+        self.faults.accumulate(t0, self.sim_time, float(np.mean(block['speed_hz'])) if block.n else 0.0)
         msg = SampleBlock()
         msg.header.stamp = to_time_msg(t0)
         msg.header.frame_id = 'stator'

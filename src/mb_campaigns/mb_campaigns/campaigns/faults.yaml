@@ -1,0 +1,46 @@
+# Faults on the healthy rig, one at a time, and whether the vibration monitor (mb_analysis vibration_monitor, on
+# the base accelerometer and the tachometer) catches each: mechanical ones by the vibration figures (ISO 20816-1
+# zone, 1X vector against the learned baseline, bands), instrument ones by the sensor-health checks. Each point is a
+# healthy stretch (its alarms are false alarms, after grace_s for the previous fault's transient) and then the
+# fault for fault_s; the fault ends by itself (the parameters and the instrument go back to healthy).
+name: faults
+description: each fault injected in turn on the healthy preset; caught or not by the vibration monitor, latency,
+  false alarms on the healthy stretches
+start: steady
+defaults:
+  learn_s: 3.0      # healthy run while the monitor learns its baseline [s]
+  healthy_s: 3.0    # healthy stretch before each fault [s]
+  grace_s: 1.0      # start of a healthy stretch not counted (the previous fault's transient, one window) [s]
+  fault_s: 3.0      # how long each fault lasts [s]
+  monitor: {window_s: 0.5, baseline_windows: 4}
+quick:
+  learn_s: 2.0
+  healthy_s: 1.0
+  grace_s: 0.5
+  fault_s: 1.0
+runs:
+  - label: healthy
+    points:
+      - {label: "baseline", procedure: learn}
+      - {label: "unbalance step", procedure: fault, expect: vibration,
+         fault: {target: rotor_sim, kind: unbalance, magnitude: 1.0e-6, options: {phase: 1.57}}}
+      - {label: "unbalance growth", procedure: fault, expect: vibration,
+         fault: {target: rotor_sim, kind: unbalance, magnitude: 1.5e-6, ramp_s: 1.0, options: {phase: -2.0}}}
+      - {label: "pivot wear", procedure: fault, expect: vibration,
+         fault: {target: rotor_sim, kind: pivot_wear, magnitude: 1.0, options: {r_f_per_m: 1.0e-3}}}
+      - {label: "bearing stiffness loss", procedure: fault, expect: vibration,
+         fault: {target: rotor_sim, kind: stiffness_loss, magnitude: 0.3}}
+      - {label: "accelerometer dropout", procedure: fault, expect: sensor,
+         fault: {target: accelerometer, kind: dropout, duration_s: 0.2}}
+      - {label: "accelerometer stuck", procedure: fault, expect: sensor,
+         fault: {target: accelerometer, kind: stuck, options: {channel: x}}}
+      - {label: "accelerometer saturation", procedure: fault, expect: sensor,
+         fault: {target: accelerometer, kind: saturation, magnitude: 0.04}}
+      - {label: "accelerometer bias drift", procedure: fault, expect: sensor,
+         fault: {target: accelerometer, kind: bias_drift, magnitude: 0.1}}
+      - {label: "accelerometer gain change", procedure: fault, expect: sensor,
+         fault: {target: accelerometer, kind: gain, magnitude: -0.3}}
+      - {label: "accelerometer spikes", procedure: fault, expect: sensor,
+         fault: {target: accelerometer, kind: spikes, magnitude: 1.0, options: {rate_hz: 5.0}}}
+      - {label: "mains pick-up", procedure: fault, expect: sensor,
+         fault: {target: accelerometer, kind: mains, magnitude: 0.01, options: {mains_hz: 50.0}}}
