@@ -11,7 +11,9 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 
 def test_every_type_crosses_processes_intact(ros):
     types = message_types()
-    assert len(types) == 7 + 2 + 3
+    root = msg_dir()  # every definition file: a message, a service's request and response, an action's three
+    assert len(types) == (len(list(root.glob('msg/*.msg'))) + 2 * len(list(root.glob('srv/*.srv')))
+                          + 3 * len(list(root.glob('action/*.action'))))
     inboxes = {name: ros.subscribe(cls, f'/interfaces/{name}', LATCHED) for name, cls in types}
     proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name('publish_interfaces.py'))], env=ros.env)
     ros.processes.append((proc, Path('/dev/null')))
