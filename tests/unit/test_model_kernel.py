@@ -53,3 +53,5 @@ def test_kernel_rhs_equals_reference_elements(seed):
         np.testing.assert_allclose(diag[kernel.D_DRIVE, s], parts["drive_torque"], rtol=1e-12, atol=1e-18)
         np.testing.assert_allclose(diag[kernel.D_LOSS, s], parts["friction_torque"], rtol=1e-12, atol=1e-18)
         np.testing.assert_allclose(diag[[kernel.D_BFX, kernel.D_BFY], s], parts["bearing_force"][:2], rtol=1e-12)
+        np.testing.assert_allclose(diag[[kernel.D_PFX, kernel.D_PFY], s], parts["pivot_force"][:2], rtol=1e-12,
+                                   atol=1e-12 * float(np.max(np.abs(parts["pivot_force"][:2])) + 1e-30))

@@ -450,12 +450,13 @@ def test_saturation_clips_and_counts():
     assert out.saturated == 2
 
 
-def test_base_accelerometer_is_minus_bearing_force_over_base_mass():
+def test_base_accelerometer_is_minus_bearing_and_pivot_force_over_base_mass():
     chain = chain_for("accelerometer", location="base", aaf_enabled=False, noise_density=np.zeros(2),
                       resolution=np.zeros(2), options={"base_mass": 0.5, "highpass_hz": 0.0})
-    assert chain.source_channels == ("bearing_force_x", "bearing_force_y")
-    force = np.array([[0.023, -0.01], [0.0, 0.005]])
-    assert_allclose(chain.process(force, 0).data, -force / 0.5, rtol=1e-12)
+    assert chain.source_channels == ("bearing_force_x", "bearing_force_y", "pivot_force_x", "pivot_force_y")
+    bearing = np.array([[0.023, -0.01], [0.0, 0.005]])
+    pivot = np.array([[0.002, 0.0], [-0.001, 0.003]])
+    assert_allclose(chain.process(np.vstack([bearing, pivot]), 0).data, -(bearing + pivot) / 0.5, rtol=1e-12)
 
 
 def test_non_finite_truth_is_refused():

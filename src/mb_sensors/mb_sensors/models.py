@@ -329,7 +329,7 @@ class _Memoryless:
 
 
 class LinearReading(_Memoryless):
-    """``gain * x + offset`` per channel: load cell, hammer, torque meter, accelerometer on the base.
+    """``gain * x + offset`` per channel: load cell, hammer, torque meter.
 
     Parameters
     ----------
@@ -345,6 +345,23 @@ class LinearReading(_Memoryless):
     def process(self, x: np.ndarray) -> np.ndarray:
         """The reading of a truth block, rows in the order of the instrument's sources."""
         return x * self.gain[:, None] + self.offset[:, None]
+
+
+class BaseReading(_Memoryless):
+    """Radial acceleration of a free base: ``gain * (F_bearing + F_pivot)`` per axis.
+
+    Rows bearing_force_x, bearing_force_y, pivot_force_x, pivot_force_y (the forces of the base's parts on the
+    rotor) -> X and Y; ``gain = -sensitivity / base_mass``.
+    """
+
+    n_out = 2
+
+    def __init__(self, gain: float):
+        self.gain = float(gain)
+
+    def process(self, x: np.ndarray) -> np.ndarray:
+        """The two readings of a truth block."""
+        return self.gain * (x[0:2] + x[2:4])
 
 
 class LaserReading(_Memoryless):
@@ -647,9 +664,10 @@ def _plain_reading(settings: InstrumentSettings, input_rate_hz: float) -> Linear
 
 def _accelerometer_reading(settings: InstrumentSettings, input_rate_hz: float):
     if settings.location == "base":
-        # a free base driven by the reaction to the bearing force, a = -F_bearing / base_mass; the lateral pivot
-        # force is not in the truth and is left out; the base does not tilt, so gravity has no radial part
-        return LinearReading(np.full(2, -settings.sensitivity / settings.options["base_mass"]))
+        # a free base driven by the reaction to what the base puts on the rotor radially, both bearing planes and
+        # the pivot's lateral force on the thrust plate: a = -(F_bearing + F_pivot) / base_mass; the base does
+        # not tilt, so gravity has no radial part
+        return BaseReading(-settings.sensitivity / settings.options["base_mass"])
     return RotorAccelerometerReading(settings.options["mount_offset"], input_rate_hz, settings.sensitivity)
 
 
@@ -696,9 +714,10 @@ INSTRUMENTS: dict[str, InstrumentDefaults] = {
                             "assumed", density_unit="ug/sqrt(Hz)", density_to_si=1e-6 * GRAVITY)
             for axis in ("x", "y")),
         # rotor: specific force along the tilted radial axes at a point of the rotor axis (Ch. 2, accelerometer on
-        # the rotor); base: a free base (Ch. 4-5, "fixed to a free table") driven by the bearing force's reaction
+        # the rotor); base: a free base (Ch. 4-6, "fixed to a free table") driven by the reaction of the bearing
+        # planes' and the pivot's forces on the rotor
         sources={"rotor": ("accel_x", "accel_y", "tilt_x", "tilt_y"),
-                 "base": ("bearing_force_x", "bearing_force_y")},
+                 "base": ("bearing_force_x", "bearing_force_y", "pivot_force_x", "pivot_force_y")},
         default_location="rotor", reading=_accelerometer_reading, seed=1,
         options=(
             InstrumentOption("base_mass", BASE_MASS_KG, "kg", 1e-3, 1e3,

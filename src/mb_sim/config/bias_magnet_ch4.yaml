@@ -42,6 +42,7 @@ rotor_sim:
     absorber_height: 0.007  # [m] assumed: shaft top 7e-3 m above the CM (above the upper bearing plane at 3.65e-3 m and its 2e-3 m half length)
     bias_force: 0.539  # [N] Chapter 4: bias-magnetic force 0.539 N at the local vibration minimum (Fig. 4-8(b))
     g: 9.8  # [m/s^2] assumed: not given in Chapter 4, wang2005 value (MODEL.md)
+    base_mass: 0.5  # [kg] assumed: not given; the motor base with what it stands on (the Chapter 5 free-table value; the ratio with / without the magnet does not depend on it)
     ring_inner_id: 0.003  # [m] Chapter 4: inner ring ID 3e-3 m
     ring_inner_od: 0.006  # [m] Chapter 4: ID 3e-3 m + 2 x 1.5e-3 m radial thickness
     ring_outer_id: 0.007  # [m] Chapter 4: inner ring OD + 2 x 5e-4 m radial air gap

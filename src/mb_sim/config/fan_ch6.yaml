@@ -43,6 +43,7 @@ rotor_sim:
     absorber_height: 0.0  # [m] off: wang2005 value (Chapter 4: not given; off by default)
     bias_force: 0.0  # [N] off: wang2005 value (Chapter 4: 0.539 N at the vibration minimum; off by default)
     g: 9.8  # [m/s^2] assumed: not given in Chapter 6, wang2005 value (MODEL.md)
+    base_mass: 0.01  # [kg] assumed: not given; the fan motor with its frame and PCB (about 5 g) and a miniature accelerometer (about 5 g) hanging free; the dissertation weighs neither
     ring_inner_id: 0.003  # [m] not used (no magnetic bearing in this motor): wang2005 value (Chapter 2)
     ring_inner_od: 0.006  # [m] not used (no magnetic bearing in this motor): wang2005 value (Chapter 2)
     ring_outer_id: 0.007  # [m] not used (no magnetic bearing in this motor): wang2005 value (Chapter 2)

@@ -41,6 +41,7 @@ rotor_sim:
     absorber_height: 0.0  # [m] off (Chapter 4 bias magnet only)
     bias_force: 0.0  # [N] off (Chapter 4 bias magnet only)
     g: 9.8  # [m/s^2] MODEL.md
+    base_mass: 0.5  # [kg] assumed: the dissertation weighs no base (Chapters 4-6); output only (the accelerometer on the base)
     ring_inner_id: 0.003  # [m] Chapter 2
     ring_inner_od: 0.006  # [m] Chapter 2
     ring_outer_id: 0.007  # [m] Chapter 2

@@ -12,9 +12,17 @@ the pivot, the mass unbalance ``U wz^2`` and ``F_umf``; no hammer, no bias magne
 ``F_umf`` acts between two parts of the same housing and adds nothing of its own: it shows only through the rotor's
 motion ``a_cm`` that it drives.  The housing (with the table, mass ``M`` much larger than the rotor's) accelerates
 as ``a = F_stator / M``.  This is the same computation for both motors and holds whatever carries the force; the
-accelerometer model's "base" location (``mb_sensors``) divides the bearing force alone by the base mass, which
-leaves out the pivot's lateral force and the magnetic reaction and is only right with ``mu = 0`` and no
-unbalanced magnetic force.
+accelerometer model's "base" location (``mb_sensors``) divides the bearing and pivot forces (truth channels
+``bearing_force_*`` and ``pivot_force_*``) by the base mass, which leaves out the magnetic reaction and equals
+this with no unbalanced magnetic force.
+
+The base of Chapters 4 and 6 (:func:`base_run`): the accelerometer on the motor base, radial and axial.  Radially
+the base carries the bearing planes and the thrust plate, ``-(F_bearings + F_pivot)`` (the bias magnet of
+Chapter 4 stands on its own xy table and micrometer, so its mount is not counted); axially the thrust plate
+takes the pivot's normal force ``N`` (the load cell's signal), whose ripple about the static load is what the
+base feels through the plate.  On one rigid housing the stator's reaction to the axial magnetic pull (preload
+``Fa`` with its 6X / 12X ripple, :func:`axial_magnetic_force`) would also act on it, giving
+``Fa(t) - N = -(m g + m z_cm'')``: the ripple then cancels except for the rotor's own axial acceleration.
 
 ``a_cm`` is the truth channel ``accel_*`` with the laser target moved to the CM (``h_laser = 0``, an output-only
 parameter); ``F_unbalance`` points at ``spin_angle + unbalance_phase`` (exact to the square of the rotor tilt, a
@@ -33,7 +41,8 @@ from mb_rig_common.quantities import order_fit, whole_revolutions
 from .params import ParameterError, check_params
 from .simulation import RotorSimulation
 
-__all__ = ["HOUSING_MASS_KG", "HousingVibration", "stator_force", "housing_vibration"]
+__all__ = ["HOUSING_MASS_KG", "HousingVibration", "stator_force", "housing_vibration", "axial_magnetic_force",
+           "base_run"]
 
 #: Mass of the motor housing with the free table it is fixed to [kg]: assumed (the dissertation weighs neither);
 #: the value of the accelerometer model's base mass (mb_sensors.models.BASE_MASS_KG).  Ratios of two motors on the
@@ -141,3 +150,55 @@ def housing_vibration(params, duration_s=1.0, start="steady", housing_mass_kg=HO
     if with_signal:
         return result, block.times[:n_whole], ax
     return result
+
+
+def axial_magnetic_force(params, spin_angle):
+    """Downward axial magnetic pull on the rotor [N]: ``Fa`` with its 6X and 12X ripple, at each spin angle.
+
+    The motor's preload (magnetic sheet and stator) of the model's right-hand side (``mb_sim.elements.rotor`` and
+    ``magnetic_force``); the bias magnet's upward pull is not part of it.
+    """
+    psi = np.asarray(spin_angle, dtype=float)
+    return (params["Fa"] + params["axial_6x"] * np.cos(6.0 * psi + params["axial_6x_phase"])
+            + params["axial_12x"] * np.cos(12.0 * psi + params["axial_12x_phase"]))
+
+
+def base_run(params, duration_s=1.0, start="steady", sample_rate_hz=None):
+    """A steady run for the accelerometer on the motor base: the truth block and where its evaluation starts.
+
+    Parameters
+    ----------
+    params : dict
+        Rotor parameters (completed with defaults, validated); the bias magnet may act (its mount stands apart).
+    duration_s : float
+        Rotor time simulated [s]; the second half is the evaluation window (the first lets the instruments'
+        filters settle).
+    start : {"steady", "spinning"}
+    sample_rate_hz : float, optional
+        Truth rate; default the largest 1/(n dt) not above 10 kHz.
+
+    Returns
+    -------
+    params : dict
+        The validated parameters used.
+    block : TruthBlock
+        Every truth channel over the whole run (``bearing_force_*``, ``pivot_force_*``, ``pivot_normal_force``,
+        ``spin_angle``, ``drive_torque``, ...).
+    first : int
+        Index of the first sample of the evaluation window.
+
+    Raises
+    ------
+    ParameterError
+        A touchdown, or a window without a whole revolution.
+    """
+    p = check_params(dict(params))
+    rate = sample_rate_hz or 1.0 / (p["dt"] * max(1, math.ceil(1.0 / (10_000.0 * p["dt"]) - 1e-9)))
+    n = int(round(duration_s * rate))
+    block = RotorSimulation(p, start=start).advance(n, rate)
+    if block.touchdown is not None:
+        raise ParameterError(f"base_run: touchdown at {block.touchdown.time_s:g} s")
+    first = n // 2
+    if whole_revolutions(block["spin_angle"][first:])[0] < 1:
+        raise ParameterError(f"base_run: duration_s = {duration_s:g} s holds no whole revolution in its second half")
+    return p, block, first

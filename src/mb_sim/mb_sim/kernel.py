@@ -69,8 +69,8 @@ KERNEL_PARAMS = (
 NPK = len(KERNEL_PARAMS)
 
 # Diagnostics rows written by _rhs when asked.
-D_DRIVE, D_LOSS, D_NORMAL, D_BFX, D_BFY, D_HAMMER = range(6)
-NDIAG = 6
+D_DRIVE, D_LOSS, D_NORMAL, D_BFX, D_BFY, D_HAMMER, D_PFX, D_PFY = range(8)
+NDIAG = 8
 
 # truth channel indices, read by name from the one table of mb_sim.state
 (C_LASER_X, C_LASER_Y, C_ACCEL_X, C_ACCEL_Y, C_CM_X, C_CM_Y, C_CM_Z, C_TILT_X, C_TILT_Y, C_SPIN, C_SPEED,
@@ -81,7 +81,8 @@ NDIAG = 6
 GAP_CHANNELS = np.array([C_UPPER_GAP, C_LOWER_GAP])
 # diagnostics row of each truth channel taken from the diagnostics (-1: not one of them)
 _DIAG_ROWS = {"drive_torque": D_DRIVE, "friction_torque": D_LOSS, "pivot_normal_force": D_NORMAL,
-              "hammer_force": D_HAMMER, "bearing_force_x": D_BFX, "bearing_force_y": D_BFY}
+              "hammer_force": D_HAMMER, "bearing_force_x": D_BFX, "bearing_force_y": D_BFY,
+              "pivot_force_x": D_PFX, "pivot_force_y": D_PFY}
 DIAG_OF_CHANNEL = np.array([_DIAG_ROWS.get(name, -1) for name, _ in TRUTH_CHANNELS], dtype=np.int64)
 
 # Scenarios per SIMD block of the batch integrator: 16 double lanes keep the compiler's vectoriser on (it leaves
@@ -308,6 +309,8 @@ def _rhs(y, P, hammer_mag, dy, diag, L):
         diag[D_BFX * L + s] = bfx
         diag[D_BFY * L + s] = bfy
         diag[D_HAMMER * L + s] = abs(hm)
+        diag[D_PFX * L + s] = ffx
+        diag[D_PFY * L + s] = ffy
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)

@@ -214,6 +214,12 @@ _TABLE = [
      "upward axial pull of the bias magnet on the shaft top (net pivot load m g + Fa - bias_force)",
      "Chapter 4: 0.539 N at the vibration minimum; off by default", True),
     ("g", "m/s^2", 9.8, 0.0, 100.0, True, True, "gravitational acceleration", "MODEL.md", False),
+    ("base_mass", "kg", 0.5, 0.0, 1000.0, False, True,
+     "mass of the motor base (with what moves with it) that the accelerometer on the base sits on: its "
+     "acceleration is the force the rotor puts on it over this mass (mb_sim.housing.base_run); output only, the "
+     "rotor's motion does not depend on it",
+     "assumed: the dissertation weighs no base (Chapters 4-6); the value of the accelerometer model's base mass "
+     "(mb_sensors BASE_MASS_KG) and of the Chapter 5 housing on its free table", True),
     ("ring_inner_id", "m", 3e-3, 0.0, 1.0, True, True, "inner diameter of the rotating bearing ring",
      "Chapter 2", False),
     ("ring_inner_od", "m", 6e-3, 0.0, 1.0, False, True, "outer diameter of the rotating bearing ring",

@@ -80,6 +80,10 @@ TRUTH_TABLE = (
     ("upper_gap_radial", "m",
      "radial displacement of the upper bearing point from the bearing axis (touchdown when it reaches clearance)"),
     ("lower_gap_radial", "m", "radial displacement of the lower bearing point from the bearing axis"),
+    ("pivot_force_x", "N",
+     "lateral (friction) force of the pivot contact on the rotor along X (the thrust plate, on the base, feels "
+     "minus it)"),
+    ("pivot_force_y", "N", "lateral force of the pivot contact on the rotor along Y"),
 )
 
 TRUTH_CHANNELS = [(name, unit) for name, unit, _ in TRUTH_TABLE]

@@ -3,7 +3,7 @@
 # through the graph) and the radial vibration of the housing on a free table (Fig. 5-10: the dissertation's
 # accelerometer on the motor).  The housing vibration is the force both bearing planes and the pivot put on the
 # stator over an assumed housing + table mass (mb_sim.housing), computed for each run's parameters by the
-# model alone: the accelerometer node's 'base' location holds the bearing force only (no pivot friction force).
+# model alone: the accelerometer node's 'base' location holds the bearing and pivot forces, not the magnetic reaction.
 # The report shows the rig's "MMB vs MBB, % lower" beside the dissertation's 21 % and the friction beside its
 # "under 1.93e-4 N m"; the rig's numbers come from physics and catalogue data, not from those figures.
 name: mmb

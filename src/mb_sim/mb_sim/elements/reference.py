@@ -32,7 +32,7 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
     -------
     derivative : ndarray (NY,)
     diagnostics : dict
-        Element outputs (drive and loss torque, normal force, bearing force, hammer force).
+        Element outputs (drive and loss torque, normal force, bearing force, pivot force, hammer force).
     """
     parts = [gravity_and_preload(params), unbalance_force(params, state), hammer_force(pulse, t, state),
              magnetic_force(params, state)]
@@ -50,6 +50,7 @@ def reference_rhs(t, state, params, commanded_rate, pulse=None):
         "friction_torque": loss,
         "pivot_normal_force": normal,
         "bearing_force": bearing_f,
+        "pivot_force": pivot_f,
         "hammer_force": float(np.linalg.norm(parts[2][0])),
         "radial": radial,
     }
