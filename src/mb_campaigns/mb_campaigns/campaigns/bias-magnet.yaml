@@ -6,12 +6,16 @@ name: bias-magnet
 description: RRO at 62 Hz with the tuned bias magnet and without it
 preset: bias_magnet_ch4
 start: steady          # on the linear steady-state orbit (magnet included): no start-up transient to wait out
+# the radial vibration of the motor base per point and the Fig. 4-5 / 4-6 sweeps, on the model alone: rotor time
+# of each run, second half evaluated [s]
+base_vibration: {duration_s: 1.0}
 defaults:
   settle_s: 1.0
   record_revolutions: 60
 quick:
   settle_s: 0.5
   record_revolutions: 20
+  base_vibration: {duration_s: 0.5}
 runs:
   - label: absorber on
     points:

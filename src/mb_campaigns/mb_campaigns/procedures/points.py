@@ -28,6 +28,7 @@ from mb_campaigns.report.page import LASER, TACHOMETER, has_window, window_of
 from mb_campaigns.report.values import number_or_none, row
 from mb_campaigns.runner import PointResult, message_to_dict
 from mb_rig_common.stamps import stamp_s
+from mb_sim.params import PARAMS
 
 UM = 1e6
 
@@ -147,6 +148,13 @@ def of_kind(runner, kind: str) -> list[PointResult]:
 def params_by_run(runner) -> dict:
     """The parameters of each run, by run label."""
     return {s['label']: s['params'] for s in runner.sessions}
+
+
+def point_params(runner, point) -> dict:
+    """The parameters a point ran with: its run's, with the point's own ``set:`` values."""
+    params = dict(params_by_run(runner)[point.settings['run']])
+    params.update({k: float(v) for k, v in point.settings.items() if k in PARAMS})
+    return params
 
 
 def runout_entry(result: dict) -> dict:
