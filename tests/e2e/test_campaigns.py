@@ -278,6 +278,22 @@ def test_bias_magnet_ratio_is_of_the_two_runs(campaign):
     assert ratio == pytest.approx(100.0 * with_magnet['rro_um'] / without['rro_um'])
     row = next(r for r in doc['reported_values'] if r['dissertation'] == 89.0)
     assert row['rig'] == pytest.approx(ratio)
+    # the base accelerometer per point, and its with / without ratio of the same two points
+    base = doc['results']['bias_magnet']['base']
+    assert base['ratio_pkpk_pct'] == pytest.approx(100.0 * with_magnet['base_vibration']['radial']['pkpk_mg']
+                                                   / without['base_vibration']['radial']['pkpk_mg'])
+    assert [p['net_axial_force_n'] for p in doc['results']['bias_magnet']['fig_4_5']] == [-2.981, -4.804, -6.803]
+
+
+def test_fan_carries_the_base_vibration_of_its_point_and_of_the_four_motors(campaign):
+    doc = campaign('fan')
+    point = doc['results']['runout']['base_vibration']
+    assert {'radial', 'axial'} <= set(point) and {'pkpk_mg', '1x_0pk_mg'} <= set(point['axial'])
+    motors = doc['results']['fan']['motors']
+    assert list(motors) == ['M1P', 'M1', 'M4P', 'M4']
+    # the graph point is motor M4 (fan_ch6): its radial 1X is the M4 model run's, to the instrument's noise
+    assert point['radial']['1x_0pk_mg'] == pytest.approx(motors['M4']['base_vibration']['radial']['1x_0pk_mg'],
+                                                         rel=0.02)
 
 
 def test_umf_model_alone_in_the_results_is_what_the_bench_measures(campaign):
