@@ -25,7 +25,7 @@ def test_import_then_analyze_gives_one_result_per_point(tmp_path):
     manifest = write_bench_set(tmp_path / 'bench', params, speeds_rpm=(3000.0, 6000.0), record_s=0.8, decay_s=2.0)
     imported = rig('import', manifest, '--out', tmp_path / 'rec')
     assert [p['label'] for p in imported['points']] == ['hammer at rest', '3000 rpm', '6000 rpm']
-    doc = rig('analyze', imported['recording'])
+    doc = rig('analyze', imported['recording'], '--no-report')  # the report: tests/unit/test_analysis_report.py
     results = doc['results']
     assert {'damping', 'runout'} <= results.keys() and doc['dropped_samples'] == 0
     assert {'zeta', 'fn_hz', 'k_n_per_m', 'c_ns_per_m'} <= results['damping'].keys()

@@ -5,7 +5,9 @@ thin callers of it.
 
 :func:`run_campaign` runs a campaign and writes its run folder ``<out>/<campaign>-<time>/`` with the MCAP
 recording(s), ``results.json`` (keys of the CLI contract) and ``report.html``; :func:`analyze_recording` replays
-a recording into fresh analysis nodes; :func:`summary_rows` gives the printed summary of either document.
+a recording into fresh analysis nodes and :func:`write_analysis_report` writes its ``results.json`` and
+``report.html`` into :func:`analysis_folder`, beside the recording; :func:`summary_rows` gives the printed summary
+of either document.
 """
 
 from __future__ import annotations
@@ -21,8 +23,8 @@ from mb_campaigns.replay_analysis import analyze_recording
 from mb_campaigns.runner import CampaignInterrupted, CampaignRunner, available_campaigns, load_campaign
 from mb_rig_common.numbers import json_safe
 
-__all__ = ["analyze_recording", "available_campaigns", "campaign_cost", "new_run_dir", "run_campaign",
-           "summary_rows"]
+__all__ = ["analysis_folder", "analyze_recording", "available_campaigns", "campaign_cost", "new_run_dir",
+           "run_campaign", "summary_rows", "write_analysis_report"]
 
 
 def new_run_dir(out: Path, name: str) -> Path:
@@ -153,6 +155,43 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
         doc['report'] = None
     _rebuild_index(out, say)
     return doc, run_dir
+
+
+def analysis_folder(recording: Path) -> Path:
+    """Where ``./rig analyze`` writes its report: ``<recording>_analysis/`` beside the recording.
+
+    ``<recording>`` is the recording folder's name, or the .mcap file's without its suffix.
+    """
+    recording = Path(recording)
+    name = recording.name[:-len('.mcap')] if recording.suffix == '.mcap' else recording.name
+    return recording.parent / f'{name}_analysis'
+
+
+def write_analysis_report(doc: dict, folder: Path | None = None, say=_stderr) -> dict:
+    """``results.json`` and ``report.html`` of an ``analyze`` document in ``folder`` (default :func:`analysis_folder`).
+
+    The report is a campaign's (:func:`mb_campaigns.report.build_report`) with the sections and figures of the
+    point kinds the recording holds (the ``measured`` procedure, :mod:`mb_campaigns.procedures.measured`).
+    Returns the document with ``report`` (the report's path, None when the report package is not installed) and
+    what the report reads: ``procedure``, ``campaign``, ``windows`` (the recording's points), ``started``.
+    """
+    recording = Path(doc['recording'])
+    folder = Path(folder) if folder is not None else analysis_folder(recording)
+    folder.mkdir(parents=True, exist_ok=True)
+    config = doc.get('config') or {}
+    doc = {**doc, 'campaign': config.get('campaign') or 'analysis', 'procedure': 'measured',
+           'preset': config.get('preset'), 'windows': config.get('points') or [],
+           'started': datetime.datetime.now().isoformat(timespec='seconds'),
+           'recording': str(recording.resolve()), 'report': str(folder / 'report.html')}
+    doc = json_safe(doc)
+    (folder / 'results.json').write_text(json.dumps(doc, indent=1))
+    try:
+        from mb_campaigns.report import build_report
+        say(f'writing the report: {folder / "report.html"}')
+        build_report(folder)
+    except ImportError:
+        doc['report'] = None
+    return doc
 
 
 def _rebuild_index(out: Path, say) -> None:

@@ -13,7 +13,13 @@ import sys
 import time
 from pathlib import Path
 
-from mb_campaigns.api import analyze_recording, available_campaigns, run_campaign, summary_rows
+from mb_campaigns.api import (
+    analyze_recording,
+    available_campaigns,
+    run_campaign,
+    summary_rows,
+    write_analysis_report,
+)
 from mb_campaigns.runner import CampaignError, CampaignFailure, CampaignInterrupted
 from mb_rig_common.numbers import json_safe
 
@@ -167,10 +173,13 @@ def execute(names: list[str], args) -> int:
 
 def analyze_command(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog='rig analyze', description='Replay a recording into the analysis nodes '
-                                     'and print their results.')
+                                     'and print their results; results.json and report.html go to '
+                                     '<recording>_analysis/ beside the recording.')
     parser.add_argument('recording', type=Path, help='an .mcap file or a recording folder')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     parser.add_argument('--logs', type=Path, help='keep the nodes\' logs in this folder')
+    parser.add_argument('--no-report', action='store_true', help='no report (its figures take about 2 s each); '
+                        '"report" is null')
     parser.add_argument('--domain', type=int, help='ROS domain id (default ROS_DOMAIN_ID if set, else a random one)')
     args = parser.parse_args(argv)
     if not args.recording.exists():
@@ -179,6 +188,7 @@ def analyze_command(argv: list[str]) -> int:
     try:
         choose_domain(args.domain)
         doc = analyze_recording(args.recording, say=say, work_dir=args.logs)
+        doc = {**doc, 'report': None} if args.no_report else write_analysis_report(doc, say=say)
     except (CampaignError, OSError, ValueError) as error:  # a bad file: one line, exit 2
         print(f'rig analyze: {error}', file=sys.stderr)
         return 2
@@ -189,6 +199,7 @@ def analyze_command(argv: list[str]) -> int:
         print(json.dumps(json_safe(doc)))
     else:
         print_table(f'analysis of {args.recording}', summary_rows(doc))
+        print(f"  report: {doc['report'] or 'not written (--no-report)'}")
     return 0
 
 

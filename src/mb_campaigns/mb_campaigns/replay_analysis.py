@@ -155,12 +155,16 @@ def point_results(messages: dict, windows: list[dict]) -> list[dict]:
         chosen = (ok or mine or [None])[-1 if key == 'friction' else 0]
         result = message_to_dict(chosen) if chosen is not None else None
         entry['status'] = result['status_text'] if result else 'no result in the point\'s window'
+        if window.get('impulse_time_s') is not None:
+            entry['impulse_time_s'] = window['impulse_time_s']
         if result is not None and key == 'damping':
             entry.update({k: result.get(k) if result['status'] == 0 else None for k in (
                 'zeta', 'zeta_uncertainty', 'fn_hz', 'fn_hz_uncertainty', 'k_n_per_m', 'c_ns_per_m', 'peaks_used')})
         elif result is not None and key == 'runout':
             entry.update(runout_entry(result) if result['status'] == 0 else {'rro_um': None})
             entry['speed_rpm'] = window.get('speed_rpm')
+            if (window.get('set') or {}).get('U') is not None:
+                entry['U_kg_m'] = float(window['set']['U'])
             if result['status'] == 0:
                 entry['measured_speed_rpm'] = result['speed_hz'] * 60.0
         elif result is not None:

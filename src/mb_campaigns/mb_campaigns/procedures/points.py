@@ -291,6 +291,9 @@ def analyse_runout(page, path, window: dict, label: str, speed_hz: float | None)
         tach_t, tach_c = tach.window(t0 - 1.0 / tach.sample_rate_hz, t1 + 1.0 / tach.sample_rate_hz)
         good = np.isfinite(tach_c["angle"])
         if good.sum() >= 2:
+            # where the shaft angle is known only (a keyphasor gives it from its first edge to its last)
+            known = (times >= tach_t[good][0]) & (times <= tach_t[good][-1])
+            times, channels = times[known], {k: v[known] for k, v in channels.items()}
             angle = np.interp(times, tach_t[good], tach_c["angle"][good])
     if angle is None:
         page.note(f"{label}: no tachometer angle in the window; the order spectrum assumes a constant "
