@@ -24,7 +24,7 @@ from mb_campaigns.runner import CampaignInterrupted, CampaignRunner, available_c
 from mb_rig_common.numbers import json_safe
 
 __all__ = ["analysis_folder", "analyze_recording", "available_campaigns", "campaign_cost", "new_run_dir",
-           "run_campaign", "summary_rows", "write_analysis_report"]
+           "run_campaign", "summary_rows", "write_analysis_report", "write_calibration"]
 
 
 def new_run_dir(out: Path, name: str) -> Path:
@@ -191,6 +191,28 @@ def write_analysis_report(doc: dict, folder: Path | None = None, say=_stderr) ->
         build_report(folder)
     except ImportError:
         doc['report'] = None
+    return doc
+
+
+def write_calibration(doc: dict, out: Path, report: bool = True, say=_stderr) -> dict:
+    """A calibration's folder ``out/calibration-<time>/``: ``calibration.json`` and (``report``) ``report.html``.
+
+    Returns the document with ``calibration`` (the JSON's path) and ``report`` (None without one); ``out``'s
+    index of runs is rebuilt.
+    """
+    folder = new_run_dir(Path(out), 'calibration')
+    doc = json_safe({**doc, 'started': datetime.datetime.now().isoformat(timespec='seconds'),
+                     'calibration': str(folder / 'calibration.json'),
+                     'report': str(folder / 'report.html') if report else None})
+    (folder / 'calibration.json').write_text(json.dumps(doc, indent=1))
+    if report:
+        try:
+            from mb_campaigns.report.calibration import build_calibration_report
+            say(f'writing the report: {folder / "report.html"}')
+            build_calibration_report(folder)
+        except ImportError:
+            doc['report'] = None
+    _rebuild_index(Path(out), say)
     return doc
 
 

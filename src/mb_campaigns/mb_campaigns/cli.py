@@ -237,8 +237,12 @@ def calibrate_command(argv: list[str]) -> int:
     parser.add_argument('--fit', required=True, metavar='NAME[,NAME...]', help='the parameters to fit, e.g. k,c,U')
     parser.add_argument('--measured', required=True, type=Path, metavar='DIR_OR_RESULTS_JSON',
                         help='an imported recording (analysed first) or a results JSON with results.points')
+    parser.add_argument('--out', type=Path, default=Path('runs'), help='folder of the calibration folder '
+                        'calibration-<time>/ with calibration.json and report.html (default runs/)')
+    parser.add_argument('--no-report', action='store_true', help='calibration.json only; "report" is null')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     args = parser.parse_args(argv)
+    from mb_campaigns.api import write_calibration
     from mb_campaigns.calibrate import CalibrationError, calibrate, measured_points
     from mb_sim.params import ParameterError
     from mb_sim.sweep import _Progress
@@ -260,6 +264,11 @@ def calibrate_command(argv: list[str]) -> int:
         print(f'rig calibrate: {error}', file=sys.stderr)
         return 1
     doc['measured'] = str(args.measured)
+    try:
+        doc = write_calibration(doc, args.out, report=not args.no_report, say=say)
+    except OSError as error:
+        print(f'rig calibrate: --out {args.out}: {error}', file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps(json_safe(doc)))
         return 0
@@ -272,6 +281,8 @@ def calibrate_command(argv: list[str]) -> int:
                  f"for {doc['dof']} degrees of freedom; {doc['evaluations']} model evaluations"))
     print_table(f"calibration of {', '.join(doc['fit'])} on {args.preset} to {args.measured} "
                 '(rro_um: RRO pk-pk)', rows)
+    print(f"  calibration: {doc['calibration']} (./rig campaign NAME --params-from it)")
+    print(f"  report: {doc['report'] or 'not written (--no-report)'}")
     return 0
 
 

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure  # noqa: E402
 __all__ = ["amplitude_spectrum", "decay_figure", "spectrum_figure", "runout_time_orbit_figure",
            "trajectory_figure", "order_spectrum_figure", "sweep_figure", "friction_figure", "motor_comparison_figure",
            "run_up_figure", "campbell_figure", "timeline_figure", "runout_comparison_figure", "order_bars_figure",
-           "bode_figure", "mode_shapes_figure"]
+           "bode_figure", "mode_shapes_figure", "calibration_figure", "ellipses_figure"]
 
 
 def _figure(width: float = 8.0, height: float = 4.5) -> Figure:
@@ -357,5 +357,63 @@ def mode_shapes_figure(shapes: list, path: Path, *, title: str) -> Path:
         ax.tick_params(labelsize=6)
         ax.set_title(f"mode {i + 1}: {shape.frequency_hz:.2f} Hz, zeta {shape.zeta:.4f}\n{shape.whirl} "
                      f"{shape.kind}", fontsize=8)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def calibration_figure(residuals: list[dict], names: dict, path: Path, *, title: str) -> Path:
+    """Measured against model before and after a fit: one panel per quantity, one column per point.
+
+    ``residuals``: rows of a calibration (``point``, ``quantity``, ``measured``, ``sigma``, ``model_before``,
+    ``model``); ``names``: quantity -> axis label (amplitudes saying pk-pk).
+    """
+    kinds = list(dict.fromkeys(r["quantity"] for r in residuals))
+    fig = _figure(4.2 * max(len(kinds), 1), 4.5)
+    axes = np.atleast_1d(fig.subplots(1, max(len(kinds), 1)))
+    for ax, kind in zip(axes, kinds):
+        rows = [r for r in residuals if r["quantity"] == kind]
+        at = np.arange(len(rows))
+
+        def values(key, rows=rows):
+            return [np.nan if r.get(key) is None else r[key] for r in rows]
+        ax.errorbar(at, values("measured"), yerr=values("sigma"), fmt="ks", ms=6, capsize=4, label="measured (1-sigma)")
+        ax.plot(at - 0.12, values("model_before"), "o", mfc="none", color="C0", ms=7, label="model before the fit")
+        ax.plot(at + 0.12, values("model"), "o", color="C1", ms=7, label="model after the fit")
+        ax.set_xticks(at, [r["point"] for r in rows], rotation=20, ha="right", fontsize=7)
+        ax.set_ylabel(names.get(kind, kind))
+        ax.legend(fontsize="x-small")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def ellipses_figure(ellipses: list, one_sigma: list, starts: dict, units: dict, path: Path, *, title: str) -> Path:
+    """Confidence ellipses of each pair of fitted parameters (one panel per pair), 1-sigma ones dashed.
+
+    ``ellipses`` and ``one_sigma``: :class:`mb_campaigns.report.calibration.Ellipse` of the same pairs; ``starts``:
+    the starting values (crosses, where they fall within three times the ellipse's extent).
+    """
+    n = max(len(ellipses), 1)
+    columns = min(n, 3)
+    rows = int(np.ceil(n / columns))
+    fig = _figure(3.8 * columns, 3.6 * rows)
+    axes = np.atleast_1d(fig.subplots(rows, columns)).ravel()
+    for ax, ellipse, inner in zip(axes, ellipses, one_sigma):
+        (a, b), (ca, cb) = ellipse.names, ellipse.center
+        outline = ellipse.points()
+        ax.plot(outline[0], outline[1], "-", color="C0", lw=1.2, label=f"{100 * ellipse.confidence:g} %")
+        inside = inner.points()
+        ax.plot(inside[0], inside[1], "--", color="C0", lw=0.9, label="1-sigma")
+        ax.plot([ca], [cb], "o", color="C1", ms=5, label="fitted")
+        span = np.ptp(outline, axis=1)
+        sa, sb = starts.get(a), starts.get(b)
+        if sa is not None and sb is not None and abs(sa - ca) <= 3 * span[0] and abs(sb - cb) <= 3 * span[1]:
+            ax.plot([sa], [sb], "kx", ms=6, label="start")
+        ax.set_xlabel(f"{a} [{units.get(a, '')}]")
+        ax.set_ylabel(f"{b} [{units.get(b, '')}]")
+        ax.set_title(f"{a}, {b}: correlation {ellipse.correlation:+.2f}", fontsize=9)
+        ax.ticklabel_format(style="sci", scilimits=(-3, 4), useOffset=False)
+        ax.legend(fontsize="x-small")
+    for ax in axes[len(ellipses):]:
+        ax.set_visible(False)
     fig.suptitle(title)
     return _save(fig, path)

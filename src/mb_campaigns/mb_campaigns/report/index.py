@@ -2,8 +2,9 @@
 
 :func:`build_index` lists every folder of the runs directory: those with a ``results.json`` with the lines of
 the printed summary (the procedure's ``summary_rows``) and the first critical speed's amplification factor and
-separation margin; those without one (a run under way, or one killed before it wrote it) say so. The campaign
-API rebuilds it after each run. The table is also ``runs/index.csv``.
+separation margin; a calibration's (``calibration.json``) with its fitted values; those without either (a run
+under way, or one killed before it wrote it) say so. The campaign API rebuilds it after each run and each
+calibration. The table is also ``runs/index.csv``.
 """
 
 from __future__ import annotations
@@ -47,6 +48,20 @@ def _key_results(doc: dict) -> list[str]:
     return lines
 
 
+def _calibration_row(folder: Path, link: str) -> list:
+    """The row of a calibration folder (``calibration.json``): its fitted values with their 1-sigma."""
+    try:
+        doc = json.loads((folder / "calibration.json").read_text())
+        params = doc.get("params") or {}
+        lines = [f"{name} {p['value']:.5g} +/- {p['std']:.2g} {p.get('unit', '')} (1-sigma)".rstrip()
+                 for name, p in params.items()]
+        lines.append(f"consistent: {'yes' if doc.get('consistent') else 'no'} (chi-square "
+                     f"{number_or_none(doc.get('chi_square')) or 0.0:.3g}, {doc.get('dof')} degrees of freedom)")
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        return [folder.name, "calibration", None, None, None, [f"calibration.json not readable: {error}"], link]
+    return [folder.name, "calibration", doc.get("preset"), doc.get("started"), True, lines, link]
+
+
 def index_rows(runs_dir) -> list[list]:
     """One row per folder of ``runs_dir`` (see :data:`HEADERS`), newest first by folder name's time stamp."""
     runs_dir = Path(runs_dir)
@@ -55,6 +70,9 @@ def index_rows(runs_dir) -> list[list]:
     for folder in sorted(folders, key=lambda p: (p.stat().st_mtime, p.name), reverse=True):
         report = folder / "report.html"
         link = f"{folder.name}/report.html" if report.is_file() else f"{folder.name}/"
+        if not (folder / "results.json").exists() and (folder / "calibration.json").is_file():
+            rows.append(_calibration_row(folder, link))
+            continue
         try:
             doc = json.loads((folder / "results.json").read_text())
             if not isinstance(doc, dict):
