@@ -41,7 +41,8 @@ def test_import_then_analyze_gives_one_result_per_point(tmp_path):
         assert 20.0 < point['rro_um'] < 120.0 and {'1X', '2X', '3X'} <= point['harmonics_um'].keys()
     assert results['runout']['rro_um'] == [p['rro_um'] for p in runouts]
     (tmp_path / 'measured.json').write_text(json.dumps(doc))
-    fit = rig('calibrate', '--preset', 'wang2005', '--fit', 'k,c,U', '--measured', tmp_path / 'measured.json')
+    fit = rig('calibrate', '--preset', 'wang2005', '--fit', 'k,c,U', '--measured', tmp_path / 'measured.json',
+              '--out', tmp_path / 'runs', '--no-report')
     assert fit['params']['k']['value'] == pytest.approx(720.0, rel=0.05)
     assert fit['params']['U']['value'] == pytest.approx(1.2e-6, rel=0.05)
     assert {r['point'] for r in fit['residuals']} == set(labels)

@@ -231,10 +231,37 @@ def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], 
             'points': points, 'residuals': rows, 'cost': float(solution.cost),
             'chi_square': chi2, 'dof': dof, 'p_value': p_value, 'consistent': within,
             'evaluations': evaluations[0], 'status': solution.message,
-            'set': [f'{n}={fitted[n]:.6g}' for n in fit],
+            'set': [f'{n}={fitted[n]!r}' for n in fit],  # exact: a campaign runs these values
             'notes': 'model runs: the numba integrator and the analysis functions in-process (no ROS); '
                      'rro_um pk-pk; consistent: chi-square within its 95 % quantile and every residual within '
                      '3 sigma (with no degree of freedom left, within 1 sigma)'}
+
+
+def calibrated_overrides(path: Path) -> dict[str, float]:
+    """The parameter values of a calibration's JSON for a campaign (``./rig campaign --params-from``).
+
+    The calibration's own ``overrides`` (its ``--set``), then its fitted values (its ``set`` list,
+    ``NAME=VALUE``), each checked against the parameter table. A file that is not a calibration's JSON, or a value
+    the table does not allow, gives a CalibrationError naming the file, the parameter and the value.
+    """
+    from mb_sim.params import parse_set_args, validate_value
+
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as error:
+        raise CalibrationError(f'--params-from {path}: not a readable JSON file ({error})') from None
+    fitted = doc.get('set') if isinstance(doc, dict) else None
+    if not isinstance(fitted, list) or not fitted or not all(isinstance(item, str) for item in fitted):
+        raise CalibrationError(f'--params-from {path}: not a calibration\'s JSON (./rig calibrate --json, or '
+                               'calibration.json of its folder): it needs a "set" list of NAME=VALUE strings')
+    given = doc.get('overrides') or {}
+    if not isinstance(given, dict):
+        raise CalibrationError(f'--params-from {path}: "overrides" = {given!r}: an object of parameter values')
+    try:
+        return {**{name: validate_value(name, str(value)) for name, value in given.items()},
+                **parse_set_args(fitted)}
+    except ParameterError as error:
+        raise CalibrationError(f'--params-from {path}: {error}') from None
 
 
 def _natural_scale(name: str) -> float:

@@ -101,6 +101,9 @@ def common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--preset', help='preset name or parameters file (default: the campaign\'s, else wang2005)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override a parameter of MODEL.md (repeatable)')
+    parser.add_argument('--params-from', type=Path, metavar='CALIBRATION.json',
+                        help='the parameter set of a calibration (./rig calibrate: its overrides and fitted values, '
+                        'the "set" list), under any --set')
     parser.add_argument('--out', type=Path, default=Path('runs'), help='folder for the run folders (default runs/)')
     parser.add_argument('--quick', action='store_true', help='short durations (the campaign file\'s quick values)')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
@@ -113,6 +116,16 @@ def common_args(parser: argparse.ArgumentParser) -> None:
 def parse_overrides(items) -> dict:
     from mb_sim.params import parse_set_args
     return parse_set_args(items)
+
+
+def campaign_overrides(args) -> dict:
+    """The parameter values of a campaign: ``--params-from``'s calibrated set, then each ``--set`` over it."""
+    overrides = {}
+    if getattr(args, 'params_from', None) is not None:
+        from mb_campaigns.calibrate import calibrated_overrides
+        overrides = calibrated_overrides(args.params_from)
+        say(f'parameters from {args.params_from}: ' + ', '.join(f'{k}={v:.6g}' for k, v in overrides.items()))
+    return {**overrides, **parse_overrides(args.set)}
 
 
 def campaign_command(argv: list[str]) -> int:
@@ -135,12 +148,13 @@ def demo_command(argv: list[str]) -> int:
 
 
 def execute(names: list[str], args) -> int:
+    from mb_campaigns.calibrate import CalibrationError
     from mb_sim.params import ParameterError
     docs = []
     started = time.monotonic()
     try:
         with StopOnSignal() as stop:
-            overrides = parse_overrides(args.set)
+            overrides = campaign_overrides(args)
             say(f'ROS domain {choose_domain(args.domain)} (watch it with ROS_DOMAIN_ID='
                 f'{os.environ["ROS_DOMAIN_ID"]})')
             for name in names:
@@ -151,7 +165,7 @@ def execute(names: list[str], args) -> int:
                     print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",
                                 summary_rows(doc))
                     print(f"  report: {doc['report']}")
-    except (ParameterError, CampaignError) as error:
+    except (ParameterError, CampaignError, CalibrationError) as error:
         print(f'rig: {error}', file=sys.stderr)
         return 2
     except CampaignInterrupted as interrupted:
