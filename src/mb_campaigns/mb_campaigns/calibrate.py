@@ -14,8 +14,12 @@ nodes call (:func:`mb_analysis.damping.log_decrement`, :func:`mb_analysis.runout
     fitted U where a point names its unbalance as a multiple), ``RECORD_REVOLUTIONS`` whole revolutions of the
     laser target through the laser's chain, noise and resolution off; quantity ``rro_um`` (pk-pk).
 
-The model runs are the rig's numba integrator (:mod:`mb_sim.simulation`) in-process, without ROS: a calibration
-takes a few hundred point runs, each a few milliseconds of wall time.
+The model runs are the rig's numba integrator in-process, without ROS: an impulse point on
+:class:`mb_sim.simulation.RotorSimulation`, a runout point as a steady run (:func:`mb_sim.steady.simulate`). The
+Jacobian's forward-difference columns are independent model runs: the runout points of all of them run as one
+batch on the batch integrator (:func:`mb_sim.steady.simulate_batch`, SIMD lanes and threads) where that is
+quicker than one after the other (:func:`batch_pays`: many runs of similar durations), and the batch gives the
+sequential runs' values to round-off.
 
 The named parameters are adjusted by :func:`scipy.optimize.least_squares` (trust-region reflective, bounded by
 the parameter table's limits) on the residuals ``(model - measured) / sigma``. Sigma is each quantity's
@@ -43,6 +47,7 @@ from mb_analysis.runout import runout_figures
 from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
 from mb_sim.params import PARAMS, ParameterError, check_params, resolve_params
 from mb_sim.simulation import RotorSimulation
+from mb_sim.steady import simulate, simulate_batch
 
 FS_HZ = 10_000.0
 PRE_S = 0.1
@@ -51,6 +56,8 @@ RECORD_REVOLUTIONS = 30
 SETTLE_S = 0.2
 LASER_RESOLUTION_UM = 0.5
 RRO_RELATIVE = 0.01
+DIFF_STEP = 1e-3
+LANE_BLOCK_COST = 7.0  # wall time of one block of batch lanes / one single run (measured: 0.85 s / 0.12 s)
 
 
 class CalibrationError(ValueError):
@@ -92,19 +99,69 @@ def run_impulse(params: dict, point: dict) -> dict:
     return {'fn_hz': result.fn_hz, 'zeta': result.zeta} if result.ok else {'fn_hz': None, 'zeta': None}
 
 
-def run_runout(params: dict, point: dict) -> dict:
-    """The model's runout of a point: ``rro_um`` pk-pk over RECORD_REVOLUTIONS whole revolutions."""
-    speed_hz = float(point['speed_rpm']) / 60.0
-    n = int(math.ceil((RECORD_REVOLUTIONS + 1) / speed_hz * FS_HZ + SETTLE_S * FS_HZ))
-    sim = RotorSimulation({**params, 'speed_hz': speed_hz}, start='steady')
-    data = sim.advance(n, FS_HZ).data
+def runout_duration_s(point: dict) -> float:
+    """Rotor time of a runout point's model run: SETTLE_S and RECORD_REVOLUTIONS + 1 revolutions [s]."""
+    return SETTLE_S + (RECORD_REVOLUTIONS + 1) / (float(point['speed_rpm']) / 60.0)
+
+
+def _runout_of(result) -> dict:
+    """``rro_um`` of a steady run kept from t = 0 through the laser's chain.
+
+    RECORD_REVOLUTIONS whole revolutions after SETTLE_S of the :class:`mb_sim.steady.SimulationResult`; what
+    follows them (a longer run of a batch) does not change it.
+    """
+    if result.laser_x is None or result.spin_angle is None or result.touchdown is not None:
+        return {'rro_um': None}
+    data = {'laser_x': result.laser_x, 'laser_y': result.laser_y, 'spin_angle': result.spin_angle}
     laser = _measure('laser_displacement', data)
     skip = int(SETTLE_S * FS_HZ)
     angle = data['spin_angle'][skip:] - data['spin_angle'][skip]
     end = int(np.searchsorted(angle, 2.0 * math.pi * RECORD_REVOLUTIONS))
-    result = runout_figures(laser[0, skip:skip + end], laser[1, skip:skip + end], FS_HZ,
-                            shaft_angle=data['spin_angle'][skip:skip + end])
-    return {'rro_um': result.rro_pkpk * 1e6 if result.ok else None}
+    figures = runout_figures(laser[0, skip:skip + end], laser[1, skip:skip + end], FS_HZ,
+                             shaft_angle=data['spin_angle'][skip:skip + end])
+    return {'rro_um': figures.rro_pkpk * 1e6 if figures.ok else None}
+
+
+def _steady_run(params: dict, point: dict) -> dict:
+    return {**params, 'speed_hz': float(point['speed_rpm']) / 60.0}
+
+
+def run_runout(params: dict, point: dict) -> dict:
+    """The model's runout of a point: ``rro_um`` pk-pk over RECORD_REVOLUTIONS whole revolutions."""
+    return _runout_of(simulate(_steady_run(params, point), duration_s=runout_duration_s(point),
+                               sample_rate_hz=FS_HZ, start='steady', record_from_s=0.0))
+
+
+def batch_pays(durations: list[float]) -> bool:
+    """Whether one batch of steady runs of these durations [s] takes less wall time than one run after another.
+
+    A batch runs blocks of :data:`mb_sim.kernel.LANES` scenarios in SIMD lanes, the blocks on numba's threads,
+    every run as long as the longest: a block costs about LANE_BLOCK_COST single runs of that duration.
+    """
+    import numba
+
+    from mb_sim.kernel import LANES
+
+    if len(durations) < 2:
+        return False
+    blocks = math.ceil(len(durations) / LANES)
+    rounds = math.ceil(blocks / max(1, numba.get_num_threads()))
+    return LANE_BLOCK_COST * rounds * max(durations) < sum(durations)
+
+
+def run_runouts(runs: list[tuple[dict, dict]], batch: bool | None = None) -> list[dict]:
+    """The model's runout of each (parameters, point) pair.
+
+    As one batch on the batch integrator (each pair in a lane of its own, every run as long as the longest point
+    needs) when ``batch`` is True, or when None and :func:`batch_pays`; else one :func:`run_runout` each. The two
+    agree to round-off (:func:`mb_sim.steady.simulate_batch`).
+    """
+    durations = [runout_duration_s(point) for _, point in runs]
+    if not runs or batch is False or (batch is None and not batch_pays(durations)):
+        return [run_runout(params, point) for params, point in runs]
+    results = simulate_batch([_steady_run(params, point) for params, point in runs], duration_s=max(durations),
+                             sample_rate_hz=FS_HZ, start='steady', record_from_s=0.0)
+    return [_runout_of(r) for r in results]
 
 
 RUNS = {'impulse': run_impulse, 'runout': run_runout}
@@ -147,25 +204,57 @@ def quantities(points: list[dict]) -> list[Quantity]:
     return out
 
 
-def model_values(params: dict, points: list[dict]) -> dict[tuple[str, str], float | None]:
-    """Every measured point run on the model with ``params``: (point, quantity) -> value."""
-    out = {}
+def _point_params(params: dict, point: dict) -> dict:
+    """The parameters of one measured point: its ``set``, and ``U_factor`` times the fitted U."""
+    point_params = dict(params)
+    for name, value in (point.get('set') or {}).items():
+        point_params[name] = float(value)
+    if point.get('U_factor') is not None:
+        point_params['U'] = params['U'] * float(point['U_factor'])
+    return check_params(point_params)
+
+
+def model_values_many(param_sets: list[dict], points: list[dict],
+                      batch: bool | None = None) -> list[dict[tuple[str, str], float | None]]:
+    """Every measured point run on the model with each parameter set: per set, (point, quantity) -> value.
+
+    The runout points of all the sets run as one batch on the batch integrator where ``batch`` says so (None:
+    where it is quicker; :func:`run_runouts`); impulse points one by one (a hammer blow is no steady run).
+    """
+    out = [{} for _ in param_sets]
+    steady = []  # (set index, point, its parameters)
     for p in points:
-        run = RUNS.get(p.get('kind'))
-        if run is None:
+        kind = p.get('kind')
+        if kind not in RUNS:
             continue
-        point_params = dict(params)
-        for name, value in (p.get('set') or {}).items():
-            point_params[name] = float(value)
-        if p.get('U_factor') is not None:
-            point_params['U'] = params['U'] * float(p['U_factor'])
-        for name, value in run(check_params(point_params), p).items():
-            out[(str(p.get('label')), name)] = value
+        for i, params in enumerate(param_sets):
+            if kind == 'runout':
+                steady.append((i, p, _point_params(params, p)))
+            else:
+                for name, value in run_impulse(_point_params(params, p), p).items():
+                    out[i][(str(p.get('label')), name)] = value
+    values = run_runouts([(params, p) for _, p, params in steady], batch=batch)
+    for (i, p, _), value in zip(steady, values):
+        for name, v in value.items():
+            out[i][(str(p.get('label')), name)] = v
     return out
 
 
-def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], progress=None) -> dict:
-    """Fit the parameters ``fit`` so that the model's analysed results match the measured ``points``."""
+def model_values(params: dict, points: list[dict]) -> dict[tuple[str, str], float | None]:
+    """Every measured point run on the model with ``params``: (point, quantity) -> value."""
+    return model_values_many([params], points, batch=False)[0]
+
+
+def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], progress=None,
+              batch: bool | None = None) -> dict:
+    """Fit the parameters ``fit`` so that the model's analysed results match the measured ``points``.
+
+    The Jacobian is by forward differences (a step of DIFF_STEP of each scaled parameter, backwards at an upper
+    bound); its columns are independent model runs, evaluated together: the runout points of all of them as one
+    batch on the batch integrator when ``batch`` is True (None: when that is quicker, :func:`batch_pays`; False:
+    never), else one after the other. Both give the same fit to round-off. ``progress(n)`` is called with the
+    number of model evaluations so far.
+    """
     unknown = [n for n in fit if n not in PARAMS]
     if unknown or not fit:
         raise CalibrationError(f'--fit {",".join(fit)}: names of the parameter table, e.g. k,c,U '
@@ -187,20 +276,45 @@ def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], 
     def params_at(z):
         return {**base, **{n: float(v) for n, v in zip(fit, z * scale)}}
 
-    def residuals(z):
-        evaluations[0] += 1
-        if progress is not None:
-            progress(evaluations[0])
-        try:
-            values = model_values(params_at(z), points)
-        except ParameterError:
-            return np.full(len(measured), 1e3)
+    def weigh(values):
         return np.array([((values.get((q.point, q.quantity)) if values.get((q.point, q.quantity)) is not None
                            else q.measured * 10.0) - q.measured) / q.sigma for q in measured])
 
+    def evaluate(zs) -> list[np.ndarray]:
+        """The weighted residuals at each scaled parameter vector of ``zs`` (one model evaluation each)."""
+        sets, rows = [], [None] * len(zs)
+        for i, z in enumerate(zs):
+            try:
+                sets.append((i, check_params(params_at(z))))
+            except ParameterError:
+                rows[i] = np.full(len(measured), 1e3)
+        for (i, _), values in zip(sets, model_values_many([p for _, p in sets], points, batch=batch)
+                                  if sets else []):
+            rows[i] = weigh(values)
+        evaluations[0] += len(zs)
+        if progress is not None:
+            progress(evaluations[0])
+        return rows
+
+    last = {}
+
+    def residuals(z):
+        key = z.tobytes()
+        if key not in last:
+            last.clear()
+            last[key] = evaluate([z])[0]
+        return last[key]
+
+    def jacobian(z):
+        r0 = residuals(z)
+        steps = DIFF_STEP * np.maximum(1.0, np.abs(z))
+        steps = np.where(z + steps > high / scale, -steps, steps)
+        columns = evaluate([z + h * e for h, e in zip(steps, np.eye(len(z)))])
+        return np.column_stack([(r - r0) / h for r, h in zip(columns, steps)])
+
     initial = model_values(base, points)
-    solution = optimize.least_squares(residuals, start / scale, bounds=(low / scale, high / scale),
-                                      x_scale='jac', diff_step=1e-3, xtol=1e-8, ftol=1e-10, max_nfev=200)
+    solution = optimize.least_squares(residuals, start / scale, jac=jacobian, bounds=(low / scale, high / scale),
+                                      x_scale='jac', xtol=1e-8, ftol=1e-10, max_nfev=200)
     fitted = params_at(solution.x)
     final = model_values(fitted, points)
     jac = solution.jac * (1.0 / scale)  # d r / d p

@@ -120,7 +120,7 @@ def _warm_up(y, P, dt, channels, batch):
         kernel.integrate(*args)
 
 
-def _prepare(params_list, duration_s, sample_rate_hz, start):
+def _prepare(params_list, duration_s, sample_rate_hz, start, record_from_s=None):
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError(f"duration_s = {duration_s!r}: must be a positive number of seconds")
     checked = [check_params(dict(p or {})) for p in params_list]
@@ -131,7 +131,12 @@ def _prepare(params_list, duration_s, sample_rate_hz, start):
     rate = _default_rate(dt) if sample_rate_hz is None else sample_rate_hz
     sps = steps_per_sample(checked[0], rate)
     n_samples = int(round(duration_s * rate))
-    record_from = int(math.ceil(n_samples * 2.0 / 3.0))
+    if record_from_s is None:
+        record_from = int(math.ceil(n_samples * 2.0 / 3.0))
+    elif not (math.isfinite(record_from_s) and 0.0 <= record_from_s < duration_s):
+        raise ParameterError(f"record_from_s = {record_from_s!r}: from 0 to below duration_s = {duration_s!r} s")
+    else:
+        record_from = int(round(record_from_s * rate))
     ns = len(checked)
     y = np.zeros((NY, ns))
     P = np.zeros((kernel.NPK, ns))
@@ -164,7 +169,8 @@ def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
                             tir_y_m=figures.tir_y, tir_m=figures.tir, laser_x=x, laser_y=yy, spin_angle=psi)
 
 
-def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady") -> SimulationResult:
+def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady",
+             record_from_s=None) -> SimulationResult:
     """Run one scenario and summarise its steady state (last third, whole revolutions).
 
     Parameters
@@ -179,9 +185,11 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady") -
         Initial condition (``initial_state``): by default (as ``./rig simulate``) "steady", on the linear steady
         response, free of the slow transient that "spinning" (centred at ``speed_hz``) starts: its lightly
         damped backward conical mode (0.45 Hz at 60.5 Hz) still biases the RRO after 4-6 s.
+    record_from_s : float, optional
+        Start of the window summarised and kept (``laser_x``, ...) [s]; default the last third.
     """
     checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
-        [params], duration_s, sample_rate_hz, start)
+        [params], duration_s, sample_rate_hz, start, record_from_s)
     active = np.ones(1, dtype=np.bool_)
     n_valid = np.zeros(1, dtype=np.int64)
     touch = np.zeros((3, 1))
@@ -192,12 +200,12 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady") -
     return _summarise(checked[0], out[:, 0], int(n_valid[0]), touch[:, 0], bool(active[0]), duration_s, wall)
 
 
-def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="steady"):
+def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="steady", record_from_s=None):
     """Run many scenarios together: blocks of ``kernel.LANES`` scenarios in SIMD lanes, the blocks in threads.
 
     Results equal those of ``simulate`` for each scenario to round-off (the lane code and the one-scenario
     code may round differently) and do not depend on the other scenarios of the batch; all scenarios need
-    the same ``dt``.
+    the same ``dt``. The arguments are those of ``simulate``.
     ``wall_s`` of each result is the wall time of the whole batch.
 
     Returns
@@ -208,7 +216,7 @@ def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="stea
     if not params_list:
         return []
     checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
-        params_list, duration_s, sample_rate_hz, start)
+        params_list, duration_s, sample_rate_hz, start, record_from_s)
     ns = len(checked)
     active = np.ones(ns, dtype=np.bool_)
     n_valid = np.zeros(ns, dtype=np.int64)
