@@ -177,7 +177,7 @@ def test_analyze_replays_to_the_live_results(name, campaign):
     """Every result of the live run again, point by point: in the multi-point recordings an event that overtook
     the last blocks of a point (another topic) used to end its record early and lose the first RRO."""
     doc = campaign(name)
-    replayed = rig_json('analyze', doc['recordings'][0])
+    replayed = rig_json('analyze', doc['recordings'][0], '--no-report')  # (the report: test_analysis_report)
     assert replayed['replay_equals_live'] == HELD[name]
     assert replayed['dropped_samples'] == 0
     if name == 'impulse':
@@ -292,8 +292,8 @@ def test_analyze_in_text_mode_prints_what_its_json_holds(name, campaign):
     """`./rig analyze REC` without --json, on each kind of recording: exit 0 and a line per result."""
     doc = campaign(name)
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
-    out = subprocess.run([str(ROOT / 'rig'), 'analyze', doc['recordings'][0]], capture_output=True, text=True,
-                         env=env, timeout=600)
+    out = subprocess.run([str(ROOT / 'rig'), 'analyze', doc['recordings'][0], '--no-report'], capture_output=True,
+                         text=True, env=env, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     assert 'replay equals live' in out.stdout  # (equality itself: test_analyze_replays_to_the_live_results)
     expected = {'impulse': 'damping estimate 1  zeta', 'runout': 'RRO', 'speed-sweep': 'RRO',
