@@ -25,7 +25,7 @@ def test_import_then_analyze_gives_one_result_per_point(tmp_path):
     manifest = write_bench_set(tmp_path / 'bench', params, speeds_rpm=(3000.0, 6000.0), record_s=0.8, decay_s=2.0)
     imported = rig('import', manifest, '--out', tmp_path / 'rec')
     assert [p['label'] for p in imported['points']] == ['hammer at rest', '3000 rpm', '6000 rpm']
-    doc = rig('analyze', imported['recording'])
+    doc = rig('analyze', imported['recording'], '--no-report')  # the report: tests/unit/test_analysis_report.py
     results = doc['results']
     assert {'damping', 'runout'} <= results.keys() and doc['dropped_samples'] == 0
     assert {'zeta', 'fn_hz', 'k_n_per_m', 'c_ns_per_m'} <= results['damping'].keys()
@@ -41,7 +41,8 @@ def test_import_then_analyze_gives_one_result_per_point(tmp_path):
         assert 20.0 < point['rro_um'] < 120.0 and {'1X', '2X', '3X'} <= point['harmonics_um'].keys()
     assert results['runout']['rro_um'] == [p['rro_um'] for p in runouts]
     (tmp_path / 'measured.json').write_text(json.dumps(doc))
-    fit = rig('calibrate', '--preset', 'wang2005', '--fit', 'k,c,U', '--measured', tmp_path / 'measured.json')
+    fit = rig('calibrate', '--preset', 'wang2005', '--fit', 'k,c,U', '--measured', tmp_path / 'measured.json',
+              '--out', tmp_path / 'runs', '--no-report')
     assert fit['params']['k']['value'] == pytest.approx(720.0, rel=0.05)
     assert fit['params']['U']['value'] == pytest.approx(1.2e-6, rel=0.05)
     assert {r['point'] for r in fit['residuals']} == set(labels)

@@ -13,7 +13,13 @@ import sys
 import time
 from pathlib import Path
 
-from mb_campaigns.api import analyze_recording, available_campaigns, run_campaign, summary_rows
+from mb_campaigns.api import (
+    analyze_recording,
+    available_campaigns,
+    run_campaign,
+    summary_rows,
+    write_analysis_report,
+)
 from mb_campaigns.runner import CampaignError, CampaignFailure, CampaignInterrupted
 from mb_rig_common.numbers import json_safe
 
@@ -95,6 +101,9 @@ def common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--preset', help='preset name or parameters file (default: the campaign\'s, else wang2005)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override a parameter of MODEL.md (repeatable)')
+    parser.add_argument('--params-from', type=Path, metavar='CALIBRATION.json',
+                        help='the parameter set of a calibration (./rig calibrate: its overrides and fitted values, '
+                        'the "set" list), under any --set')
     parser.add_argument('--out', type=Path, default=Path('runs'), help='folder for the run folders (default runs/)')
     parser.add_argument('--quick', action='store_true', help='short durations (the campaign file\'s quick values)')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
@@ -107,6 +116,16 @@ def common_args(parser: argparse.ArgumentParser) -> None:
 def parse_overrides(items) -> dict:
     from mb_sim.params import parse_set_args
     return parse_set_args(items)
+
+
+def campaign_overrides(args) -> dict:
+    """The parameter values of a campaign: ``--params-from``'s calibrated set, then each ``--set`` over it."""
+    overrides = {}
+    if getattr(args, 'params_from', None) is not None:
+        from mb_campaigns.calibrate import calibrated_overrides
+        overrides = calibrated_overrides(args.params_from)
+        say(f'parameters from {args.params_from}: ' + ', '.join(f'{k}={v:.6g}' for k, v in overrides.items()))
+    return {**overrides, **parse_overrides(args.set)}
 
 
 def campaign_command(argv: list[str]) -> int:
@@ -129,12 +148,13 @@ def demo_command(argv: list[str]) -> int:
 
 
 def execute(names: list[str], args) -> int:
+    from mb_campaigns.calibrate import CalibrationError
     from mb_sim.params import ParameterError
     docs = []
     started = time.monotonic()
     try:
         with StopOnSignal() as stop:
-            overrides = parse_overrides(args.set)
+            overrides = campaign_overrides(args)
             say(f'ROS domain {choose_domain(args.domain)} (watch it with ROS_DOMAIN_ID='
                 f'{os.environ["ROS_DOMAIN_ID"]})')
             for name in names:
@@ -145,7 +165,7 @@ def execute(names: list[str], args) -> int:
                     print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",
                                 summary_rows(doc))
                     print(f"  report: {doc['report']}")
-    except (ParameterError, CampaignError) as error:
+    except (ParameterError, CampaignError, CalibrationError) as error:
         print(f'rig: {error}', file=sys.stderr)
         return 2
     except CampaignInterrupted as interrupted:
@@ -167,10 +187,13 @@ def execute(names: list[str], args) -> int:
 
 def analyze_command(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog='rig analyze', description='Replay a recording into the analysis nodes '
-                                     'and print their results.')
+                                     'and print their results; results.json and report.html go to '
+                                     '<recording>_analysis/ beside the recording.')
     parser.add_argument('recording', type=Path, help='an .mcap file or a recording folder')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     parser.add_argument('--logs', type=Path, help='keep the nodes\' logs in this folder')
+    parser.add_argument('--no-report', action='store_true', help='no report (its figures take about 2 s each); '
+                        '"report" is null')
     parser.add_argument('--domain', type=int, help='ROS domain id (default ROS_DOMAIN_ID if set, else a random one)')
     args = parser.parse_args(argv)
     if not args.recording.exists():
@@ -179,6 +202,7 @@ def analyze_command(argv: list[str]) -> int:
     try:
         choose_domain(args.domain)
         doc = analyze_recording(args.recording, say=say, work_dir=args.logs)
+        doc = {**doc, 'report': None} if args.no_report else write_analysis_report(doc, say=say)
     except (CampaignError, OSError, ValueError) as error:  # a bad file: one line, exit 2
         print(f'rig analyze: {error}', file=sys.stderr)
         return 2
@@ -189,6 +213,7 @@ def analyze_command(argv: list[str]) -> int:
         print(json.dumps(json_safe(doc)))
     else:
         print_table(f'analysis of {args.recording}', summary_rows(doc))
+        print(f"  report: {doc['report'] or 'not written (--no-report)'}")
     return 0
 
 
@@ -226,8 +251,12 @@ def calibrate_command(argv: list[str]) -> int:
     parser.add_argument('--fit', required=True, metavar='NAME[,NAME...]', help='the parameters to fit, e.g. k,c,U')
     parser.add_argument('--measured', required=True, type=Path, metavar='DIR_OR_RESULTS_JSON',
                         help='an imported recording (analysed first) or a results JSON with results.points')
+    parser.add_argument('--out', type=Path, default=Path('runs'), help='folder of the calibration folder '
+                        'calibration-<time>/ with calibration.json and report.html (default runs/)')
+    parser.add_argument('--no-report', action='store_true', help='calibration.json only; "report" is null')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     args = parser.parse_args(argv)
+    from mb_campaigns.api import write_calibration
     from mb_campaigns.calibrate import CalibrationError, calibrate, measured_points
     from mb_sim.params import ParameterError
     from mb_sim.sweep import _Progress
@@ -249,6 +278,11 @@ def calibrate_command(argv: list[str]) -> int:
         print(f'rig calibrate: {error}', file=sys.stderr)
         return 1
     doc['measured'] = str(args.measured)
+    try:
+        doc = write_calibration(doc, args.out, report=not args.no_report, say=say)
+    except OSError as error:
+        print(f'rig calibrate: --out {args.out}: {error}', file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps(json_safe(doc)))
         return 0
@@ -261,6 +295,8 @@ def calibrate_command(argv: list[str]) -> int:
                  f"for {doc['dof']} degrees of freedom; {doc['evaluations']} model evaluations"))
     print_table(f"calibration of {', '.join(doc['fit'])} on {args.preset} to {args.measured} "
                 '(rro_um: RRO pk-pk)', rows)
+    print(f"  calibration: {doc['calibration']} (./rig campaign NAME --params-from it)")
+    print(f"  report: {doc['report'] or 'not written (--no-report)'}")
     return 0
 
 
