@@ -36,6 +36,7 @@ def next_domain_id() -> int:
     return next(_domains)
 
 
+MIN_WAIT_S = 120.0
 RELIABLE_DEEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
 
@@ -78,7 +79,12 @@ class RosHarness:
 
     # --- waiting ---------------------------------------------------------------------------------------------
     def spin_until(self, predicate, timeout: float, what: str = 'condition') -> None:
-        """Spin the harness node until predicate() is true; fail with a message naming what was awaited."""
+        """Spin the harness node until predicate() is true; fail with a message naming what was awaited.
+
+        A wait ends at its event; the timeout only bounds a failure, and is at least ``MIN_WAIT_S`` (on a loaded
+        2-core machine a graph's start-up can take a minute).
+        """
+        timeout = max(timeout, MIN_WAIT_S)
         deadline = time.monotonic() + timeout
         while not predicate():
             for proc, log in self.processes:
