@@ -149,13 +149,16 @@ def batch_pays(durations: list[float]) -> bool:
     return LANE_BLOCK_COST * rounds * max(durations) < sum(durations)
 
 
-def run_runouts(runs: list[tuple[dict, dict]], batch: bool | None = None) -> list[dict]:
+def run_runouts(runs: list[tuple[dict, dict]], batch: bool | None = None, client=None) -> list[dict]:
     """The model's runout of each (parameters, point) pair.
 
-    As one batch on the batch integrator (each pair in a lane of its own, every run as long as the longest point
-    needs) when ``batch`` is True, or when None and :func:`batch_pays`; else one :func:`run_runout` each. The two
+    On a Dask cluster when ``client`` (a ``distributed.Client``) is given, one :func:`run_runout` per task; else as
+    one batch on the batch integrator (each pair in a lane of its own, every run as long as the longest point
+    needs) when ``batch`` is True, or when None and :func:`batch_pays`; else one :func:`run_runout` each. All three
     agree to round-off (:func:`mb_sim.steady.simulate_batch`).
     """
+    if client is not None and runs:
+        return client.gather(client.map(run_runout, [r for r, _ in runs], [p for _, p in runs], pure=False))
     durations = [runout_duration_s(point) for _, point in runs]
     if not runs or batch is False or (batch is None and not batch_pays(durations)):
         return [run_runout(params, point) for params, point in runs]
@@ -214,46 +217,65 @@ def _point_params(params: dict, point: dict) -> dict:
     return check_params(point_params)
 
 
-def model_values_many(param_sets: list[dict], points: list[dict],
-                      batch: bool | None = None) -> list[dict[tuple[str, str], float | None]]:
+def model_values_many(param_sets: list[dict], points: list[dict], batch: bool | None = None,
+                      client=None) -> list[dict[tuple[str, str], float | None]]:
     """Every measured point run on the model with each parameter set: per set, (point, quantity) -> value.
 
-    The runout points of all the sets run as one batch on the batch integrator where ``batch`` says so (None:
-    where it is quicker; :func:`run_runouts`); impulse points one by one (a hammer blow is no steady run).
+    With a Dask ``client`` every run is a task of the cluster; else the runout points of all the sets run as one
+    batch on the batch integrator where ``batch`` says so (None: where it is quicker; :func:`run_runouts`) and the
+    impulse points one by one (a hammer blow is no steady run).
     """
     out = [{} for _ in param_sets]
     steady = []  # (set index, point, its parameters)
+    impulses = []
     for p in points:
         kind = p.get('kind')
         if kind not in RUNS:
             continue
         for i, params in enumerate(param_sets):
-            if kind == 'runout':
-                steady.append((i, p, _point_params(params, p)))
-            else:
-                for name, value in run_impulse(_point_params(params, p), p).items():
-                    out[i][(str(p.get('label')), name)] = value
-    values = run_runouts([(params, p) for _, p, params in steady], batch=batch)
+            (steady if kind == 'runout' else impulses).append((i, p, _point_params(params, p)))
+    if client is not None and impulses:
+        hammer = client.gather(client.map(run_impulse, [q for _, _, q in impulses], [p for _, p, _ in impulses],
+                                          pure=False))
+    else:
+        hammer = [run_impulse(q, p) for _, p, q in impulses]
+    for (i, p, _), value in zip(impulses, hammer):
+        for name, v in value.items():
+            out[i][(str(p.get('label')), name)] = v
+    values = run_runouts([(params, p) for _, p, params in steady], batch=batch, client=client)
     for (i, p, _), value in zip(steady, values):
         for name, v in value.items():
             out[i][(str(p.get('label')), name)] = v
     return out
 
 
-def model_values(params: dict, points: list[dict]) -> dict[tuple[str, str], float | None]:
+def model_values(params: dict, points: list[dict], client=None) -> dict[tuple[str, str], float | None]:
     """Every measured point run on the model with ``params``: (point, quantity) -> value."""
-    return model_values_many([params], points, batch=False)[0]
+    return model_values_many([params], points, batch=False, client=client)[0]
+
+
+def dask_client(address: str, timeout: str = '20s'):
+    """A ``distributed.Client`` of the Dask scheduler at ``address``; CalibrationError when it cannot be reached."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise CalibrationError(f'--scheduler {address}: the Dask distributed package is not installed') from None
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise CalibrationError(f'--scheduler {address}: cannot reach a Dask scheduler there ({error})') from None
 
 
 def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], progress=None,
-              batch: bool | None = None) -> dict:
+              batch: bool | None = None, client=None) -> dict:
     """Fit the parameters ``fit`` so that the model's analysed results match the measured ``points``.
 
     The Jacobian is by forward differences (a step of DIFF_STEP of each scaled parameter, backwards at an upper
-    bound); its columns are independent model runs, evaluated together: the runout points of all of them as one
-    batch on the batch integrator when ``batch`` is True (None: when that is quicker, :func:`batch_pays`; False:
-    never), else one after the other. Both give the same fit to round-off. ``progress(n)`` is called with the
-    number of model evaluations so far.
+    bound); its columns are independent model runs, evaluated together: as tasks of a Dask cluster when ``client``
+    is given (:func:`dask_client`), else the runout points of all of them as one batch on the batch integrator
+    when ``batch`` is True (None: when that is quicker, :func:`batch_pays`; False: never), else one after the
+    other. All give the same fit to round-off. ``progress(n)`` is called with the number of model evaluations so
+    far.
     """
     unknown = [n for n in fit if n not in PARAMS]
     if unknown or not fit:
@@ -288,7 +310,7 @@ def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], 
                 sets.append((i, check_params(params_at(z))))
             except ParameterError:
                 rows[i] = np.full(len(measured), 1e3)
-        for (i, _), values in zip(sets, model_values_many([p for _, p in sets], points, batch=batch)
+        for (i, _), values in zip(sets, model_values_many([p for _, p in sets], points, batch=batch, client=client)
                                   if sets else []):
             rows[i] = weigh(values)
         evaluations[0] += len(zs)
@@ -312,11 +334,11 @@ def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], 
         columns = evaluate([z + h * e for h, e in zip(steps, np.eye(len(z)))])
         return np.column_stack([(r - r0) / h for r, h in zip(columns, steps)])
 
-    initial = model_values(base, points)
+    initial = model_values(base, points, client)
     solution = optimize.least_squares(residuals, start / scale, jac=jacobian, bounds=(low / scale, high / scale),
                                       x_scale='jac', xtol=1e-8, ftol=1e-10, max_nfev=200)
     fitted = params_at(solution.x)
-    final = model_values(fitted, points)
+    final = model_values(fitted, points, client)
     jac = solution.jac * (1.0 / scale)  # d r / d p
     try:
         cov = np.linalg.inv(jac.T @ jac)

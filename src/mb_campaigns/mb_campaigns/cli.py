@@ -254,10 +254,15 @@ def calibrate_command(argv: list[str]) -> int:
     parser.add_argument('--out', type=Path, default=Path('runs'), help='folder of the calibration folder '
                         'calibration-<time>/ with calibration.json and report.html (default runs/)')
     parser.add_argument('--no-report', action='store_true', help='calibration.json only; "report" is null')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='run the model evaluations on this Dask scheduler (e.g. tcp://host:8786) instead of '
+                        'in this process')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     args = parser.parse_args(argv)
+    from contextlib import nullcontext
+
     from mb_campaigns.api import write_calibration
-    from mb_campaigns.calibrate import CalibrationError, calibrate, measured_points
+    from mb_campaigns.calibrate import CalibrationError, calibrate, dask_client, measured_points
     from mb_sim.params import ParameterError
     from mb_sim.sweep import _Progress
     if not args.measured.exists():
@@ -269,8 +274,9 @@ def calibrate_command(argv: list[str]) -> int:
             choose_domain(None)
         points = measured_points(args.measured, say=say)
         fit = [n.strip() for n in args.fit.split(',') if n.strip()]
-        with _Progress(None, 'calibrating (model evaluations)') as bar:
-            doc = calibrate(args.preset, overrides, fit, points, progress=lambda n: bar.advance(1))
+        with (dask_client(args.scheduler) if args.scheduler else nullcontext()) as client, \
+                _Progress(None, 'calibrating (model evaluations)') as bar:
+            doc = calibrate(args.preset, overrides, fit, points, progress=lambda n: bar.advance(1), client=client)
     except (CalibrationError, ParameterError, CampaignError, OSError) as error:
         print(f'rig calibrate: {error}', file=sys.stderr)
         return 2
