@@ -19,6 +19,7 @@ EXECUTABLES = {
     ('mb_analysis', 'runout_analyzer'): ['runout_analyzer'],
     ('mb_analysis', 'friction_analyzer'): ['friction_analyzer'],
     ('mb_analysis', 'analyses'): ['damping_estimator', 'runout_analyzer', 'friction_analyzer'],
+    ('mb_analysis', 'vibration_monitor'): ['vibration_monitor'],
     ('mb_recording', 'recorder'): ['recorder'],
     ('mb_recording', 'replay'): ['replay'],
     ('mb_campaigns', 'procedures'): ['procedure_server'],
