@@ -265,12 +265,12 @@ def test_reported_values_sweeps_runout_and_friction():
 def test_bias_magnet_ratio_is_with_over_without():
     points = [{"label": "with", "rro_um": 45.0}, {"label": "without", "rro_um": 50.0}]
     (row,) = [r for r in reported_values("bias-magnet", {"runout": {"rro_um": 45.0, "points": points}}, {})
-              if r["dissertation"] == 89.0]
+              if r["dissertation"] == 89.0 and "RRO" in r["note"]]
     assert_allclose(row["rig"], 90.0, rtol=1e-12)
     assert_allclose(row["relative_difference"], 1.0 / 89.0, rtol=1e-9)
     assert "pivot load" in row["note"]
     (missing,) = [r for r in reported_values("bias-magnet", {"runout": {"points": points[:1]}}, {})
-                  if r["dissertation"] == 89.0]
+                  if r["dissertation"] == 89.0 and "RRO" in r["note"]]
     assert missing["rig"] is None
 
 

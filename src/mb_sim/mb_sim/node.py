@@ -364,6 +364,8 @@ class RotorSimNode(Node):
         limit = self._param('max_lag_s')
         if behind_s > limit:
             (w0, s0), (w1, s1) = self.lag_marks[0], self.lag_marks[-1]
+            if w1 <= w0:  # the first check of the run: since the schedule started instead
+                (w0, s0), (w1, s1) = (self.running_since_wall, self.running_since_sim), (now, self.sim_time)
             achieved = (s1 - s0) / (w1 - w0) if w1 > w0 else 0.0
             if not self.lagging:
                 self.lagging = True
