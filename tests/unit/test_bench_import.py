@@ -121,3 +121,37 @@ def test_load_manifest_takes_the_rig_instruments(tmp_path):
     (streams,) = read_streams(loaded)
     assert [s.entry.instrument for s in streams] == ['accelerometer', 'hammer_force']
     assert streams[0].rate_hz == pytest.approx(FS)
+
+
+@pytest.mark.parametrize('dtype', ['int16', 'float32'])
+def test_a_wav_file_gives_its_channels_by_index_at_its_own_rate(tmp_path, dtype):
+    from scipy.io import wavfile
+    fs, n = 8000, 800
+    t = np.arange(n) / fs
+    accel = np.exp(-3 * t) * np.sin(2 * np.pi * 20 * t)
+    hammer = np.where(t < 0.002, 1.0, 0.0)
+    frames = np.column_stack([accel, hammer])
+    if dtype == 'int16':  # a DAQ's counts: the manifest's scale makes them SI
+        frames = np.round(frames * 30000).astype(np.int16)
+    wavfile.write(tmp_path / 'hit.wav', fs, frames.astype(dtype))
+    scale = 1 / 30000 if dtype == 'int16' else 1.0
+    doc = {'name': 'bench-wav', 'points': [{'label': 'hit', 'kind': 'impulse', 'speed_rpm': 0, 'files': [
+        {'path': 'hit.wav', 'instrument': 'accelerometer', 'columns': {'x': '0'}, 'scale': {'x': 9.8 * scale}},
+        {'path': 'hit.wav', 'instrument': 'hammer_force', 'columns': {'force': '1'}, 'scale': {'force': scale}}]}]}
+    (tmp_path / 'manifest.yaml').write_text(yaml.safe_dump(doc))
+    out = import_bench_data(tmp_path / 'manifest.yaml', tmp_path / 'rec')
+    reader = read_recording(out['recording'])
+    blocks = {}
+    for message in reader:
+        if message.topic.startswith('/sensors/'):
+            blocks.setdefault(message.topic, []).append(read_sample_block(message.data))
+    acc = blocks['/sensors/accelerometer']
+    assert acc[0].sample_rate_hz == fs and acc[0].channel_names == ['x']  # the rate is the file's
+    x = np.concatenate([b.data for b in acc])
+    expected = 9.8 * (np.round(accel * 30000) / 30000 if dtype == 'int16' else accel.astype(np.float32))
+    np.testing.assert_allclose(x, expected, rtol=1e-6, atol=1e-9)
+    force = np.concatenate([b.data for b in blocks['/sensors/hammer_force']])
+    assert force.max() == pytest.approx(1.0, rel=1e-4) and np.count_nonzero(force > 0.5) == 16  # 2 ms at 8 kHz
+    config = {k: json.loads(v) for k, v in reader.metadata['mb_rig'].items()}
+    (meta,) = config['files'].values()
+    assert meta['format'] == 'wav' and meta['sample_rate_hz'] == fs and meta['dtype'] == dtype
