@@ -18,6 +18,7 @@
   <exec_depend>mb_analysis</exec_depend>
   <exec_depend>mb_recording</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

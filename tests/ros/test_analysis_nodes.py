@@ -15,6 +15,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from mb_sensors.keyphasor import keyphasor_pulses
 from mb_sim.linear import modal
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -176,8 +177,9 @@ def test_sigint_exits_0(ros):
 SPEED_HZ, A1, PHI1, A2, PHI2 = 50.0, 5e-6, 30.0, 1e-6, -60.0
 
 
-def runout_items(duration_s: float, skip=frozenset()):
-    """Laser X/Y of a forward circular 1X orbit and an elliptic 2X on a steady 50 Hz shaft, junk before 0.3 s."""
+def runout_items(duration_s: float, skip=frozenset(), keyphasor_only: bool = False):
+    """Laser X/Y of a forward circular 1X orbit and an elliptic 2X on a steady 50 Hz shaft, junk before 0.3 s; the
+    tachometer's speed and encoder angle, or its speed and keyphasor pulse alone."""
     t = np.arange(int(duration_s * FS)) / FS
     theta = 2 * math.pi * SPEED_HZ * t + 0.3
     x = A1 * np.cos(theta + math.radians(PHI1)) + A2 * np.cos(2 * theta + math.radians(PHI2)) + 2e-6
@@ -185,8 +187,12 @@ def runout_items(duration_s: float, skip=frozenset()):
     junk = t < 0.3  # the run-up: must be left out by settle_s
     x, y = np.where(junk, 1e-4, x), np.where(junk, -1e-4, y)
     items = blocks_of('/sensors/laser_displacement', 'laser_displacement', {'x': x, 'y': y}, FS, 250, skip)
-    items += blocks_of('/sensors/tachometer', 'tachometer', {'speed': np.full(t.size, SPEED_HZ), 'angle': theta},
-                       FS, 250)
+    tacho = {'speed': np.full(t.size, SPEED_HZ)}
+    if keyphasor_only:  # a mark at 1 rad, 30 degrees wide, as the tachometer forms it
+        tacho['keyphasor'] = keyphasor_pulses(theta, None, 1.0, math.radians(30.0))
+    else:
+        tacho['angle'] = theta
+    items += blocks_of('/sensors/tachometer', 'tachometer', tacho, FS, 250)
     items.append((0.1, None, rig_event(RigEvent.SPEED_REACHED, 0.1, SPEED_HZ)))
     return items, t, x, y
 
@@ -215,6 +221,28 @@ def test_runout_analyzer_synthetic_orbit(ros):
         record = (t >= 0.3 + 0.2 * k) & (t < 0.3 + 0.2 * (k + 1))
         assert_allclose([msg.rro_x_pkpk_m, msg.rro_y_pkpk_m], [np.ptp(x[record]), np.ptp(y[record])], rtol=0.01)
         assert_allclose(msg.rro_pkpk_m, math.hypot(msg.rro_x_pkpk_m, msg.rro_y_pkpk_m), rtol=1e-12)
+
+
+def test_runout_analyzer_takes_the_angle_from_the_keyphasor_when_that_is_all_it_has(ros):
+    """The same orbit with the tachometer's pulse alone: records of 10 revolutions from a rising edge, the orders'
+    amplitudes and the RRO as with the encoder angle (the phases are from the keyphasor mark instead)."""
+    start_node(ros, 'runout_analyzer', record_revolutions=10, settle_s=0.2)
+    results = ros.subscribe(RunoutHarmonics, '/analysis/runout', RESULT_QOS)
+    feeder = Feeder(ros, '/runout_analyzer', ['/sensors/laser_displacement', '/sensors/tachometer'])
+    items, t, x, y = runout_items(0.8, keyphasor_only=True)
+    feeder.feed(items)
+    ros.spin_until(lambda: len(results) >= 2, 20.0, 'two RunoutHarmonics')
+    for msg in results[:2]:
+        assert msg.status == RunoutHarmonics.OK, msg.status_text
+        assert msg.revolutions == 10
+        assert_allclose(msg.speed_hz, SPEED_HZ, rtol=1e-4)
+        assert_allclose(msg.amplitude_x_0pk_m[:2], [A1, A2], rtol=0.01)
+        assert_allclose(msg.amplitude_radial_0pk_m[:2], [A1, A2], rtol=0.01)
+        assert max(msg.amplitude_x_0pk_m[2:]) < 1e-3 * A1
+        steady = t >= 0.3  # whole revolutions of a steady orbit: its pk-pk, whichever revolution a record starts at
+        assert_allclose([msg.rro_x_pkpk_m, msg.rro_y_pkpk_m], [np.ptp(x[steady]), np.ptp(y[steady])], rtol=0.01)
+    # the keyphasor angle is 0 where the encoder angle passes the mark (1 rad): x = A1 cos(angle + 1 rad + PHI1)
+    assert_allclose(results[0].phase_x_deg[0], PHI1 + math.degrees(1.0), atol=0.5)
 
 
 def test_runout_analyzer_gap_gives_status_gap(ros):

@@ -8,7 +8,7 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy import signal, stats
 
-from mb_sensors.keyphasor import keyphasor_edge_times, shaft_angle_from_keyphasor
+from mb_rig_common.keyphasor import keyphasor_edge_times, shaft_angle_from_keyphasor
 from mb_sensors.models import (
     DAQ_PASSBAND,
     DAQ_STOPBAND,

@@ -48,6 +48,7 @@ from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionStatus, fit_fric
 from mb_analysis.runout import RunoutStatus, runout_figures
 from mb_rig_common import topics
 from mb_rig_common.diagnostics import OK, WARN, Health, Status
+from mb_rig_common.keyphasor import shaft_angle_from_keyphasor
 from mb_rig_common.numbers import finite_or_zero as finite
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS as INPUT_QOS
@@ -86,11 +87,15 @@ class InputStream:
         Channels kept.
     keep_s : float
         Seconds of samples held (older ones are let go).
+    alternatives : sequence of sequences of str
+        Other channel sets the stream may carry instead: the first block that lacks one of ``channels`` but has
+        all of an alternative set fixes the stream to that set (see ``channels``).
     """
 
-    def __init__(self, topic: str, channels, keep_s: float):
+    def __init__(self, topic: str, channels, keep_s: float, alternatives=()):
         self.topic = topic
         self.channels = tuple(channels)
+        self._choices = (self.channels,) + tuple(tuple(a) for a in alternatives)
         self.keep_s = float(keep_s)
         self.dropped_samples = 0
         self.assembler: BlockAssembler | None = None
@@ -130,6 +135,8 @@ class InputStream:
                 self.dropped_samples += lost
                 self.clear()
         if self.assembler is None:
+            names = set(block.channel_names)
+            self.channels = next((c for c in self._choices if names >= set(c)), self._choices[0])
             self.assembler = BlockAssembler(self.channels, fill_gaps=True,
                                             max_samples=max(int(math.ceil(self.keep_s * rate)), 1))
             self.anchor = (int(block.first_index), t0)
@@ -245,8 +252,9 @@ class AnalysisNode(Node):
         return self._values[name]
 
     # --- inputs -----------------------------------------------------------------------------------------------
-    def _subscribe(self, key: str, topic: str, channels, keep_s: float, required: bool = True) -> None:
-        self.streams[key] = InputStream(topic, channels, keep_s)
+    def _subscribe(self, key: str, topic: str, channels, keep_s: float, required: bool = True,
+                   alternatives=()) -> None:
+        self.streams[key] = InputStream(topic, channels, keep_s, alternatives)
         subscription = self.create_subscription(SampleBlock, topic, lambda msg, k=key: self._block_callback(k, msg),
                                                 INPUT_QOS)
         if required:
@@ -510,7 +518,8 @@ class RunoutAnalyzer(AnalysisNode):
         self._declare('input_topic', topics.sensor('laser_displacement'), 'displacement record (SampleBlock, channels '
                       '"x", "y") [-]', read_only=True)
         self._declare('tachometer_topic', topics.sensor('tachometer'), 'shaft angle (SampleBlock, channel "angle", '
-                      'unwrapped) [-]', read_only=True)
+                      'unwrapped; or, when that is what it has, "keyphasor": a once-per-revolution pulse, the angle '
+                      'interpolated between its rising edges as on a bench) [-]', read_only=True)
         self._declare('record_revolutions', 20, 'whole revolutions per record [-]', 1, 100000)
         self._declare('settle_s', 0.5, 'data ignored after a speed or parameter change, run start or impulse '
                       '[s]', 0.0, 600.0)
@@ -521,7 +530,7 @@ class RunoutAnalyzer(AnalysisNode):
         self._validate(self._values)
         keep_s = self.value('max_record_s') + self.value('settle_s') + 1.0
         self._subscribe('laser', self.value('input_topic'), ('x', 'y'), keep_s)
-        self._subscribe('tacho', self.value('tachometer_topic'), ('angle',), keep_s)
+        self._subscribe('tacho', self.value('tachometer_topic'), ('angle',), keep_s, alternatives=(('keyphasor',),))
         self.record_start: float | None = None  # None: from the first data
         self._start()
         self.get_logger().info(f"records of {self.value('record_revolutions')} revolutions of "
@@ -558,8 +567,10 @@ class RunoutAnalyzer(AnalysisNode):
             start = self._start_time(end)
             if end <= start:
                 return
-            times, tacho = self.streams['tacho'].window(start, end)
-            angle = np.abs(tacho['angle'] - tacho['angle'][0]) if times.size else np.zeros(0)
+            times, theta = self.shaft_angle(start, end)
+            if times.size and self.streams['tacho'].channels == ('keyphasor',):
+                start = float(times[0])  # a record from the first rising edge: the angle is known from there
+            angle = np.abs(theta - theta[0]) if times.size else np.zeros(0)
             whole = np.nonzero(angle >= 2.0 * math.pi * self.value('record_revolutions') - 1e-9)[0]
             if whole.size:
                 # the sample completing the revolutions closes this record (the fit stops just before it) and
@@ -579,6 +590,25 @@ class RunoutAnalyzer(AnalysisNode):
         start = max(held) if held else end
         return start if self.record_start is None else max(self.record_start, start)
 
+    def shaft_angle(self, t_start: float, t_end: float) -> tuple[np.ndarray, np.ndarray]:
+        """Times and shaft angle [rad] of the tachometer samples in [t_start, t_end) where the angle is known.
+
+        The encoder's unwrapped ``angle`` where the tachometer gives it; from a ``keyphasor`` pulse alone, the
+        angle interpolated between its rising edges (``mb_rig_common.keyphasor.shaft_angle_from_keyphasor``, the
+        tachometer's own rule), so only between the first and the last edge of the window, and 0 at an edge.
+        """
+        tacho = self.streams['tacho']
+        times, data = tacho.window(t_start, t_end)
+        if tacho.channels != ('keyphasor',) or not times.size:
+            return times, data.get('angle', np.zeros(0))
+        try:
+            theta = shaft_angle_from_keyphasor(data['keyphasor'], tacho.rate)
+        except ValueError as error:  # pulses too narrow for the rate: no angle to be had
+            self.get_logger().error(f'{tacho.topic}: {error}', throttle_duration_sec=5.0)
+            return times[:0], times[:0]
+        known = np.isfinite(theta)
+        return times[known], theta[known]
+
     def _analyze_now(self):
         end = self.data_end_s()
         if end is None:
@@ -597,11 +627,13 @@ class RunoutAnalyzer(AnalysisNode):
         """RRO and orders of the record in [t_start, t_end); stamped ``stamp`` (default the end of the data)."""
         laser, tacho = self.streams['laser'], self.streams['tacho']
         times, xy = laser.window(t_start, t_end)
-        t_angle, angle = tacho.window(t_start - 2.0 / tacho.rate, t_end + 2.0 / tacho.rate)
+        last = t_end + 2.0 / tacho.rate
+        if tacho.channels == ('keyphasor',):  # the angle at the record's end needs the edge after it
+            last = max(last, tacho.end_s)
+        t_angle, theta = self.shaft_angle(t_start - 2.0 / tacho.rate, last)
         if times.size < 2 or t_angle.size < 2 or t_angle[0] > times[0] + 1e-9 or t_angle[-1] < times[-1] - 1e-9:
             return self._failed(RunoutStatus.TOO_SHORT, f'{times.size} samples between {t_start:.6f} and '
                                 f'{t_end:.6f} s with the shaft angle known', t_end)
-        theta = angle['angle']
         if laser.rate != tacho.rate or t_angle.size != times.size or np.any(np.abs(t_angle - times) > 1e-9):
             theta = np.interp(times, t_angle, theta)  # the angle at the laser's sample times
         result = runout_figures(xy['x'], xy['y'], laser.rate, shaft_angle=theta, orders=list(self.value('orders')),

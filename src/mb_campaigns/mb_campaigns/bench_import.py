@@ -11,7 +11,7 @@ Time line: the points follow each other on the recording's time, point ``i`` fro
 every point, as after a reset of a live instrument.
 
 A tachometer ``pulse`` column (a once-per-revolution keyphasor voltage) becomes the shaft angle by the
-tachometer's own rule (:func:`mb_sensors.keyphasor.shaft_angle_from_keyphasor`): its two levels are found from
+tachometer's own rule (:func:`mb_rig_common.keyphasor.shaft_angle_from_keyphasor`): its two levels are found from
 the data (the medians below and above mid-swing), the channel is normalised to 0..1 and read as exactly 0 or 1
 within ``PULSE_DEAD_BAND`` of the swing of a level (so noise on a level is no edge; an edge sample that close to a
 level moves its edge by at most that fraction of a sample), and the edges are read from it; the angle holds from
@@ -39,7 +39,7 @@ from mb_recording.cdr import write_rig_event, write_sample_block
 from mb_recording.schema import QosProfile
 from mb_recording.writer import McapRecordingWriter
 from mb_rig_common import topics
-from mb_sensors.keyphasor import shaft_angle_from_keyphasor
+from mb_rig_common.keyphasor import shaft_angle_from_keyphasor
 from mb_sensors.models import INSTRUMENTS
 
 LEAD_S = 1.0
