@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mb_rig_common.faults import FaultTiming, check_timing, checked_options, transitions
+
 __all__ = ["INSTRUMENT_FAULTS", "InstrumentFault", "InstrumentFaults", "InstrumentFaultError", "make_instrument_fault"]
 
 #: kind -> (unit of the magnitude, options with their defaults)
@@ -42,34 +44,17 @@ INSTRUMENT_FAULTS = {
 }
 
 
-_EPS = 1e-9  # s
-
-
 class InstrumentFaultError(ValueError):
     """A bad fault request: the message names the setting, its value and what is allowed."""
 
 
 @dataclass
-class InstrumentFault:
-    kind: str
-    magnitude: float
-    start_s: float
-    ramp_s: float = 0.0
-    duration_s: float = 0.0
+class InstrumentFault(FaultTiming):
+    """One fault of an instrument's output (times in simulated time) [s]."""
+
     channel: str = ""  # "" = every channel
     options: dict = field(default_factory=dict)
-    started: bool = False
-    ended: bool = False
     held: np.ndarray | None = None  # stuck: the value held per channel
-
-    @property
-    def end_s(self) -> float:
-        return self.start_s + self.duration_s if self.duration_s > 0 else math.inf
-
-    def level(self, t: np.ndarray) -> np.ndarray:
-        on = (t >= self.start_s - _EPS) & (t < self.end_s - _EPS)  # times from sample indices: round-off
-        ramp = np.ones_like(t) if self.ramp_s <= 0 else np.clip((t - self.start_s) / self.ramp_s, 0.0, 1.0)
-        return np.where(on, ramp, 0.0)
 
     def describe(self, unit: str = "") -> str:
         u = INSTRUMENT_FAULTS[self.kind][0].replace("unit", unit or "unit")
@@ -85,29 +70,17 @@ def make_instrument_fault(kind: str, magnitude: float, start_s: float, ramp_s: f
     """A checked :class:`InstrumentFault`; ``options`` may hold ``channel`` (one of ``channels``)."""
     if kind not in INSTRUMENT_FAULTS:
         raise InstrumentFaultError(f"fault kind {kind!r}: one of {', '.join(INSTRUMENT_FAULTS)}")
-    for name, value in (("magnitude", magnitude), ("start_s", start_s), ("ramp_s", ramp_s),
-                        ("duration_s", duration_s)):
-        ok = isinstance(value, (int, float)) and math.isfinite(value) and (value >= 0 or name == "magnitude")
-        if not ok:
-            raise InstrumentFaultError(f"fault {kind}: {name} = {value!r}: a finite number"
-                                       + ("" if name == "magnitude" else " >= 0"))
+    check_timing(kind, magnitude, start_s, ramp_s, duration_s, InstrumentFaultError, signed_magnitude=True)
     if kind == "saturation" and not magnitude > 0:
         raise InstrumentFaultError(f"fault saturation: magnitude = {magnitude!r}: a range > 0")
     options = dict(options or {})
     channel = str(options.pop("channel", ""))
     if channel and channel not in channels:
         raise InstrumentFaultError(f"fault {kind}: channel = {channel!r}: one of {list(channels)} (or none: all)")
-    merged = dict(INSTRUMENT_FAULTS[kind][1])
-    for name, value in options.items():
-        if name not in merged:
-            raise InstrumentFaultError(f"fault {kind}: option {name!r}: one of {sorted(merged) + ['channel']}")
-        try:
-            merged[name] = float(value)
-        except (TypeError, ValueError):
-            raise InstrumentFaultError(f"fault {kind}: option {name} = {value!r}: a number") from None
-        if not (math.isfinite(merged[name]) and merged[name] >= 0):
-            raise InstrumentFaultError(f"fault {kind}: option {name} = {value!r}: a finite number >= 0")
-    return InstrumentFault(kind, float(magnitude), float(start_s), float(ramp_s), float(duration_s), channel, merged)
+    merged = checked_options(kind, options, INSTRUMENT_FAULTS[kind][1], InstrumentFaultError, nonnegative=True,
+                             also=("channel",))
+    return InstrumentFault(kind, float(magnitude), float(start_s), float(ramp_s), float(duration_s), channel=channel,
+                           options=merged)
 
 
 def _uniform(index: np.ndarray, seed: int) -> np.ndarray:
@@ -148,12 +121,7 @@ class InstrumentFaults:
 
     def transitions(self, t: float) -> tuple[list, list]:
         """Faults that began and ended by ``t`` since the last call (each reported once); ended ones are dropped."""
-        began = [f for f in self.faults if not f.started and t >= f.start_s - _EPS]
-        for f in began:
-            f.started = True
-        ended = [f for f in self.faults if f.started and not f.ended and t >= f.end_s - _EPS]
-        for f in ended:
-            f.ended = True
+        began, ended = transitions(self.faults, t)
         self.faults = [f for f in self.faults if not f.ended]
         return began, ended
 

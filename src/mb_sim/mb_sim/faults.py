@@ -1,8 +1,7 @@
 """Mechanical faults of the rotor as schedules of the model's parameters: plain Python, no ROS.
 
-A fault has an onset in simulated time, reaches its full size as a step (``ramp_s = 0``) or a linear ramp over
-``ramp_s``, and lasts ``duration_s`` (0: until cleared); when it ends, the parameters it moved return to what they
-were before it. Each kind moves parameters the kernel already has:
+A fault's timing (onset, step or ramp, duration) is that of :mod:`mb_rig_common.faults`; when it ends, the parameters it
+moved return to what they were before it. Each kind moves parameters the kernel already has:
 
 ``unbalance`` [kg m]
     a mass unbalance added as a vector at the body angle ``phase`` (rad, default 0): ``U e^{i phi}`` becomes
@@ -29,11 +28,11 @@ import cmath
 import math
 from dataclasses import dataclass, field
 
+from mb_rig_common.faults import EPS_S, FaultTiming, check_timing, checked_options, transitions
+
 from .params import ParameterError
 
 __all__ = ["MECHANICAL_FAULTS", "Fault", "FaultSchedule", "make_fault"]
-
-_EPS = 1e-9  # s: times summed block by block differ from the schedule's by round-off
 
 #: kind -> (unit of the magnitude, parameters it moves, what it is)
 MECHANICAL_FAULTS = {
@@ -46,34 +45,15 @@ _OPTIONS = {"unbalance": {"phase": 0.0}, "pivot_wear": {"r_f_per_m": 0.0, "mu_ma
 
 
 @dataclass
-class Fault:
+class Fault(FaultTiming):
     """One scheduled fault (times in the simulation's own time) [s]."""
 
-    kind: str
-    magnitude: float
-    start_s: float
-    ramp_s: float = 0.0
-    duration_s: float = 0.0
     options: dict = field(default_factory=dict)
     sliding_m: float = 0.0  # pivot_wear: sliding distance of the contact since the onset
-    started: bool = False
-    ended: bool = False
-
-    @property
-    def end_s(self) -> float:
-        return self.start_s + self.duration_s if self.duration_s > 0 else math.inf
 
     @property
     def unit(self) -> str:
         return MECHANICAL_FAULTS[self.kind][0]
-
-    def level(self, t: float) -> float:
-        """0 before the onset and after the end, 1 at full size, linear on the ramp."""
-        if self.ended or t < self.start_s - _EPS or t >= self.end_s - _EPS:
-            return 0.0
-        if self.ramp_s <= 0:
-            return 1.0
-        return min(1.0, (t - self.start_s) / self.ramp_s)
 
     def describe(self) -> str:
         shape = f"ramp over {self.ramp_s:g} s" if self.ramp_s > 0 else "step"
@@ -87,24 +67,11 @@ def make_fault(kind: str, magnitude: float, start_s: float, ramp_s: float = 0.0,
     """A checked :class:`Fault`; a ParameterError naming the setting, its value and what is allowed."""
     if kind not in MECHANICAL_FAULTS:
         raise ParameterError(f"fault kind {kind!r}: one of {', '.join(MECHANICAL_FAULTS)}")
-    for name, value in (("magnitude", magnitude), ("start_s", start_s), ("ramp_s", ramp_s),
-                        ("duration_s", duration_s)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-            raise ParameterError(f"fault {kind}: {name} = {value!r}: a finite number >= 0")
+    check_timing(kind, magnitude, start_s, ramp_s, duration_s, ParameterError)
     if kind == "stiffness_loss" and not magnitude < 1.0:
         raise ParameterError(f"fault stiffness_loss: magnitude = {magnitude!r}: a fraction of k in [0, 1)")
-    allowed = _OPTIONS[kind]
-    merged = dict(allowed)
-    for name, value in (options or {}).items():
-        if name not in allowed:
-            raise ParameterError(f"fault {kind}: option {name!r}: one of {sorted(allowed) or 'none'}")
-        try:
-            merged[name] = float(value)
-        except (TypeError, ValueError):
-            raise ParameterError(f"fault {kind}: option {name} = {value!r}: a number") from None
-        if not math.isfinite(merged[name]):
-            raise ParameterError(f"fault {kind}: option {name} = {value!r}: a finite number")
-    return Fault(kind, float(magnitude), float(start_s), float(ramp_s), float(duration_s), merged)
+    merged = checked_options(kind, options, _OPTIONS[kind], ParameterError)
+    return Fault(kind, float(magnitude), float(start_s), float(ramp_s), float(duration_s), options=merged)
 
 
 class FaultSchedule:
@@ -146,7 +113,7 @@ class FaultSchedule:
         times = []
         for f in self.faults:
             times += [f.start_s, f.start_s + f.ramp_s, f.end_s]
-        later = [x for x in times if x > t + _EPS]
+        later = [x for x in times if x > t + EPS_S]
         return min(later, default=math.inf)
 
     def accumulate(self, t0: float, t1: float, speed_hz: float) -> None:
@@ -176,12 +143,7 @@ class FaultSchedule:
 
     def transitions(self, t: float) -> tuple[list[Fault], list[Fault]]:
         """Faults that began and that ended by ``t`` since the last call (each reported once)."""
-        began = [f for f in self.faults if not f.started and t >= f.start_s - _EPS]
-        for f in began:
-            f.started = True
-        ended = [f for f in self.faults if f.started and not f.ended and t >= f.end_s - _EPS]
-        for f in ended:
-            f.ended = True
+        began, ended = transitions(self.faults, t)
         return began, ended
 
     def apply(self, sim, t: float) -> tuple[list[Fault], list[Fault]]:
