@@ -57,10 +57,9 @@ class ReplaySession(GraphDriver):
     """The three analysis nodes fed by a replay of a recording."""
 
     def __init__(self, run_dir: Path, recording: Path, analysis_params: dict, replayed: list[str],
-                 env: dict | None = None, events_after_blocks: bool = True):
+                 env: dict | None = None):
         super().__init__(run_dir, 'analyze', env)
         self.recording, self.analysis_params, self.replayed = recording, analysis_params, replayed
-        self.events_after_blocks = events_after_blocks
 
     def start_nodes(self) -> None:
         self.start_analysis_nodes(self.analysis_params)
@@ -73,7 +72,9 @@ class ReplaySession(GraphDriver):
         exclude = '^(?!(' + '|'.join(t.replace('/', r'\/') for t in self.replayed) + ')$)'
         params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
             'recording': str(self.recording), 'rate': 0.0, 'pace_with': self.paced, 'exclude': exclude,
-            'wait_for_matched': 1, 'match_timeout': 60.0, 'events_after_blocks': self.events_after_blocks}}}))
+            'wait_for_matched': 1, 'match_timeout': 60.0,
+            # each event after the blocks before it are processed, as the live runner waits between points
+            'events_after_blocks': True}}}))
         self.replay = self.start('mb_recording', 'replay', params_file=params_file)
 
     def _subscriptions_of(self, name: str):

@@ -174,7 +174,8 @@ def summary_rows(results: dict) -> list[tuple[str, str]]:
                      f"{p['friction_off']['radial_pkpk_mg']:.3f} mG pk-pk"))
     trend = bm.get('trend')
     if trend:
-        rows.append(('Fig. 4-5 trend, |net axial force| 2.981 -> 6.803 N',
+        forces = [abs(force) for _, force in DZ_NET_FORCE]
+        rows.append((f'Fig. 4-5 trend, |net axial force| {forces[0]:g} -> {forces[-1]:g} N',
                      f"radial pk-pk {trend['change_pct']['pkpk']:+.1f} % ({trend['rig']}); with mu = 0 "
                      f"{trend['friction_off_change_pct']:+.2f} %; dissertation: {trend['dissertation']}"))
     for curve in bm.get('fig_4_6', []):
