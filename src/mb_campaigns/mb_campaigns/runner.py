@@ -466,6 +466,13 @@ class CampaignRunner:
                 return source[name]
         return default
 
+    def settings_block(self, name: str) -> dict:
+        """A campaign-level block of settings (e.g. ``base_vibration``); its ``quick:`` values on top in quick mode."""
+        block = dict(self.campaign.get(name) or {})
+        if self.quick:
+            block.update((self.campaign.get('quick') or {}).get(name) or {})
+        return block
+
     def run(self) -> list[PointResult]:
         from mb_sim.params import resolve_params
         from mb_sim.simulation import STARTS

@@ -57,13 +57,6 @@ def ratio_pct(runout: dict) -> float | None:
     return 100.0 * with_magnet / without if with_magnet is not None and without else None
 
 
-def _settings(campaign: dict, runner) -> dict:
-    settings = dict(campaign.get('base_vibration') or {})
-    if runner.quick:
-        settings.update((campaign.get('quick') or {}).get('base_vibration') or {})
-    return settings
-
-
 def _pull(params: dict, bias_force: float) -> dict:
     """The magnet at another pull: its radial coupling scaled as the preset's point-dipole estimate scales it.
 
@@ -82,7 +75,7 @@ def _radial(found: dict) -> dict:
 
 def axial_force_sweep(campaign: dict, runner, with_magnet: dict) -> dict:
     """Fig. 4-5 (no magnet, net axial force through Dz; also with mu = 0) and Fig. 4-6 (the pull varied)."""
-    settings = _settings(campaign, runner)
+    settings = runner.settings_block('base_vibration')
     duration = float(settings.get('duration_s', 1.0))
     off = {**with_magnet, 'absorber_mass': 0.0, 'bias_force': 0.0}
     fig_4_5, fig_4_6 = [], []
@@ -120,7 +113,7 @@ def axial_force_sweep(campaign: dict, runner, with_magnet: dict) -> dict:
 def results(campaign: dict, runner) -> dict:
     """``runout`` (both points, each with its ``base_vibration``) and ``bias_magnet``: ratios, power, Figs. 4-5/4-6."""
     runout = points.runout_results(runner)
-    duration = float(_settings(campaign, runner).get('duration_s', 1.0))
+    duration = float(runner.settings_block('base_vibration').get('duration_s', 1.0))
     entries = runout.get('points') or [runout]
     found = [p for p in runner.points if p.procedure == 'runout']
     for entry, point in zip(entries, found):

@@ -45,9 +45,7 @@ AXIAL_RADIAL = ("1X axial / 1X radial vibration of the fan motors M1-M3", 70.0, 
 
 def motor_comparison(campaign: dict, runner) -> dict:
     """The base vibration of each motor of the campaign file's ``motors:`` on the model alone, beside Ch. 6."""
-    settings = dict(campaign.get('base_vibration') or {})
-    if runner.quick:
-        settings.update((campaign.get('quick') or {}).get('base_vibration') or {})
+    settings = runner.settings_block('base_vibration')
     duration = float(settings.get('duration_s', 0.5))
     base = next(iter(points.params_by_run(runner).values()))
     motors = {}
@@ -67,9 +65,7 @@ def motor_comparison(campaign: dict, runner) -> dict:
 def results(campaign: dict, runner) -> dict:
     """``runout``: the record at the rated speed, with its ``base_vibration``; ``fan``: the four motors."""
     runout = points.runout_results(runner)
-    settings = dict(campaign.get('base_vibration') or {})
-    if runner.quick:
-        settings.update((campaign.get('quick') or {}).get('base_vibration') or {})
+    settings = runner.settings_block('base_vibration')
     entries = runout.get('points') or [runout]
     for entry, point in zip(entries, [p for p in runner.points if p.procedure == 'runout']):
         entry['base_vibration'] = base_vibration.measure(points.point_params(runner, point),

@@ -39,9 +39,7 @@ def motor_comparison(campaign: dict, runner) -> dict:
     The housing vibration comes from the model alone (mb_sim.housing), RRO and friction through the graph,
     with the Palmgren / pivot model loss at each friction speed beside them.
     """
-    settings = dict(campaign.get('housing_vibration') or {})
-    if runner.quick:
-        settings.update((campaign.get('quick') or {}).get('housing_vibration') or {})
+    settings = runner.settings_block('housing_vibration')
     motors = {}
     for session in runner.sessions:
         label, params = session['label'], session['params']
