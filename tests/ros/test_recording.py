@@ -278,3 +278,24 @@ def test_recorder_health_counts_messages_and_bytes_and_warns_on_a_gap(ros, nodes
     assert payload < int(values["bytes"]) < payload + 3 * 100  # the message records: CDR bytes and a short header
     assert values["file"].startswith(str(tmp_path / "bag")) and values["files"] == "1"
     assert "100 samples missing" in latest().message
+
+
+def test_stop_writes_the_messages_in_flight_before_closing(ros, tmp_path):
+    """~/stop called right after a burst: every message of the burst is in the closed bag (the request is on another
+    channel than the messages, and may overtake them), and the recorder exits 0."""
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+    publisher = ros.node.create_publisher(String, "/chatter", RELIABLE)
+    proc = module_process(ros, "mb_recording.recorder",
+                          {"output": str(tmp_path / "bag"), "topics": "[/chatter]"})
+    ros.spin_until(lambda: publisher.get_subscription_count() > 0, 20, "the recorder's subscription")
+    client = ros.node.create_client(Trigger, "/recorder/stop")
+    ros.wait_for_service(client, 60)
+    for i in range(300):
+        publisher.publish(String(data=f"message {i}"))
+    client.call_async(Trigger.Request())
+    ros.spin_until(lambda: proc.poll() is not None, 60, "the recorder's exit after ~/stop")
+    assert proc.returncode == 0
+    reader = read_recording(tmp_path / "bag")
+    assert reader.damage.intact
+    assert [deserialize_message(m.data, String).data for m in reader] == [f"message {i}" for i in range(300)]

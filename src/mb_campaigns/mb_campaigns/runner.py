@@ -324,13 +324,14 @@ class RigSession(GraphDriver):
         if recorder is not None and recorder.poll() is None:
             client = self.node.create_client(Trigger, topics.RECORDER_STOP)
             if client.wait_for_service(timeout_sec=5.0):
-                future = client.call_async(Trigger.Request())
-                # the recorder closes its file and exits as it answers, so its reply can be lost with it: an exit
-                # with status 0 says the same as the reply
+                client.call_async(Trigger.Request())
+                # the recorder writes what is still in flight, closes its file and exits: its exit status 0 says the
+                # bag is whole (its reply only says that it is stopping)
                 deadline = time.monotonic() + 30.0
-                while not future.done() and recorder.poll() is None:
+                while recorder.poll() is None:
                     if time.monotonic() > deadline:
-                        raise CampaignFailure('timed out after 30 s waiting for a reply from /recorder/stop')
+                        raise CampaignFailure('timed out after 30 s waiting for the recorder to close its file '
+                                              'after /recorder/stop')
                     self.executor.spin_once(timeout_sec=0.02)
                 if recorder.poll() not in (None, 0):
                     raise CampaignFailure(f'recorder ended (exit {recorder.returncode}) on stop:\n'

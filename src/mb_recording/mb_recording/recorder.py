@@ -15,6 +15,7 @@ import json
 import re
 import signal
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -124,6 +125,7 @@ class Recorder(Node):
         self.blocks_processed = 0
         self.failed: OSError | None = None
         self.finished = False
+        self.stop_requested = False  # by ~/stop: drain, then finish
         self._warned: set[str] = set()
         self.reporter = ProgressReporter(self)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -256,15 +258,38 @@ class Recorder(Node):
         return Status.ok("closed" if self.finished else "recording", **values)
 
     def _stop_callback(self, request, response):
-        paths = self.finish()
+        # a message already on its way (a result the caller has just received, on another topic than this request)
+        # is still to be written: the main loop takes what is pending, then closes the bag, and the process ends
+        # (its exit status says whether the bag was written cleanly)
+        self.stop_requested = True
         response.success = self.failed is None
-        response.message = str(self.failed) if self.failed else ", ".join(map(str, paths))
+        response.message = str(self.failed) if self.failed else f"closing {self.writer.path} after what is in flight"
         return response
+
+    @property
+    def messages_written(self) -> int:
+        return sum(f.message_count for f in self.writer.files)
 
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self._warned:
             self._warned.add(key)
             self.get_logger().warning(text)
+
+
+DRAIN_QUIET_S = 0.2  # [s] of wall time with nothing new to write: what was in flight at ~/stop has been written
+DRAIN_MAX_S = 2.0  # [s] of wall time at most (a graph that goes on publishing is not waited for)
+
+
+def drain(executor, node: Recorder, stop: list) -> None:
+    """Write the messages still arriving after ``~/stop`` until none has come for DRAIN_QUIET_S."""
+    deadline = time.monotonic() + DRAIN_MAX_S
+    quiet_since, count = time.monotonic(), node.messages_written
+    while not stop and not node.finished and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
+        if node.messages_written != count:
+            quiet_since, count = time.monotonic(), node.messages_written
+        elif time.monotonic() - quiet_since >= DRAIN_QUIET_S:
+            return
 
 
 def main(args: list[str] | None = None) -> int:
@@ -286,8 +311,10 @@ def main(args: list[str] | None = None) -> int:
     executor = rclpy.executors.SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stop and not node.finished:
+        while not stop and not node.finished and not node.stop_requested:
             executor.spin_once(timeout_sec=0.1)
+        if node.stop_requested:
+            drain(executor, node, stop)
     finally:
         node.finish()
         failed = node.failed
