@@ -119,8 +119,9 @@ def test_runout_matches_the_physics_alone(campaign):
     for key in ('rro_um', 'rro_x_um', 'rro_y_um'):
         assert runout[key] > 0
     assert set(runout['harmonics_um']) >= {'1X', '2X', '3X'}
-    # through sensors (0.5 um resolution, noise, filter) and analysis, the RRO of the model alone within 3 %
-    assert runout['rro_um'] == pytest.approx(steady_rro_um(doc['params']), rel=0.03)
+    # through the laser (0.5 um steps dithered by its noise, the DAQ filter at 5 kHz), the tachometer and the
+    # analysis, the RRO of the model alone within 1 %
+    assert runout['rro_um'] == pytest.approx(steady_rro_um(doc['params']), rel=0.01)
     assert runout['harmonics_um']['2X'] < 0.01 * runout['harmonics_um']['1X']  # no 2X source in the model
 
 
@@ -147,7 +148,7 @@ def test_speed_sweep_rro_falls_with_speed(campaign):
     assert rro[0] > rro[1] > rro[2]
     for speed, value in zip(runout['speeds_rpm'], rro):
         params = resolve_params('wang2005', {'speed_hz': speed / 60.0})
-        assert value == pytest.approx(steady_rro_um(params), rel=0.03)
+        assert value == pytest.approx(steady_rro_um(params), rel=0.01)
 
 
 def test_unbalance_sweep_rro_grows_with_unbalance(campaign):

@@ -45,9 +45,9 @@ def test_a_goal_runs_the_campaign_with_feedback_and_returns_its_results(ros, ser
     # the run folder is under the server's out_dir, with its recording and report
     assert Path(result.report).is_file() and Path(result.report).is_relative_to(tmp_path / 'runs')
     assert Path(result.recording).exists()
-    # the campaign's RRO through the bench, as the model alone gives it (as the e2e runout test, 3 %)
+    # the campaign's RRO through the bench, as the model alone gives it (as the e2e runout test, 1 %)
     alone = simulate(doc['params'], duration_s=1.0, start='steady').rro_m * 1e6
-    assert doc['results']['runout']['rro_um'] == pytest.approx(alone, rel=0.03)
+    assert doc['results']['runout']['rro_um'] == pytest.approx(alone, rel=0.01)
     ros.spin_until(lambda: feedback, 10, 'the feedback (a topic: it may come after the result)')
     assert [(f.step_index, f.steps_total) for f in feedback] == [(1, 1)]
     assert feedback[0].step == 'preset speed' and feedback[0].progress == 0.0

@@ -103,7 +103,24 @@ def test_quantise_leaves_unquantised_channel_alone():
     assert_array_equal(out[1], x[1])
 
 
-@pytest.mark.parametrize("instrument", ["laser_displacement", "load_cell", "hammer_force"])
+def test_the_lasers_noise_dithers_its_quantisation():
+    """The laser's datasheet noise (half a step RMS) dithers its 0.5 um steps: averaged readings of a value between
+    two steps give the value (within 2 % of a step), where the rounding alone would give the nearer step.
+
+    With Gaussian noise of sigma = q/2 the mean of the rounded value differs from the value by at most
+    (q/pi) exp(-2 pi^2 sigma^2 / q^2) = 0.23 % of q (the first term of its Fourier series)."""
+    chain = chain_for("laser_displacement")
+    q = chain.settings.resolution[0]
+    assert_allclose(chain.noise_sigma, q / 2, rtol=1e-12)
+    for fraction in (0.25, 0.45):
+        truth = np.zeros((n_sources("laser_displacement"), 400_000))
+        truth[0] = (7 + fraction) * q
+        out = chain.process(truth, 0).data[0]
+        assert abs(out.mean() / q - (7 + fraction)) < 0.02, fraction  # standard error 0.0012 q
+        assert abs(quantise(truth[:1, :1], np.array([q]))[0, 0] / q - (7 + fraction)) >= 0.24  # undithered: off
+
+
+@pytest.mark.parametrize("instrument", ["load_cell", "hammer_force"])
 def test_resolution_only_instrument_counts_its_quantisation_once(instrument):
     """Where only a resolution is known the error of a fine ramp is the rounding alone: uniform, q^2/12.
 

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from mb_rig_common.quantities import order_fit, whole_revolutions
-from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
+from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings, measure_record
 from mb_sim.housing import axial_magnetic_force, base_run
 
 MG = 9.8e-3
@@ -41,12 +41,6 @@ def _accelerometer(base_mass: float, rate_hz: float, seed: int | None = None, id
     if seed is not None:
         settings.seed = seed
     return InstrumentChain(INSTRUMENTS["accelerometer"], settings, rate_hz)
-
-
-def _read(chain: InstrumentChain, rows: np.ndarray) -> np.ndarray:
-    out = chain.process(rows, 0)
-    rest = chain.drain()
-    return np.hstack([out.data, rest.data])[:, :rows.shape[1]]
 
 
 def _amplitudes(signal: np.ndarray, psi: np.ndarray) -> dict:
@@ -68,26 +62,33 @@ def measure(params: dict, duration_s: float = 1.0, start: str = "steady", ideal:
     p, block, first = base_run(params, duration_s=duration_s, start=start)
     rate = block.sample_rate_hz
     radial_chain = _accelerometer(p["base_mass"], rate, ideal=ideal)
-    radial = _read(radial_chain, np.vstack([block[name] for name in radial_chain.source_channels]))[0]
+    radial = measure_record(radial_chain, np.vstack([block[name] for name in radial_chain.source_channels]))[0]
     normal = block["pivot_normal_force"]
     zeros = np.zeros_like(normal)
     # the axial accelerometer: the force on the rotor along its axis in the first row of the base reading
-    axial = _read(_accelerometer(p["base_mass"], rate, AXIAL_SEED, ideal), np.vstack([normal, zeros, zeros, zeros]))[0]
+    axial = measure_record(_accelerometer(p["base_mass"], rate, AXIAL_SEED, ideal),
+                           np.vstack([normal, zeros, zeros, zeros]))[0]
     rigid_force = normal - axial_magnetic_force(p, block["spin_angle"])
-    axial_rigid = _read(_accelerometer(p["base_mass"], rate, AXIAL_SEED, ideal),
-                        np.vstack([rigid_force, zeros, zeros, zeros]))[0]
-    psi = block["spin_angle"][first:]
+    axial_rigid = measure_record(_accelerometer(p["base_mass"], rate, AXIAL_SEED, ideal),
+                                 np.vstack([rigid_force, zeros, zeros, zeros]))[0]
+    # the accelerometer's sample j is at truth index j * ratio: its window over the truth's from ``first`` on, up
+    # to the last sample its filter computed from the truth alone (the later ones hold the last truth sample)
+    ratio = radial_chain.ratio
+    start = -(-first // ratio)
+    known = (block["spin_angle"].size - 1 - radial_chain.latency) // ratio + 1
+    psi = block["spin_angle"][::ratio][start:known]
     revolutions, n_whole = whole_revolutions(psi)
-    window = slice(first, first + n_whole)
+    window = slice(start, start + n_whole)
+    truth_window = slice(start * ratio, (start + n_whole) * ratio)
     psi = psi[:n_whole]
     found = {"radial": _amplitudes(radial[window], psi), "axial": _amplitudes(axial[window], psi),
              "axial_rigid": _amplitudes(axial_rigid[window], psi)}
     found["axial_to_radial_1x_pct"] = (100.0 * found["axial"]["1x_0pk_mg"] / found["radial"]["1x_0pk_mg"]
                                        if found["radial"]["1x_0pk_mg"] > 0 else None)
-    speed_hz = float(np.mean(block["speed_hz"][window]))
+    speed_hz = float(np.mean(block["speed_hz"][truth_window]))
     found.update({
-        "drive_power_w": float(np.mean(block["drive_torque"][window])) * 2.0 * math.pi * speed_hz,
-        "pivot_load_n": float(np.mean(normal[window])), "base_mass_kg": p["base_mass"],
+        "drive_power_w": float(np.mean(block["drive_torque"][truth_window])) * 2.0 * math.pi * speed_hz,
+        "pivot_load_n": float(np.mean(normal[truth_window])), "base_mass_kg": p["base_mass"],
         "speed_rpm": 60.0 * speed_hz, "revolutions": revolutions,
         "kind": "accelerometer on the motor base (mb_sensors, location base): radial X = -(F_bearings + F_pivot) / "
                 "base_mass; axial = the pivot normal force (thrust plate) over base_mass, its ripple; axial_rigid "

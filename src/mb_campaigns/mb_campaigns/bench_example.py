@@ -15,25 +15,22 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from mb_sensors.models import GRAVITY, INSTRUMENTS, InstrumentChain, InstrumentSettings
+from mb_sensors.models import GRAVITY, INSTRUMENTS, InstrumentChain, InstrumentSettings, measure_record
 from mb_sim.simulation import RotorSimulation
 
 TRUTH_RATE_HZ = 10_000.0
+DAQ_RATE_HZ = 10_000.0  # one rate for every channel of the acquisition
 HAMMER_MV_PER_N = 2.25
 PULSE_V = 5.0
 PULSE_NOISE_V = 0.02
 
 
-def _measure(instrument: str, block, seed: int, location: str | None = None) -> np.ndarray:
+def _measure(instrument: str, block, seed: int, rate_hz: float = DAQ_RATE_HZ) -> np.ndarray:
+    """The instrument's record of a truth block at the acquisition's rate, datasheet noise and resolution."""
     settings = InstrumentSettings.defaults(instrument)
-    settings.seed = seed
-    if location:
-        settings.location = location
+    settings.seed, settings.sample_rate_hz = seed, rate_hz
     chain = InstrumentChain(INSTRUMENTS[instrument], settings, TRUTH_RATE_HZ)
-    truth = np.vstack([block[name] for name in chain.source_channels])
-    out = chain.process(truth, 0)
-    rest = chain.drain()
-    return np.hstack([out.data, rest.data])[:, :truth.shape[1]]
+    return measure_record(chain, np.vstack([block[name] for name in chain.source_channels]))
 
 
 def write_bench_set(folder: str | Path, params: dict, speeds_rpm=(3000.0, 4500.0, 6000.0), record_s: float = 1.0,
@@ -54,7 +51,7 @@ def write_bench_set(folder: str | Path, params: dict, speeds_rpm=(3000.0, 4500.0
     block = {k: np.concatenate([before[k], after[k]]) for k in before.data}
     accel = _measure('accelerometer', block, seed)
     force = _measure('hammer_force', block, seed + 1)[0]
-    t = (np.arange(accel.shape[1]) + 1000) / TRUTH_RATE_HZ  # the acquisition's clock started 0.1 s earlier
+    t = np.arange(accel.shape[1]) / DAQ_RATE_HZ + 0.1  # the acquisition's clock started 0.1 s earlier
     lines = ['# bench: mb-rig model run through the rig instrument chains', '# accelerometer: 100 mV/g ICP',
              f'# hammer: {HAMMER_MV_PER_N} mV/N', 'time_s,accel_x_g,accel_y_g,hammer_mv']
     lines += [f'{a:.6f},{b:.8g},{c:.8g},{d:.6g}' for a, b, c, d in
@@ -76,7 +73,7 @@ def write_bench_set(folder: str | Path, params: dict, speeds_rpm=(3000.0, 4500.0
         tacho = _measure('tachometer', block, seed + 20 + k)
         pulse = tacho[2] * PULSE_V + rng.normal(0.0, PULSE_NOISE_V, tacho.shape[1])
         name = f'runout_{rpm:.0f}rpm.tdms'
-        props = {'wf_increment': 1.0 / TRUTH_RATE_HZ, 'wf_start_offset': 0.0}
+        props = {'wf_increment': 1.0 / DAQ_RATE_HZ, 'wf_start_offset': 0.0}
         with TdmsWriter(str(folder / name)) as writer:
             writer.write_segment([
                 RootObject(properties={'bench': 'mb-rig model run', 'speed_rpm': float(rpm)}),

@@ -118,10 +118,20 @@ def tachometer_channels(stream: Stream) -> tuple[float, dict[str, np.ndarray]]:
 
 
 def hammer_blow(stream: Stream) -> dict:
-    """Start [s, file time], peak [N], impulse [N s] and equivalent half-sine duration [s] of the blow."""
+    """Start [s, file time], peak [N], impulse [N s] and equivalent half-sine duration [s] of the blow.
+
+    The peak is the vertex of the parabola through the largest sample and its neighbours: a blow a few samples
+    long has its crest between samples (a 1 ms half-sine at 5 kHz: the largest sample is down to 95 % of the
+    crest, the vertex within 0.4 %).
+    """
     force = stream.channels['force']
     i_peak = int(np.argmax(force))
     peak = float(force[i_peak])
+    if 0 < i_peak < force.size - 1 and peak > 0.0:
+        before, after = float(force[i_peak - 1]), float(force[i_peak + 1])
+        curvature = before - 2.0 * peak + after
+        if curvature < 0.0:
+            peak -= 0.125 * (after - before) ** 2 / curvature
     if peak <= 0.0:
         raise BenchDataError('no hammer blow: the force is never positive', stream.entry.path,
                              stream.entry.columns['force'])

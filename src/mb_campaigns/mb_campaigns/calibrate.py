@@ -44,7 +44,7 @@ from scipy import optimize, stats
 
 from mb_analysis.damping import log_decrement
 from mb_analysis.runout import runout_figures
-from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
+from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings, measure_record
 from mb_sim.params import PARAMS, ParameterError, check_params, resolve_params
 from mb_sim.simulation import RotorSimulation
 from mb_sim.steady import simulate, simulate_batch
@@ -79,10 +79,10 @@ def _chain(instrument: str) -> InstrumentChain:
     return InstrumentChain(INSTRUMENTS[instrument], settings, FS_HZ)
 
 
-def _measure(instrument: str, data: dict) -> np.ndarray:
+def _measure(instrument: str, data: dict) -> tuple[np.ndarray, InstrumentChain]:
+    """The record of ``data`` (truth channels at FS_HZ) through the instrument at its default rate, and the chain."""
     chain = _chain(instrument)
-    truth = np.vstack([data[name] for name in chain.source_channels])
-    return np.hstack([chain.process(truth, 0).data, chain.drain().data])[:, :truth.shape[1]]
+    return measure_record(chain, np.vstack([data[name] for name in chain.source_channels])), chain
 
 
 def run_impulse(params: dict, point: dict) -> dict:
@@ -94,8 +94,8 @@ def run_impulse(params: dict, point: dict) -> dict:
                     duration_s=float(hammer.get('duration_s', 1e-3)))
     after = sim.advance(int(round(DECAY_S * FS_HZ)), FS_HZ)
     data = {k: np.concatenate([before[k], after[k]]) for k in before.data}
-    x = _measure('accelerometer', data)[0]
-    result = log_decrement(x, FS_HZ, params['m'])
+    accel, chain = _measure('accelerometer', data)
+    result = log_decrement(accel[0], chain.settings.sample_rate_hz, params['m'])
     return {'fn_hz': result.fn_hz, 'zeta': result.zeta} if result.ok else {'fn_hz': None, 'zeta': None}
 
 
@@ -113,12 +113,14 @@ def _runout_of(result) -> dict:
     if result.laser_x is None or result.spin_angle is None or result.touchdown is not None:
         return {'rro_um': None}
     data = {'laser_x': result.laser_x, 'laser_y': result.laser_y, 'spin_angle': result.spin_angle}
-    laser = _measure('laser_displacement', data)
-    skip = int(SETTLE_S * FS_HZ)
-    angle = data['spin_angle'][skip:] - data['spin_angle'][skip]
+    laser, chain = _measure('laser_displacement', data)
+    fs = chain.settings.sample_rate_hz
+    shaft = data['spin_angle'][::chain.ratio][:laser.shape[1]]
+    skip = int(SETTLE_S * fs)
+    angle = shaft[skip:] - shaft[skip]
     end = int(np.searchsorted(angle, 2.0 * math.pi * RECORD_REVOLUTIONS))
-    figures = runout_figures(laser[0, skip:skip + end], laser[1, skip:skip + end], FS_HZ,
-                             shaft_angle=data['spin_angle'][skip:skip + end])
+    figures = runout_figures(laser[0, skip:skip + end], laser[1, skip:skip + end], fs,
+                             shaft_angle=shaft[skip:skip + end])
     return {'rro_um': figures.rro_pkpk * 1e6 if figures.ok else None}
 
 

@@ -691,6 +691,9 @@ def _tachometer_reading(settings: InstrumentSettings, input_rate_hz: float) -> T
 _ACCEL_RESOLUTION = 1.6e-4 * GRAVITY  # 1.6e-4 G, dissertation Ch. 2 (impulse test)
 _ACCEL_NOISE_DENSITY = 2.0  # ug/sqrt(Hz), datasheet class: general-purpose ICP accelerometer, 100 mV/g, at 100 Hz
 _LASER_RESOLUTION = 0.5e-6  # 0.5 um, dissertation Ch. 2 (RRO measurement)
+# m/sqrt(Hz), assumed: a triangulation laser's resolution is its noise-limited step; white noise of half a
+# resolution step RMS (0.25 um) over the 5 kHz band of the default 10 kHz rate, which also dithers the quantisation
+_LASER_NOISE_DENSITY = 0.5 * _LASER_RESOLUTION / math.sqrt(5000.0)
 _TORQUE_ACCURACY = 1e-5  # N m, dissertation Ch. 2 (friction torque loss)
 _TORQUE_CAPACITY = 5e-5  # N m, dissertation Ch. 2
 _TORQUE_NOISE_DENSITY = 5e-8  # N m/sqrt(Hz), assumed: 1.1e-6 N m RMS over 500 Hz, about one resolution step
@@ -734,8 +737,10 @@ INSTRUMENTS: dict[str, InstrumentDefaults] = {
     "laser_displacement": InstrumentDefaults(
         name="laser_displacement", sample_rate_hz=10_000.0,
         channels=tuple(
-            ChannelDefaults(axis, "m", "", _LASER_RESOLUTION, 0.0, 1e-3,
-                            f"resolution 0.5 um (dissertation Ch. 2); {_RESOLUTION_ONLY}; range +-1 mm assumed")
+            ChannelDefaults(axis, "m", "", _LASER_RESOLUTION, _LASER_NOISE_DENSITY, 1e-3,
+                            "resolution 0.5 um (dissertation Ch. 2); noise density 3.5e-9 m/sqrt(Hz), 0.25 um RMS "
+                            "at 10 kHz, half a resolution step (assumed: a laser's resolution is its noise-limited "
+                            "step); range +-1 mm assumed")
             for axis in ("x", "y")),
         sources={"yoke_bush": ("laser_x", "laser_y", "spin_angle")},
         default_location="yoke_bush", reading=_laser_reading, seed=2,
@@ -1052,6 +1057,25 @@ class InstrumentChain:
             if saturated:
                 y = np.clip(y, -limit, limit)
         return InstrumentOutput(quantise(y, self.settings.resolution), out_first, out_first * self.ratio, saturated)
+
+
+def measure_record(chain: InstrumentChain, truth: np.ndarray) -> np.ndarray:
+    """A whole record through a fresh chain: its samples at the instrument's rate over the truth's span.
+
+    Output sample ``j`` is the instrument's sample at truth index ``j * chain.ratio`` (the filter's delay taken
+    out), so that a truth channel sampled as ``truth[:, ::chain.ratio]`` lines up with it; the end comes out with
+    the last truth sample held (:meth:`InstrumentChain.drain`).
+
+    Examples
+    --------
+    >>> settings = InstrumentSettings.defaults("laser_displacement")
+    >>> chain = InstrumentChain(INSTRUMENTS["laser_displacement"], settings, 10_000.0)
+    >>> measure_record(chain, np.zeros((3, 1000))).shape
+    (2, 1000)
+    """
+    out = chain.process(truth, 0)
+    rest = chain.drain()
+    return np.hstack([out.data, rest.data])[:, :-(-truth.shape[1] // chain.ratio)]
 
 
 @dataclass
