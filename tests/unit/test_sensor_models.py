@@ -459,6 +459,55 @@ def test_base_accelerometer_is_minus_bearing_and_pivot_force_over_base_mass():
     assert_allclose(chain.process(np.vstack([bearing, pivot]), 0).data, -(bearing + pivot) / 0.5, rtol=1e-12)
 
 
+def mounted_base(stiffness, damping, mass=0.5):
+    """The base accelerometer without noise, quantisation, high-pass or DAQ filter, its base on a mount."""
+    return chain_for("accelerometer", location="base", aaf_enabled=False, noise_density=np.zeros(2),
+                     resolution=np.zeros(2), options={"base_mass": mass, "highpass_hz": 0.0,
+                                                      "mount_stiffness": stiffness, "mount_damping": damping})
+
+
+def harmonic_reaction(seconds, f_hz, amplitude, rate=TRUTH_RATE):
+    """A force turning at ``f_hz`` (X cos, Y sin), 70 % of it on the bearing rows and 30 % on the pivot's."""
+    t = np.arange(int(round(seconds * rate))) / rate
+    force = amplitude * np.vstack([np.cos(2 * math.pi * f_hz * t), np.sin(2 * math.pi * f_hz * t)])
+    return t, np.vstack([0.7 * force, 0.3 * force])
+
+
+def cos_phasor(t, x, f_hz):
+    """Complex amplitude ``A e^{i phi}`` of ``A cos(2 pi f t + phi)`` in ``x``, least squares with an offset."""
+    w = 2 * math.pi * f_hz
+    basis = np.vstack([np.cos(w * t), -np.sin(w * t), np.ones_like(t)]).T
+    (re, im, _), *_ = np.linalg.lstsq(basis, x, rcond=None)
+    return complex(re, im)
+
+
+@pytest.mark.parametrize("stiffness, damping", [
+    (0.0, 0.0),  # the free base
+    (0.0, 10.0),  # a damper alone
+    (1.25e5, 25.0),  # mount resonance 79.6 Hz, above 60.5 Hz
+    (2e4, 2 * math.sqrt(2e4 * 0.5)),  # 31.8 Hz, critically damped
+    (5e5, 5.0),  # 159 Hz, zeta 0.005
+])
+def test_base_on_a_mount_is_a_mass_spring_damper(stiffness, damping):
+    """The base's 1X under a harmonic reaction F e^{iwt} is w^2 F / (k - m w^2 + i c w) of a mass on a spring and
+    damper to ground (both axes; -F / m for the free base); blocks leave no trace in it."""
+    m, f, amplitude = 0.5, 60.5, 0.04
+    t, truth = harmonic_reaction(3.0, f, amplitude)
+    chain = mounted_base(stiffness, damping, m)
+    out = np.hstack([chain.process(truth[:, i:i + 500], i).data for i in range(0, t.size, 500)])
+    w = 2 * math.pi * f
+    expected = w ** 2 * amplitude / (stiffness - m * w ** 2 + 1j * damping * w)
+    late = t >= 2.0  # the start from rest (zeta 0.005 at 159 Hz: 1/e in 0.2 s) has died out
+    got_x = cos_phasor(t[late], out[0, late], f)
+    got_y = cos_phasor(t[late], out[1, late], f) * 1j  # Y lags X by a quarter turn: the same phasor
+    # first-order hold of the force between samples: an error of order (w dt)^2 / 12 = 1.2e-4 of each term, a few
+    # times that where the spring's and the mass's terms nearly cancel
+    tolerance = 1e-12 if stiffness == damping == 0 else 2e-3
+    assert abs(got_x / expected - 1) < tolerance and abs(got_y / expected - 1) < tolerance
+    whole = mounted_base(stiffness, damping, m).process(truth, 0).data
+    assert_allclose(out, whole, rtol=0, atol=1e-9 * np.abs(whole).max())  # round-off only
+
+
 def test_non_finite_truth_is_refused():
     with pytest.raises(ValueError, match="laser_y"):
         chain_for("laser_displacement").process(np.array([[0.0, 1e-6], [np.nan, 0.0], [0.0, 0.0]]), 0)

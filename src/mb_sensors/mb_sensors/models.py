@@ -347,21 +347,152 @@ class LinearReading(_Memoryless):
         return x * self.gain[:, None] + self.offset[:, None]
 
 
-class BaseReading(_Memoryless):
-    """Radial acceleration of a free base: ``gain * (F_bearing + F_pivot)`` per axis.
+class BaseReading:
+    """Radial acceleration of the base: a mass on a mount to ground, driven by the reaction of the rotor's forces.
 
     Rows bearing_force_x, bearing_force_y, pivot_force_x, pivot_force_y (the forces of the base's parts on the
-    rotor) -> X and Y; ``gain = -sensitivity / base_mass``.
+    rotor; the rotor pushes on the base with their opposite) -> X and Y. Per axis, with ``u = -(F_bearing +
+    F_pivot) / mass`` the acceleration a free base would have::
+
+        x'' + (c / m) x' + (k / m) x = u,        a = x'' = u - (c x' + k x) / m
+
+    (``k`` the mount stiffness, ``c`` its damping, both to ground, the same in X and Y). With ``k = c = 0`` it is
+    the free base, ``a = u`` (Ch. 4-6: the base "fixed to a free table"), computed as a gain: what the free base
+    always gave, to round-off. A harmonic force ``F e^{i w t}`` gives ``a = w^2 F / (k - m w^2 + i c w)``:
+    stiffness-controlled (``w^2 F / k``) below the mount's natural frequency, mass-controlled (``-F / m``) above.
+
+    The motion is integrated exactly for a force linear between samples (first-order hold of the state equation,
+    the matrix exponential of the augmented system): no phase lag, and for a tone an error of order
+    ``(w dt)^2 / 12`` of each term (1.2e-4 at 60 Hz and 10 kHz; a few times that where the spring's and the mass's
+    terms nearly cancel). The state (position, velocity, last input) carries over from
+    block to block; a stream starts at rest under its first sample's force (settled, no start-up transient).
+
+    The mount stiffness can be scaled in time (a loosening mount, :mod:`mb_sensors.faults` ``stator_loosening``):
+    :attr:`stiffness_scale`, when set, maps sample times [s] to a factor per axis (shape (2, n)); the factor is
+    taken constant over pieces of the block where it moves by less than ``SCALE_STEP`` (a ramp in small steps,
+    a step exactly at its sample).
+
+    Parameters
+    ----------
+    sensitivity : float
+        Gain of the sensor [-].
+    mass : float
+        Mass of the base [kg].
+    stiffness, damping : float
+        Mount stiffness [N/m] and damping [N s/m] to ground, per axis.
+    sample_rate_hz : float
+        Truth rate [Hz].
     """
 
     n_out = 2
+    lookahead = 0
+    timed = True  # :meth:`process` takes the sample times (for :attr:`stiffness_scale`)
+    SCALE_STEP = 1e-3
 
-    def __init__(self, gain: float):
-        self.gain = float(gain)
+    def __init__(self, sensitivity: float, mass: float, stiffness: float = 0.0, damping: float = 0.0,
+                 sample_rate_hz: float = 10_000.0):
+        self.sensitivity, self.mass = float(sensitivity), float(mass)
+        self.stiffness, self.damping = float(stiffness), float(damping)
+        self.dt = 1.0 / float(sample_rate_hz)
+        self.stiffness_scale: Callable | None = None
+        self._models: dict[float, tuple] = {}
+        self.reset()
 
-    def process(self, x: np.ndarray) -> np.ndarray:
-        """The two readings of a truth block."""
-        return self.gain * (x[0:2] + x[2:4])
+    @property
+    def free(self) -> bool:
+        """No mount: the acceleration is the reaction over the mass."""
+        return self.stiffness == 0.0 and self.damping == 0.0
+
+    def reset(self) -> None:
+        """Forget the base's motion; the next block starts at rest under its first force."""
+        self._state: np.ndarray | None = None  # (2 axes, [x, v]) at the last sample
+        self._last_u: np.ndarray | None = None  # (2,) input at the last sample
+
+    def pending(self) -> np.ndarray:
+        """Nothing is held back."""
+        return np.zeros((2, 0))
+
+    def _model(self, scale: float) -> tuple:
+        """Discrete model of the mount with stiffness ``scale * k``: (Phi, Gamma0, Gamma1, filters of x and v)."""
+        key = round(float(scale), 12)
+        if key not in self._models:
+            from scipy.linalg import expm
+
+            k, c, h = scale * self.stiffness / self.mass, self.damping / self.mass, self.dt
+            augmented = np.zeros((4, 4))
+            augmented[:2, :2] = [[0.0, 1.0], [-k, -c]]
+            augmented[1, 2] = 1.0  # the input u drives the velocity
+            augmented[2, 3] = 1.0  # u changes linearly over the step: u' = (u1 - u0) / h
+            e = expm(augmented * h)
+            phi, psi1, psi2 = e[:2, :2], e[:2, 2], e[:2, 3]
+            gamma1 = psi2 / h
+            gamma0 = psi1 - gamma1
+            # z[n+1] = Phi z[n] + Gamma0 u[n] + Gamma1 u[n+1]; with zeta = z - Gamma1 u the usual form
+            # zeta[n+1] = Phi zeta[n] + (Phi Gamma1 + Gamma0) u[n], z = zeta + Gamma1 u
+            b_in = phi @ gamma1 + gamma0
+            # the transfer functions from u to x and to v: den = det(zI - Phi), num = C adj(zI - Phi) b_in + D den
+            den = np.array([1.0, -np.trace(phi), np.linalg.det(phi)])
+            adjugate = np.array([[-phi[1, 1], phi[0, 1]], [phi[1, 0], -phi[0, 0]]])
+            filters = [gamma1[row] * den + np.array([0.0, b_in[row], (adjugate @ b_in)[row]]) for row in range(2)]
+            self._models[key] = (phi, gamma0, gamma1, b_in, den, filters, k, c)
+        return self._models[key]
+
+    def _settled(self, u0: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """State at rest under the constant input ``u0`` (per axis): x = u / (k/m), or the drift v = u / (c/m)."""
+        z = np.zeros((2, 2))
+        for axis in range(2):
+            k = scale[axis] * self.stiffness / self.mass
+            if k > 0:
+                z[axis, 0] = u0[axis] / k
+            elif self.damping > 0:
+                z[axis, 1] = u0[axis] * self.mass / self.damping
+        return z
+
+    def _pieces(self, scale: np.ndarray):
+        """(start, end, factor) of the runs of one axis's samples over which the factor is taken constant."""
+        n = scale.size
+        start = 0
+        while start < n:
+            moved = np.flatnonzero(np.abs(scale[start:] - scale[start]) > self.SCALE_STEP)
+            end = n if moved.size == 0 else start + int(moved[0])
+            yield start, end, float(np.mean(scale[start:end])) if end - start > 1 else float(scale[start])
+            start = end
+
+    def process(self, x: np.ndarray, t: np.ndarray | None = None) -> np.ndarray:
+        """The two readings of a truth block; ``t`` the sample times [s] (for :attr:`stiffness_scale`)."""
+        u = -(x[0:2] + x[2:4]) / self.mass
+        n = u.shape[1]
+        if n == 0:
+            return np.zeros((2, 0))
+        if self.stiffness_scale is not None and t is not None:
+            scale = np.asarray(self.stiffness_scale(np.asarray(t, dtype=float)), dtype=float)
+            scale = np.broadcast_to(scale, (2, n))
+        else:
+            scale = np.ones((2, n))
+        if self.free:
+            return self.sensitivity * u
+        if self._state is None:
+            self._state = self._settled(u[:, 0], scale[:, 0])
+            self._last_u = u[:, 0].copy()
+        a = np.empty_like(u)
+        # both axes in one pass when their mount is the same (the usual case), else one at a time
+        groups = [(0, 1)] if np.array_equal(scale[0], scale[1]) else [(0,), (1,)]
+        for rows in map(list, groups):
+            z_prev, u_prev = self._state[rows], self._last_u[rows]
+            for i0, i1, factor in self._pieces(scale[rows[0]]):
+                phi, gamma0, gamma1, b_in, den, filters, k, c = self._model(factor)
+                # the state-space state after the step into sample i0, as the filters' initial conditions
+                zeta = (z_prev - u_prev[:, None] * gamma1) @ phi.T + u_prev[:, None] * b_in
+                piece = u[rows, i0:i1]
+                motion = []
+                for row in range(2):
+                    zi = np.stack([zeta[:, row], zeta @ (phi[row] + den[1] * np.eye(2)[row])], axis=1)
+                    motion.append(signal.lfilter(filters[row], den, piece, axis=-1, zi=zi)[0])
+                position, velocity = motion
+                a[rows, i0:i1] = piece - c * velocity - k * position
+                z_prev, u_prev = np.stack([position[:, -1], velocity[:, -1]], axis=1), piece[:, -1].copy()
+            self._state[rows], self._last_u[rows] = z_prev, u_prev
+        return self.sensitivity * a
 
 
 class LaserReading(_Memoryless):
@@ -664,10 +795,12 @@ def _plain_reading(settings: InstrumentSettings, input_rate_hz: float) -> Linear
 
 def _accelerometer_reading(settings: InstrumentSettings, input_rate_hz: float):
     if settings.location == "base":
-        # a free base driven by the reaction to what the base puts on the rotor radially, both bearing planes and
-        # the pivot's lateral force on the thrust plate: a = -(F_bearing + F_pivot) / base_mass; the base does
-        # not tilt, so gravity has no radial part
-        return BaseReading(-settings.sensitivity / settings.options["base_mass"])
+        # the base driven by the reaction to what the base puts on the rotor radially, both bearing planes and
+        # the pivot's lateral force on the thrust plate, on its mount to ground (none: a free base,
+        # a = -(F_bearing + F_pivot) / base_mass); the base does not tilt, so gravity has no radial part
+        o = settings.options
+        return BaseReading(settings.sensitivity, o["base_mass"], o["mount_stiffness"], o["mount_damping"],
+                           input_rate_hz)
     return RotorAccelerometerReading(settings.options["mount_offset"], input_rate_hz, settings.sensitivity)
 
 
@@ -714,15 +847,22 @@ INSTRUMENTS: dict[str, InstrumentDefaults] = {
                             "assumed", density_unit="ug/sqrt(Hz)", density_to_si=1e-6 * GRAVITY)
             for axis in ("x", "y")),
         # rotor: specific force along the tilted radial axes at a point of the rotor axis (Ch. 2, accelerometer on
-        # the rotor); base: a free base (Ch. 4-6, "fixed to a free table") driven by the reaction of the bearing
-        # planes' and the pivot's forces on the rotor
+        # the rotor); base: the base (Ch. 4-6, "fixed to a free table": by default free, else on a mount to
+        # ground) driven by the reaction of the bearing planes' and the pivot's forces on the rotor
         sources={"rotor": ("accel_x", "accel_y", "tilt_x", "tilt_y"),
                  "base": ("bearing_force_x", "bearing_force_y", "pivot_force_x", "pivot_force_y")},
         default_location="rotor", reading=_accelerometer_reading, seed=1,
         options=(
             InstrumentOption("base_mass", BASE_MASS_KG, "kg", 1e-3, 1e3,
-                             "mass of the free base for location 'base' (assumed: the dissertation does not weigh "
+                             "mass of the base for location 'base' (assumed: the dissertation does not weigh "
                              "the base)"),
+            InstrumentOption("mount_stiffness", 0.0, "N/m", 0.0, 1e9,
+                             "stiffness of the base's mount to ground, per radial axis, location 'base'; 0 = a free "
+                             "base (assumed: the dissertation's base is \"fixed to a free table\", whose own "
+                             "suspension of a few Hz changes the 1X at 60 Hz by under 1 %)"),
+            InstrumentOption("mount_damping", 0.0, "N s/m", 0.0, 1e6,
+                             "damping of the base's mount to ground, per radial axis, location 'base' (assumed: 0 "
+                             "with the free base)"),
             InstrumentOption("mount_offset", 0.0, "m", -0.05, 0.05,
                              "height of the accelerometer above the laser target along the rotor axis, location "
                              "'rotor' (assumed: beside the laser target on the yoke bush)"),
@@ -730,7 +870,8 @@ INSTRUMENTS: dict[str, InstrumentDefaults] = {
                              "low-frequency corner (-3 dB) of the ICP accelerometer, a first-order high-pass; "
                              "0 = DC-coupled (datasheet class: ICP accelerometers 0.3-1 Hz; 0.5 Hz assumed)"),
         ),
-        notes="radial X and Y; location 'rotor' (specific force, tilting with the rotor) or 'base'"),
+        notes="radial X and Y; location 'rotor' (specific force, tilting with the rotor) or 'base' (the base on "
+              "its mount)"),
     "laser_displacement": InstrumentDefaults(
         name="laser_displacement", sample_rate_hz=10_000.0,
         channels=tuple(
@@ -980,7 +1121,7 @@ class InstrumentChain:
         """Change the noise density without touching the filter state."""
         self.settings.noise_density = np.asarray(noise_density, dtype=float)
 
-    def process(self, truth: np.ndarray, first_index: int) -> InstrumentOutput:
+    def process(self, truth: np.ndarray, first_index: int, times_s: np.ndarray | None = None) -> InstrumentOutput:
         """Measure one contiguous truth block.
 
         Parameters
@@ -989,6 +1130,9 @@ class InstrumentChain:
             The source channels (:attr:`source_channels`, in that order) at the truth rate, SI units.
         first_index : int
             Truth-stream index of ``truth[:, 0]``.
+        times_s : ndarray, shape (n_samples,), optional
+            Simulated time of each truth sample [s], for a reading whose physics changes in time (the base's
+            mount under a ``stator_loosening`` fault); without it that reading stays as it was set up.
 
         Raises
         ------
@@ -1004,7 +1148,9 @@ class InstrumentChain:
             return self._finish(self.reading.process(y), out_first)
         if self._next_index is None:
             self._next_index = first_index
-        return self._finish(*self._filter(self.reading.process(truth)))
+        reading = (self.reading.process(truth, times_s) if getattr(self.reading, "timed", False)
+                   else self.reading.process(truth))
+        return self._finish(*self._filter(reading))
 
     def drain(self) -> InstrumentOutput:
         """The samples still inside the chain, as if the truth stopped here (the last truth sample held).
