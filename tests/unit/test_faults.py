@@ -151,3 +151,50 @@ def test_spikes_and_mains():
         assert line == pytest.approx(0.1 / h, rel=1e-6)
     with pytest.raises(InstrumentFaultError, match="channel"):
         make_instrument_fault("gain", 0.1, 0.0, channels=("x", "y"), options={"channel": "z"})
+
+
+def test_stator_loosening_softens_the_base_mount_as_a_mass_spring_damper():
+    """The base's 1X under a known harmonic reaction before and after the mount loses 30 % of its stiffness, as a
+    step on both axes and as a ramp on X only, against w^2 F / (k - m w^2 + i c w) of a mass on a spring."""
+    from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
+
+    m, k, c, f, amplitude = 0.5, 1.25e5, 25.0, 60.5, 0.04
+    w = 2 * math.pi * f
+
+    def closed_form(stiffness):
+        return w ** 2 * amplitude / (stiffness - m * w ** 2 + 1j * c * w)
+
+    def base_1x(t, x, t0, t1):
+        window = (t >= t0) & (t < t1)
+        basis = np.vstack([np.cos(w * t[window]), -np.sin(w * t[window]), np.ones(window.sum())]).T
+        (re, im, _), *_ = np.linalg.lstsq(basis, x[window], rcond=None)
+        return complex(re, im)
+
+    t = np.arange(int(3.0 * RATE)) / RATE
+    force = amplitude * np.vstack([np.cos(w * t), np.sin(w * t)])
+    for options, ramp in (({}, 0.0), ({"channel": "x"}, 0.5)):
+        settings = InstrumentSettings.defaults("accelerometer")
+        settings.location, settings.aaf_enabled = "base", False
+        settings.noise_density, settings.resolution = np.zeros(2), np.zeros(2)
+        settings.options.update(base_mass=m, highpass_hz=0.0, mount_stiffness=k, mount_damping=c)
+        chain = InstrumentChain(INSTRUMENTS["accelerometer"], settings, RATE)
+        faults = InstrumentFaults(("x", "y"), RATE)
+        chain.reading.stiffness_scale = faults.mount_scale
+        faults.add(make_instrument_fault("stator_loosening", 0.3, start_s=1.0, ramp_s=ramp, options=options,
+                                         channels=("x", "y")))
+        assert faults.mount_scale(np.array([0.5, 1.0 + 0.5 * ramp, 2.0]))[0] == pytest.approx([1.0, 0.85 if ramp
+                                                                                               else 0.7, 0.7])
+        out = np.hstack([chain.process(np.vstack([force[:, i:i + 500], 0 * force[:, i:i + 500]]), i,
+                                       t[i:i + 500]).data for i in range(0, t.size, 500)])
+        # the output samples are not the fault's: apply() leaves them alone
+        assert np.array_equal(faults.apply(out[:, :1000], t[:1000] + 1.5, 0)[0][0], out[:, :1000])
+        # the mount's transients (zeta 0.05 at 79.6 Hz: 1/e in 40 ms) are over in each window
+        x_loose = closed_form(0.7 * k)
+        y_loose = x_loose if not options else closed_form(k)
+        for got, expected in ((base_1x(t, out[0], 0.5, 1.0), closed_form(k)), (base_1x(t, out[0], 2.0, 3.0), x_loose),
+                              (1j * base_1x(t, out[1], 2.0, 3.0), y_loose)):
+            # first-order hold of the force: a few 1e-4 (tests/unit/test_sensor_models.py)
+            assert abs(got / expected - 1) < 2e-3, (options, got, expected)
+        assert abs(x_loose) > 2.5 * abs(closed_form(k))  # the resonance came down towards the running speed
+    with pytest.raises(InstrumentFaultError, match="fraction of the mount stiffness"):
+        make_instrument_fault("stator_loosening", 1.0, 0.0, channels=("x", "y"))

@@ -14,11 +14,17 @@ kind           magnitude                      what the output does
 ``spikes``     spike height [unit]            plus ``+-magnitude`` on single samples at ``rate_hz`` per second (10)
 ``mains``      0-pk of the fundamental [unit] plus ``magnitude sum_h cos(2 pi h f t) / h`` for ``h`` up to
                                               ``harmonics`` (3), ``f`` = ``mains_hz`` (50)
+``stator_      fraction of the mount          not on the output: the base under the accelerometer (location
+loosening``    stiffness lost [-], in [0, 1)  ``base`` on a mount, ``mount_stiffness > 0``) loosens, its mount
+                                              stiffness ``k (1 - magnitude)`` (a loosened stator or base bolt): the
+                                              base's motion changes (:class:`mb_sensors.models.BaseReading`)
 =============  =============================  ========================================================================
 
-A ramp (``ramp_s``) brings ``gain``, ``spikes`` and ``mains`` to their full size linearly; a bias
-drift is a ramp by itself. The random spike times come from ``seed`` (option, default 0), drawn per sample, so they
-do not depend on how the record is cut into blocks.
+A ramp (``ramp_s``) brings ``gain``, ``spikes``, ``mains`` and ``stator_loosening`` to their full size linearly; a
+bias drift is a ramp by itself. The random spike times come from ``seed`` (option, default 0), drawn per sample, so
+they do not depend on how the record is cut into blocks. A ``stator_loosening`` on one ``channel`` loosens the mount
+along that axis only. It acts on the truth's sample times (:meth:`InstrumentFaults.mount_scale`, read by the
+instrument's reading before its filters), the others on the output's.
 """
 
 from __future__ import annotations
@@ -30,7 +36,8 @@ import numpy as np
 
 from mb_rig_common.faults import FaultTiming, check_timing, checked_options, transitions
 
-__all__ = ["INSTRUMENT_FAULTS", "InstrumentFault", "InstrumentFaults", "InstrumentFaultError", "make_instrument_fault"]
+__all__ = ["INSTRUMENT_FAULTS", "MOUNT_FAULTS", "InstrumentFault", "InstrumentFaults", "InstrumentFaultError",
+           "make_instrument_fault"]
 
 #: kind -> (unit of the magnitude, options with their defaults)
 INSTRUMENT_FAULTS = {
@@ -41,7 +48,10 @@ INSTRUMENT_FAULTS = {
     "gain": ("-", {}),
     "spikes": ("unit", {"rate_hz": 10.0, "seed": 0.0}),
     "mains": ("unit", {"mains_hz": 50.0, "harmonics": 3.0}),
+    "stator_loosening": ("-", {}),
 }
+#: kinds that change the physics the instrument reads, not its output samples
+MOUNT_FAULTS = ("stator_loosening",)
 
 
 class InstrumentFaultError(ValueError):
@@ -73,6 +83,9 @@ def make_instrument_fault(kind: str, magnitude: float, start_s: float, ramp_s: f
     check_timing(kind, magnitude, start_s, ramp_s, duration_s, InstrumentFaultError, signed_magnitude=True)
     if kind == "saturation" and not magnitude > 0:
         raise InstrumentFaultError(f"fault saturation: magnitude = {magnitude!r}: a range > 0")
+    if kind == "stator_loosening" and not 0 <= magnitude < 1:
+        raise InstrumentFaultError(f"fault stator_loosening: magnitude = {magnitude!r}: a fraction of the mount "
+                                   "stiffness in [0, 1)")
     options = dict(options or {})
     channel = str(options.pop("channel", ""))
     if channel and channel not in channels:
@@ -125,6 +138,18 @@ class InstrumentFaults:
         self.faults = [f for f in self.faults if not f.ended]
         return began, ended
 
+    def mount_scale(self, t: np.ndarray) -> np.ndarray:
+        """Factor on the base mount's stiffness per channel at the times ``t`` [s]: shape (n_channels, len(t)).
+
+        1 where no ``stator_loosening`` acts; ``1 - magnitude * level`` where one does (the product of several).
+        """
+        times = np.asarray(t, dtype=float)
+        scale = np.ones((len(self.channels), times.size))
+        for f in self.faults:
+            if f.kind in MOUNT_FAULTS:
+                scale[self._rows(f)] *= 1.0 - f.magnitude * f.level(times)
+        return scale
+
     def _rows(self, fault: InstrumentFault) -> np.ndarray:
         return np.array([self.channels.index(fault.channel)]) if fault.channel else np.arange(len(self.channels))
 
@@ -144,6 +169,8 @@ class InstrumentFaults:
         keep = np.ones(t.size, dtype=bool)
         index = first_index + np.arange(t.size)
         for f in self.faults:
+            if f.kind in MOUNT_FAULTS:
+                continue  # acts on the reading (mount_scale), not on the output
             level = f.level(t)
             on = level > 0
             if not on.any():

@@ -40,7 +40,13 @@ from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS
 from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_ns, set_stamp_s, stamp_ns
-from mb_sensors.faults import INSTRUMENT_FAULTS, InstrumentFaultError, InstrumentFaults, make_instrument_fault
+from mb_sensors.faults import (
+    INSTRUMENT_FAULTS,
+    MOUNT_FAULTS,
+    InstrumentFaultError,
+    InstrumentFaults,
+    make_instrument_fault,
+)
 from mb_sensors.models import (
     INSTRUMENTS,
     InstrumentChain,
@@ -218,6 +224,14 @@ class InstrumentNode(Node):
         except InstrumentFaultError as error:
             response.accepted, response.message = False, f'{error} (kinds: {", ".join(INSTRUMENT_FAULTS)})'
             return response
+        if fault.kind in MOUNT_FAULTS and not (self.settings.location == 'base'
+                                               and self.settings.options.get('mount_stiffness', 0.0) > 0):
+            response.accepted = False
+            response.message = (f'fault {fault.kind}: the {self.spec.name} is at location '
+                                f'{self.settings.location!r} with mount_stiffness = '
+                                f'{self.settings.options.get("mount_stiffness", 0.0)!r}: it needs location \'base\' '
+                                'on a mount, mount_stiffness > 0 (a free base has no mount to loosen)')
+            return response
         self.faults.add(fault)
         response.accepted, response.message = True, f'scheduled: {fault.describe(self.spec.channels[0].unit)}'
         self.get_logger().info(response.message)
@@ -255,6 +269,8 @@ class InstrumentNode(Node):
         except InstrumentParameterError as error:
             self.get_logger().error(f"no measurement: {error}")
             return
+        if hasattr(chain.reading, 'stiffness_scale'):
+            chain.reading.stiffness_scale = self.faults.mount_scale  # a loosening mount (stator_loosening)
         self.chain = chain
         self._source_rows = [names.index(name) for name in chain.source_channels]
 
@@ -302,8 +318,9 @@ class InstrumentNode(Node):
 
     def _measure(self, truth: SampleBlock, n: int) -> None:
         block = np.frombuffer(truth.data, dtype=np.float64).reshape(-1, n)[self._source_rows]
+        times = stamp_ns(truth.header.stamp) * 1e-9 + np.arange(n) / truth.sample_rate_hz
         try:
-            out = self.chain.process(block, truth.first_index)
+            out = self.chain.process(block, truth.first_index, times)
         except ValueError as error:
             # the block is skipped: downstream sees it as a gap in this instrument's first_index
             self.get_logger().error(f"block skipped: {error}")
