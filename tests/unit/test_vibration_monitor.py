@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import signal
 
 from mb_analysis.vibration_monitor import (
     CheckStatus,
@@ -10,6 +11,7 @@ from mb_analysis.vibration_monitor import (
     MonitorSettingsError,
     VibrationMonitor,
     analyse_window,
+    replay,
     velocity_rms,
     windows_of,
     zone_of,
@@ -83,12 +85,95 @@ def test_1x_change_is_the_length_of_the_change_vector():
     assert check.value == pytest.approx(2 * v0 * math.sin(math.radians(20)), rel=0.02)
     assert check.alarm and "1X" in [c.name for c in raised]
     assert result.zone == "A"  # the level alone says nothing
-    # a change of 10 % of the level stays below the 25 % limit
+    # a change of 6 % of the level stays inside the acceptance region (10 % of the baseline amplitude here: the
+    # scatter of this quiet baseline is far smaller)
     t, theta = shaft(0.5, t[-1])
-    small = np.vstack([tone(t, 1.1 * v0, SPEED), tone(t, 1.1 * v0, SPEED, -math.pi / 2)])
+    small = np.vstack([tone(t, 1.06 * v0, SPEED), tone(t, 1.06 * v0, SPEED, -math.pi / 2)])
     result, _, cleared = monitor.update(small, theta, FS, t[-1])
-    assert result.check("1X").value == pytest.approx(0.1 * v0, rel=0.05)
+    assert result.check("1X").value == pytest.approx(0.06 * v0, rel=0.05)
+    assert result.check("1X").limit == pytest.approx(0.1 * v0, rel=0.01)
     assert not result.check("1X").alarm and "1X" in [c.name for c in cleared]
+
+
+def test_1x_acceptance_region_is_k_sigma_of_the_baseline_scatter():
+    """With white noise of sigma s on n samples, a window's 1X vector scatters by 2 s / sqrt(n) RMS (each of its two
+    least-squares components by s sqrt(2 / n)); the region's radius is vector_sigma times the scatter learned."""
+    s, v0, windows = 0.1, 0.05, 40
+    monitor = VibrationMonitor(MonitorSettings(baseline_windows=windows))
+    rng = np.random.default_rng(4)
+    t_end = 0.0
+    for k in range(windows):
+        t, theta = shaft(0.5, 0.5 * k)
+        monitor.update(np.vstack([tone(t, v0, SPEED), tone(t, v0, SPEED, -math.pi / 2)])
+                       + s * rng.standard_normal((2, t.size)), theta, FS, t[-1])
+        t_end = t[-1]
+    expected = 2 * s / math.sqrt(t.size)
+    # the larger of two axes' estimates from 40 windows (78 degrees of freedom each): within 20 %
+    assert monitor.baseline["vector_scatter"] == pytest.approx(expected, rel=0.2)
+    radius = 6.0 * monitor.baseline["vector_scatter"]
+    assert radius > 0.1 * v0  # the scatter sets the region here, not the 10 % floor
+    for step, alarm in ((0.5 * radius, False), (1.6 * radius, True)):
+        t, theta = shaft(0.5, t_end)
+        moved = np.vstack([tone(t, v0 + step, SPEED), tone(t, v0, SPEED, -math.pi / 2)])  # noise-free: no scatter
+        check = monitor.update(moved, theta, FS, t[-1])[0].check("1X")
+        assert check.limit == pytest.approx(radius, rel=1e-9)
+        assert check.value == pytest.approx(step, rel=0.02) and check.alarm is alarm
+
+
+def test_axis_balance_tells_a_one_channel_gain_from_a_machine_change():
+    """A gain change of X alone moves the X/Y 1X ratio by the change (a sensor alarm); a change of the machine alike
+    in X and Y (here the 1X of both doubled and turned) leaves it, and so does a gain change of both channels."""
+    monitor = VibrationMonitor(MonitorSettings(baseline_windows=3))
+    t, theta, a = healthy_window()
+    for _ in range(3):
+        monitor.update(a, theta, FS, t[-1])
+    assert monitor.baseline["balance"] == pytest.approx(1.0, abs=0.01)
+    for name, changed, balance_alarm in (
+            ("X gain -30 %", a * np.array([[0.7], [1.0]]), True),
+            ("X gain +4 %", a * np.array([[1.04], [1.0]]), False),  # inside the 5 % floor
+            ("both gains -30 %", 0.7 * a, False),
+            ("machine", np.vstack([tone(t, 0.1, SPEED, 0.8), tone(t, 0.1, SPEED, 0.8 - math.pi / 2)]), False)):
+        monitor.relearn()
+        for _ in range(3):
+            monitor.update(a, theta, FS, t[-1])
+        result, raised, _ = monitor.update(changed, theta, FS, t[-1])
+        balance = result.check("balance")
+        expected = np.abs(result.vector_1x[0] / result.vector_1x[1]) / monitor.baseline["balance"]
+        assert balance.value == pytest.approx(expected, rel=1e-9), name
+        assert balance.alarm is balance_alarm and balance.category == "sensor", (name, balance.text)
+    assert balance.value == pytest.approx(1.0, abs=0.01)  # the machine's change
+
+
+def test_mains_is_a_line_at_its_frequency_not_a_mode_ringing_near_it():
+    """The rotor's forward conical whirl (101.5 Hz, zeta 0.0065 at 3630 rpm) rings after a step of the machine: a
+    narrow line 1.5 Hz off the 100 Hz harmonic, which is not mains pick-up; a hum at 100 Hz is, and a broad hump
+    (a transient of the machine) over 100 Hz is not."""
+    t, theta, a = healthy_window()
+    ring = 0.02 * np.exp(-t / 0.24) * np.cos(2 * math.pi * 101.5 * t)
+    assert not sensor_checks(a + ring, theta, t)["mains"].alarm
+    assert sensor_checks(a + tone(t, 0.005, 100.0), theta, t)["mains"].alarm
+    rng = np.random.default_rng(3)
+    sos = signal.butter(2, (92.0, 108.0), btype="bandpass", fs=FS, output="sos")
+    hump = signal.sosfilt(sos, rng.standard_normal(t.size))
+    hump *= 0.02 / hump.std()
+    check = sensor_checks(a + hump, theta, t)["mains"]
+    assert not check.alarm, check.text
+
+
+def test_replay_cuts_the_windows_from_the_first_sample():
+    """replay() of a record with its times and a tachometer gives the windows of windows_of() from its first sample,
+    and the same verdicts as the monitor fed by hand."""
+    t, theta = shaft(3.0, t0=1.23)
+    a = np.vstack([tone(t, 0.05, SPEED), tone(t, 0.05, SPEED, -math.pi / 2)])
+    a[:, t >= 1.23 + 2.0] *= 1.5  # a change at the start of the fifth window
+    a += 1e-3 * np.random.default_rng(5).standard_normal(a.shape)
+    monitor, events = replay(t, a, t[::10], theta[::10], FS, MonitorSettings(baseline_windows=3))
+    by_hand = VibrationMonitor(MonitorSettings(baseline_windows=3))
+    for w, th, t_end in windows_of(a, theta, FS, 0.5, t0_s=1.23):
+        by_hand.update(w, th, FS, t_end)
+    assert [r.t_end_s for r in monitor.results] == pytest.approx([r.t_end_s for r in by_hand.results], abs=1e-9)
+    assert [r.check("1X").status for r in monitor.results] == [r.check("1X").status for r in by_hand.results]
+    assert events == [(pytest.approx(1.23 + 2.5), "1X", True)]
 
 
 def healthy_window(seconds=0.5, seed=0):

@@ -41,10 +41,16 @@ _LIMITS = (
      "standard's annex, small machines)", 1e-6, 1.0),
     ("zone_bc", _DEFAULTS.zone_limits[1], "boundary of zones B and C [m/s RMS]", 1e-6, 1.0),
     ("zone_cd", _DEFAULTS.zone_limits[2], "boundary of zones C and D [m/s RMS]", 1e-6, 1.0),
-    ("vector_change_limit", _DEFAULTS.vector_change_limit, "1X alarm: change vector over the baseline 1X "
-     "amplitude [-]", 1e-3, 100.0),
-    ("vector_change_floor", _DEFAULTS.vector_change_floor, "1X alarm: smallest change vector [m/s^2 0-pk]",
-     1e-9, 1e3),
+    ("vector_sigma", _DEFAULTS.vector_sigma, "1X alarm: radius of the acceptance region in scatters of the "
+     "baseline's 1X vector (RMS distance of the baseline windows' vectors from their mean) [-]", 1.0, 1e3),
+    ("vector_change_limit", _DEFAULTS.vector_change_limit, "1X alarm: smallest radius of the acceptance region "
+     "as a fraction of the baseline 1X amplitude [-]", 1e-3, 100.0),
+    ("vector_change_floor", _DEFAULTS.vector_change_floor, "1X alarm: smallest radius of the acceptance region "
+     "[m/s^2 0-pk]", 1e-9, 1e3),
+    ("balance_sigma", _DEFAULTS.balance_sigma, "balance alarm (sensor): limit in standard deviations of the "
+     "baseline's log X/Y 1X ratio [-]", 1.0, 1e3),
+    ("balance_limit", _DEFAULTS.balance_limit, "balance alarm (sensor): smallest change of the X/Y 1X ratio "
+     "over the baseline's, relative [-]", 1e-3, 10.0),
     ("band_ratio_limit", _DEFAULTS.band_ratio_limit, "band alarm: RMS over the baseline's [-]", 1.0, 1e3),
     ("band_floor", _DEFAULTS.band_floor, "band alarm: smallest RMS [m/s^2 RMS]", 1e-9, 1e3),
     ("mains_ratio_db", _DEFAULTS.mains_ratio_db, "mains alarm: line over the spectrum around it [dB]", 1.0, 200.0),
@@ -99,8 +105,9 @@ class VibrationMonitorNode(Node):
         settings = MonitorSettings(
             window_s=float(p["window_s"]), zone_limits=(p["zone_ab"], p["zone_bc"], p["zone_cd"]),
             alarm_zone=str(self.get_parameter("alarm_zone").value),
-            **{k: p[k] for k in ("vector_change_limit", "vector_change_floor", "band_ratio_limit", "band_floor",
-                                 "mains_ratio_db", "mains_floor", "spike_sigma", "bias_limit")},
+            **{k: p[k] for k in ("vector_sigma", "vector_change_limit", "vector_change_floor", "balance_sigma",
+                                 "balance_limit", "band_ratio_limit", "band_floor", "mains_ratio_db", "mains_floor",
+                                 "spike_sigma", "bias_limit")},
             **{k: int(p[k]) for k, *_ in _COUNTS})
         settings.validate()
         return settings
