@@ -14,28 +14,33 @@ def test_faults_campaign_quick(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     results = json.loads(out.stdout)['results']
     faults = {f['name']: f for f in results['faults']}
-    assert len(faults) == 11 and all(f['status'] == 'ok' for f in faults.values())
+    assert len(faults) == 12 and all(f['status'] == 'ok' for f in faults.values())
     for f in faults.values():
-        assert set(f) >= {'name', 'caught', 'latency_s'}
+        assert set(f) >= {'name', 'caught', 'latency_s', 'caught_by'}
         assert (f['latency_s'] is None) == (not f['caught'])
     # the mechanical faults by the vibration figures, within two windows of 0.5 s of their onset
-    for name in ('unbalance step', 'unbalance growth', 'pivot wear'):
+    for name in ('unbalance step', 'unbalance growth', 'pivot wear', 'bearing stiffness loss', 'stator loosening'):
         assert faults[name]['caught'] and 0 < faults[name]['latency_s'] <= 1.0, faults[name]
         assert faults[name]['expect'] == 'vibration'
-    # a 30 % loss of bearing stiffness changes the bearing force's 1X by about as much at 60.5 Hz (above the
-    # 23.5 Hz critical speed the orbit is nearly the mass eccentricity), but the base also carries the pivot's
-    # friction force, which does not change: the model's base 1X goes from 9.19 to 8.11 mG 0-pk (-12 %; -30 % with
-    # mu = 0, mb_campaigns.base_vibration.measure), under the monitor's 25 %, and the fault goes unseen (a miss of
-    # the monitor, said in the results)
-    assert faults['bearing stiffness loss']['expect'] == 'vibration'
-    assert faults['bearing stiffness loss']['status'] == 'ok'
+    # a 30 % loss of bearing stiffness takes the bearing force's 1X down by a third at 60.5 Hz (above the 23.5 Hz
+    # critical speed it goes as 1 / (r^2 - 1)), the pivot friction's part of the base force stays: a change vector
+    # of about 18 % of the base's 1X, outside the 1X acceptance region (10 % of the baseline amplitude here)
+    assert faults['bearing stiffness loss']['caught_by'] == ['1X']
+    # the loosened mount brings its resonance from 79.6 to 66.6 Hz, towards the running speed: the base 1X rises
+    assert faults['stator loosening']['caught_by'] == ['1X']
     assert '1X' in faults['unbalance step']['checks_fired']
     # the instrument faults by the sensor-health check of their own kind
     for name, check in (('accelerometer dropout', 'gap'), ('accelerometer stuck', 'stuck'),
                         ('accelerometer saturation', 'saturation'), ('accelerometer bias drift', 'bias'),
-                        ('accelerometer spikes', 'spikes'), ('mains pick-up', 'mains')):
-        assert faults[name]['caught'] and check in faults[name]['checks_fired'], faults[name]
-    # a gain change reads as a change of the machine (the 1X vector), not as a sensor fault
-    assert not faults['accelerometer gain change']['caught']
-    assert faults['accelerometer gain change']['checks_fired'] == ['1X']
+                        ('accelerometer spikes', 'spikes'), ('mains pick-up', 'mains'),
+                        ('accelerometer gain change', 'balance')):
+        assert faults[name]['caught'] and check in faults[name]['caught_by'], faults[name]
+        assert faults[name]['expect'] == 'sensor'
+    # a gain change of the X channel alone: the X/Y balance of the 1X (a sensor check) moves by it; the 1X vector of
+    # X fires too, as it must (one accelerometer: its own X reading did change)
+    assert 'balance' in faults['accelerometer gain change']['checks_fired']
     assert results['false_alarms'] == 0
+    # the report's trend figure of the monitor over the campaign
+    assert list(tmp_path.glob('*/figures/faults_monitor_trend.png'))
+    report = next(tmp_path.glob('*/report.html')).read_text()
+    assert 'The replay of the recording raises the' in report and 'What the monitor misses' in report

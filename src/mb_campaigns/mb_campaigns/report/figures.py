@@ -21,7 +21,8 @@ from matplotlib.figure import Figure  # noqa: E402
 __all__ = ["amplitude_spectrum", "decay_figure", "spectrum_figure", "runout_time_orbit_figure",
            "trajectory_figure", "order_spectrum_figure", "sweep_figure", "friction_figure", "motor_comparison_figure",
            "run_up_figure", "campbell_figure", "timeline_figure", "runout_comparison_figure", "order_bars_figure",
-           "bode_figure", "mode_shapes_figure", "calibration_figure", "ellipses_figure"]
+           "bode_figure", "mode_shapes_figure", "calibration_figure", "ellipses_figure",
+           "monitor_trend_figure"]
 
 
 def _figure(width: float = 8.0, height: float = 4.5) -> Figure:
@@ -415,5 +416,74 @@ def ellipses_figure(ellipses: list, one_sigma: list, starts: dict, units: dict, 
         ax.legend(fontsize="x-small")
     for ax in axes[len(ellipses):]:
         ax.set_visible(False)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def monitor_trend_figure(trend: dict, faults: list[dict], path: Path, *, title: str) -> Path:
+    """The vibration monitor's figures over time, one point per window, with each fault's onset and detection.
+
+    ``trend`` (arrays over the windows): ``t_s`` (window ends), ``velocity_rms`` (2, n) [m/s RMS], ``zone_limits``
+    [m/s RMS], ``amplitude_1x`` (2, n) and ``baseline_1x`` (2,) [m/s^2 0-pk], ``change_1x`` and ``limit_1x``
+    (n,) [m/s^2 0-pk] (NaN while learning), ``balance`` (the X/Y 1X ratio over the baseline's) and
+    ``balance_limit`` (n,) [-] (the factor it may move by either way; NaN where not known),
+    ``alarms`` {check: (n,) bool} and ``categories`` {check: category}. ``faults``: ``number``, ``onset_s``,
+    ``end_s``, ``detected_s`` (None when missed).
+    """
+    fig = _figure(12.0, 12.0)
+    axes = fig.subplots(5, 1, sharex=True, height_ratios=(1, 1, 1, 1, 1.2))
+    t = np.asarray(trend["t_s"])
+    vel, amp = np.asarray(trend["velocity_rms"]) * 1e3, np.asarray(trend["amplitude_1x"])
+    vel = np.where(vel > 0, vel, np.nan)
+    ax = axes[0]
+    for axis, name in enumerate("XY"):
+        ax.semilogy(t, vel[axis], ".-", lw=0.8, ms=3, label=f"velocity {name}, 10-1000 Hz")
+    for limit, name in zip(trend["zone_limits"], ("A/B", "B/C", "C/D")):
+        ax.axhline(limit * 1e3, color="0.5", ls=":", lw=0.8)
+        ax.text(t[0] if t.size else 0.0, limit * 1e3, f" zone {name}", fontsize=7, va="bottom", color="0.4")
+    known = vel[np.isfinite(vel) & (vel > 0)]
+    if known.size:  # a dead channel reads 0: drawn at the bottom, not decades below
+        ax.set_ylim(0.3 * np.percentile(known, 5), 1.5 * max(np.max(known), trend["zone_limits"][-1] * 1e3))
+    ax.set_ylabel("velocity [mm/s RMS]")
+    ax = axes[1]
+    for axis, name in enumerate("XY"):
+        ax.plot(t, amp[axis], ".-", lw=0.8, ms=3, color=f"C{axis}", label=f"1X {name}")
+        if trend.get("baseline_1x") is not None:
+            ax.axhline(trend["baseline_1x"][axis], color=f"C{axis}", ls="--", lw=0.8, label=f"baseline 1X {name}")
+    ax.set_ylabel("1X [m/s^2 0-pk]")
+    ax = axes[2]
+    ax.plot(t, trend["change_1x"], ".-", lw=0.8, ms=3, color="C2", label="1X change |V - V0| (larger axis)")
+    ax.plot(t, trend["limit_1x"], "--", lw=0.9, color="C3", label="acceptance radius")
+    ax.set_yscale("log")
+    ax.set_ylabel("1X change [m/s^2 0-pk]")
+    ax = axes[3]
+    ax.plot(t, trend["balance"], ".-", lw=0.8, ms=3, color="C4", label="X/Y 1X ratio over the baseline's")
+    limit = np.asarray(trend["balance_limit"])
+    ax.plot(t, limit, "--", lw=0.9, color="C3", label="limits")
+    ax.plot(t, 1.0 / limit, "--", lw=0.9, color="C3")
+    ax.set_ylabel("axis balance [-]")
+    ax = axes[4]
+    names = list(trend["alarms"])
+    for row, name in enumerate(names):
+        on = np.asarray(trend["alarms"][name], dtype=bool)
+        sensor = trend["categories"].get(name) == "sensor"
+        ax.plot(t[on], np.full(on.sum(), row), "s", ms=4, color="C1" if sensor else "C0")
+    ax.set_yticks(range(len(names)), [f"{n} ({trend['categories'].get(n, '')})" for n in names], fontsize=7)
+    ax.set_ylim(-0.7, len(names) - 0.3)
+    ax.set_ylabel("check in alarm")
+    for ax in axes:
+        for f in faults:
+            ax.axvline(f["onset_s"], color="k", lw=0.8, alpha=0.6)
+            ax.axvspan(f["onset_s"], f["end_s"], color="0.85", alpha=0.4, lw=0)
+            if f.get("detected_s") is not None:
+                ax.axvline(f["detected_s"], color="C3", ls="--", lw=0.9, alpha=0.8)
+    top = axes[0]
+    for f in faults:
+        top.text(f["onset_s"], 1.02, str(f["number"]), transform=top.get_xaxis_transform(), fontsize=8,
+                 ha="center", va="bottom")
+    for ax in axes[:4]:
+        ax.legend(fontsize="x-small", loc="upper right")
+    axes[-1].set_xlabel("simulated time [s] (one point per window, at its end; black: injection, shaded: the "
+                        "fault, red dashed: its detection)")
     fig.suptitle(title)
     return _save(fig, path)
