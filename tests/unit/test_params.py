@@ -2,12 +2,15 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from mb_sim.elements.motor import friction_torque
+from mb_sim.linear import linear_matrices
 from mb_sim.params import (
     PARAMS,
     ParameterError,
+    check_params,
     default_params,
     list_presets,
     load_preset,
@@ -76,6 +79,10 @@ def test_cross_checks_refuse_impossible_geometry():
 
 def test_parse_set_args():
     assert parse_set_args(["k=800", " mu = 0 "]) == {"k": 800.0, "mu": 0.0}
+    assert parse_set_args(["touchdown=rub", "pivot_friction=Contensou"]) == {"touchdown": 1.0, "pivot_friction": 1.0}
+    assert parse_set_args(["touchdown=stop", "touchdown=1"]) == {"touchdown": 1.0}
+    with pytest.raises(ParameterError, match="'touchdown': value 'crash' is not a number"):
+        parse_set_args(["touchdown=crash"])
     with pytest.raises(ParameterError, match="NAME=VALUE"):
         parse_set_args(["k800"])
 
@@ -115,3 +122,46 @@ def test_rk4_stability_limit_is_that_of_the_method():
     gain = np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
     edge = y[np.argmax(gain > 1.0 + 1e-12)]
     assert RK4_STABILITY_LIMIT == pytest.approx(edge, abs=1e-4)
+
+
+def test_dt_is_bounded_for_rk4_stability_of_the_rub_contact_when_the_rub_is_on():
+    """The rub's check (params.rub_contact_eigenvalues) against an independent one: the eigenvalues of the linear
+    model's state matrix with the contact springs and dampers of both planes added, the dt at which the RK4 gain
+    of one of them first exceeds 1 found by bisection. They agree within 1 % (the check leaves out the bearings,
+    the pivot's tilt stiffness and the gyroscopics, small beside the contact)."""
+    def bisect(stable, lo=1e-7, hi=1e-3):
+        for _ in range(30):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+        return lo
+
+    base = resolve_params("wang2005")
+
+    def accepted(changes):
+        try:
+            check_params({**base, **changes})
+            return True
+        except ParameterError:
+            return False
+
+    for k_rub, c_rub in ((1e6, 50.0), (1e7, 0.0), (3e6, 400.0)):
+        rub = {"touchdown": 1.0, "rub_stiffness": k_rub, "rub_damping": c_rub}
+        p = resolve_params("wang2005", rub)
+        mass, damping, stiffness = linear_matrices(p, p["speed_hz"])
+        for z in (p["l_up"], -p["l_low"]):
+            b = np.array([[1.0, 0.0, 0.0, z], [0.0, 1.0, -z, 0.0]])
+            stiffness = stiffness + k_rub * b.T @ b
+            damping = damping + c_rub * b.T @ b
+        inverse = np.linalg.inv(mass)
+        a = np.block([[np.zeros((4, 4)), np.eye(4)], [-inverse @ stiffness, -inverse @ damping]])
+        eigenvalues = np.linalg.eigvals(a)
+        independent = bisect(lambda dt: np.all(np.abs(1 + (z := eigenvalues * dt) + z**2 / 2 + z**3 / 6
+                                                      + z**4 / 24) <= 1.0 + 1e-12))
+        assert bisect(lambda dt: accepted({**rub, "dt": dt})) == pytest.approx(independent, rel=0.01)
+        # with the default stop the rub's settings do not bound dt
+        check_params({**base, "rub_stiffness": k_rub, "rub_damping": c_rub, "dt": 1.05 * independent})
+    resolve_params("wang2005", {"touchdown": 1.0})  # the defaults are stable at the default step
+    with pytest.raises(ParameterError, match="'dt'.*rub contact mode"):
+        resolve_params("wang2005", {"touchdown": 1.0, "rub_stiffness": 1e8})
+    with pytest.raises(ParameterError, match="'touchdown'.*0 \\(stop\\) or 1 \\(rub\\)"):
+        resolve_params("wang2005", {"touchdown": 0.5})

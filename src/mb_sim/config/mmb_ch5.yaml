@@ -18,6 +18,7 @@ rotor_sim:
     Br: 1.32  # [T] Chapter 5: NdFeB N45
     Dz: 2.0e-04  # [m] Chapter 5: Z_gap = 0.2 mm in the experiment (stable 0.1-0.3 mm)
     clearance: 5.0e-04  # [m] Chapter 5 ring geometry: (5 - 4) mm / 2 radial gap (the motor air gap is 0.2 mm)
+    rub_radius: 2.0e-03  # [m] Chapter 5: inner ring OD 4 mm / 2, where it meets the outer ring in a rub (touchdown = 1)
     m: 1.5e-03  # [kg] assumed: MQ ring 9.4/7/1.5 mm, yoke 9.8/0.4 mm, inner NdFeB ring, 1 mm shaft and hub
     Ip: 1.5e-08  # [kg m^2] assumed: m r^2 with r ~ 3.2 mm (rotor mass near the 9.4 mm MQ ring)
     It: 1.0e-08  # [kg m^2] assumed: Ip / It = 1.5 as a flat rotor (Table 2-1 ratio 1.67)

@@ -10,10 +10,17 @@ rotor_sim:
     mu: 0.01  # [-] Table 2-1
     Fa: 1.887  # [N] Table 2-1
     clearance: 0.0005  # [m] Table 2-1
+    touchdown: 0.0  # [-] 0 = stop at the clearance (MODEL.md 7); 1 = rub on
+    rub_stiffness: 1000000.0  # [N/m] assumed: numerical penalty of the rub contact (touchdown = 1)
+    rub_damping: 50.0  # [N s/m] assumed: numerical, contact damping ratio about 0.1 (touchdown = 1)
+    mu_rub: 0.2  # [-] assumed: dry friction of the rings in a rub (touchdown = 1)
+    rub_radius: 0.003  # [m] Chapter 2: ring_inner_od / 2, where the rotating ring meets the stator ring (touchdown = 1)
     k_c: 0.0  # [N/m] MODEL.md: dissertation's future work
     k_from_geometry: 0.0  # [-] 1: k from the ring geometry (mb_sim.design.magnets)
     k: 774.0  # [N/m] Table 2-1
     c: 0.687  # [N s/m] Table 2-1
+    k_asym_up: 0.0  # [-] healthy: isotropic upper bearing (k_y = k (1 - k_asym_up))
+    k_asym_low: 0.0  # [-] healthy: isotropic lower bearing (k_y = k (1 - k_asym_low))
     U: 1e-06  # [kg m] Table 2-1
     l_up: 0.00365  # [m] Chapter 3
     l_low: 0.00785  # [m] Chapter 3

@@ -7,6 +7,7 @@ descriptors, ``--set NAME=VALUE`` validation, presets, reports and error message
 
 from __future__ import annotations
 
+import cmath
 import difflib
 import functools
 import math
@@ -130,6 +131,29 @@ _TABLE = [
      "Table 2-1", False),
     ("clearance", "m", 5e-4, 0.0, 0.1, False, True, "radial air gap of each magnetic bearing; touchdown when reached",
      "Table 2-1", False),
+    ("touchdown", "-", 0.0, 0.0, 1.0, True, True,
+     "what a bearing point that reaches the clearance does: 0 = stop, the run ends there with a touchdown event "
+     "(the default); 1 = rub, the ring pushes back with rub_stiffness and rub_damping on the penetration and "
+     "Coulomb friction mu_rub acts at rub_radius, and the run goes on; only 0 or 1",
+     "MODEL.md 7: a touchdown either stops the run or is modelled as a rub", False),
+    ("rub_stiffness", "N/m", 1e6, 1e3, 1e10, True, True,
+     "contact (penalty) stiffness of the rub at a bearing plane, on the radial penetration past the clearance "
+     "(touchdown = 1)",
+     "assumed: numerical, like pivot_stiffness; a NdFeB ring on its stator ring is stiffer (Hertzian line contact "
+     "1e7 to 1e8 N/m); 1e6 N/m keeps a contact resolved by RK4 at dt = 1e-4 s (omega dt about 0.5) and moves the "
+     "rubbing orbit by F_n / rub_stiffness, 1 um per N", True),
+    ("rub_damping", "N s/m", 50.0, 0.0, 1e6, True, True,
+     "contact damping of the rub on the radial penetration rate (touchdown = 1)",
+     "assumed: numerical; contact mode damping ratio about 0.1 with the lower plane's effective mass (coefficient "
+     "of restitution about 0.7)", True),
+    ("mu_rub", "-", 0.2, 0.0, 2.0, True, True,
+     "Coulomb friction coefficient of the rub between the rotating ring and the stationary ring (touchdown = 1)",
+     "assumed: not given; dry sliding of nickel-coated NdFeB rings, typically 0.1 to 0.3", True),
+    ("rub_radius", "m", 3e-3, 0.0, 0.1, False, True,
+     "radius at which the rotor rubs: the rotating ring's outer surface, which meets the stationary ring's bore "
+     "across the clearance (touchdown = 1)",
+     "Chapter 2: ring_inner_od / 2 = 3 mm (the stationary ring's bore ring_outer_id / 2 lies 0.5 mm outside it)",
+     False),
     ("k_c", "N/m", 0.0, -1e7, 1e7, True, True, "cross-coupled stiffness of each bearing plane",
      "MODEL.md: dissertation's future work", False),
     ("k_from_geometry", "-", 0.0, 0.0, 1.0, True, True,
@@ -141,6 +165,13 @@ _TABLE = [
      "Table 2-1", False),
     ("c", "N s/m", 0.687, 0.0, 1e5, True, True,
      "radial damping of each bearing plane (c_total = 2 zeta sqrt(k_total m), zeta = 0.0655)", "Table 2-1", False),
+    ("k_asym_up", "-", 0.0, 0.0, 1.0, True, False,
+     "stiffness asymmetry of the upper bearing plane (a demagnetised or cracked ring): its stiffness along the "
+     "stator Y axis is k (1 - k_asym_up), along X it stays k (0: isotropic, as the dissertation's bearings)",
+     "fault model: 0 for a healthy bearing", False),
+    ("k_asym_low", "-", 0.0, 0.0, 1.0, True, False,
+     "stiffness asymmetry of the lower bearing plane: its stiffness along the stator Y axis is k (1 - k_asym_low), "
+     "along X it stays k (0: isotropic)", "fault model: 0 for a healthy bearing", False),
     ("U", "kg m", 1.0e-6, 0.0, 1e-2, True, True, "mass unbalance m-bar e-bar", "Table 2-1", False),
     ("l_up", "m", 3.65e-3, 0.0, 1.0, True, True, "axial distance from the CM up to the upper bearing plane",
      "Chapter 3", False),
@@ -324,6 +355,46 @@ def validate_value(name: str, value) -> float:
 RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
 
 
+def rk4_gain(z: complex) -> float:
+    """Amplification ``|1 + z + z^2/2 + z^3/6 + z^4/24|`` of one classical RK4 step on ``x' = lambda x``.
+
+    ``z = lambda dt``; a step is stable where the amplification is at most 1.
+    """
+    return abs(1.0 + z + z * z / 2.0 + z**3 / 6.0 + z**4 / 24.0)
+
+
+def rub_contact_eigenvalues(p: dict[str, float]) -> tuple[complex, complex]:
+    """Eigenvalues [1/s] of the stiffest rub contact mode (``touchdown = 1``), for the RK4 stability check.
+
+    A rub acts on the horizontal motion of the bearing points; the mobility of the two points (acceleration per
+    force) is ``G = B M^-1 B^T`` with ``M = diag(m, It)`` for one horizontal direction and ``B`` the lever rows
+    ``[1, z]`` of the planes at ``z = l_up, -l_low``. Both contacts (one plane or both at once) have their modes
+    among ``lambda^2 + rub_damping g lambda + rub_stiffness g = 0`` for ``g`` up to the largest eigenvalue of ``G``
+    (the bearings' own stiffness, about a thousandth of the contact's, is left out).
+    """
+    zu, zl = p["l_up"], -p["l_low"]
+    inv_m, inv_it = 1.0 / p["m"], 1.0 / p["It"]
+    a, d, b = inv_m + zu * zu * inv_it, inv_m + zl * zl * inv_it, inv_m + zu * zl * inv_it
+    g = 0.5 * (a + d) + math.sqrt(0.25 * (a - d) ** 2 + b * b)
+    damping, stiffness = p["rub_damping"] * g, p["rub_stiffness"] * g
+    root = cmath.sqrt(damping * damping - 4.0 * stiffness)
+    return (-damping + root) / 2.0, (-damping - root) / 2.0
+
+
+def _rub_stable(p: dict[str, float]) -> bool:
+    return p["touchdown"] == 0.0 or all(rk4_gain(lam * p["dt"]) <= 1.0 for lam in rub_contact_eigenvalues(p))
+
+
+def _rub_message(p: dict[str, float]) -> str:
+    lam = rub_contact_eigenvalues(p)
+    omega = max(abs(v) for v in lam)
+    return (f"dt = {p['dt']:g} s is beyond RK4's stability for the rub contact mode (touchdown = 1): with "
+            f"rub_stiffness = {p['rub_stiffness']:g} N/m and rub_damping = {p['rub_damping']:g} N s/m its "
+            f"eigenvalue {lam[0].real:.4g}{lam[0].imag:+.4g}j 1/s gives an RK4 gain of "
+            f"{max(rk4_gain(v * p['dt']) for v in lam):.4g} > 1 per step; use dt below about "
+            f"{RK4_STABILITY_LIMIT / omega:.3g} s or a smaller rub_stiffness")
+
+
 def _cross_check(p: dict[str, float]) -> None:
     """Refuse combinations that are geometrically impossible or numerically unstable."""
     checks = [
@@ -345,6 +416,9 @@ def _cross_check(p: dict[str, float]) -> None:
          f"dt = {p['dt']:g} s is beyond RK4's stability for the pivot contact mode: dt sqrt(pivot_stiffness / m) "
          f"= {p['dt'] * math.sqrt(p['pivot_stiffness'] / p['m']):.3g} must stay below {RK4_STABILITY_LIMIT:.3g}; use "
          f"dt < {RK4_STABILITY_LIMIT / math.sqrt(p['pivot_stiffness'] / p['m']):.3g} s"),
+        ("touchdown", p["touchdown"] in (0.0, 1.0), f"touchdown = {p['touchdown']:g} must be 0 (stop) or 1 (rub)"),
+        # with the rub on, its contact mode is the stiffest of the run: the RK4 gain of each step must stay <= 1
+        ("dt", _rub_stable(p), _rub_message(p) if not _rub_stable(p) else ""),
     ]
     for name, ok, message in checks:
         if not ok:
@@ -493,8 +567,12 @@ def check_run_cost(params: dict, duration_s: float, scenarios: int = 1, what: st
     return steps
 
 
+#: names ``--set`` takes for the values of the parameters that choose a law (a preset and ROS take the numbers)
+NAMED_VALUES = {"touchdown": {"stop": 0.0, "rub": 1.0}, "pivot_friction": {"coulomb": 0.0, "contensou": 1.0}}
+
+
 def parse_set_args(items) -> dict[str, float]:
-    """Parse ``["k=800", "mu=0"]`` into a validated dict.
+    """Parse ``["k=800", "mu=0", "touchdown=rub"]`` into a validated dict (``NAMED_VALUES``: names of choices).
 
     Raises
     ------
@@ -506,6 +584,11 @@ def parse_set_args(items) -> dict[str, float]:
         if "=" not in item:
             raise ParameterError(f"--set {item!r}: expected NAME=VALUE")
         name, _, value = item.partition("=")
-        name = name.strip()
-        result[name] = validate_value(name, value.strip())
+        name, value = name.strip(), value.strip()
+        names = NAMED_VALUES.get(name, {})
+        try:
+            result[name] = validate_value(name, names.get(value.lower(), value))
+        except ParameterError as error:
+            choices = ", ".join(f"{k} ({v:g})" for k, v in names.items())
+            raise ParameterError(f"{error}" + (f"; or by name: {choices}" if names else "")) from None
     return result
