@@ -34,9 +34,12 @@ def nonlinear_rate(params, speed_hz, z):
                            angular[1] + omega * rate_x], dy[ABSORBER_VEL, 0][:n - 4]])
 
 
-@pytest.mark.parametrize("speed_hz, k_c", [(0.0, 0.0), (60.5, 0.0), (100.0, 120.0)])
-def test_state_matrix_equals_numerical_jacobian_of_the_kernel(speed_hz, k_c):
-    params = resolve_params(overrides={"mu": 0.0, "U": 0.0, "k_c": k_c})
+@pytest.mark.parametrize("speed_hz, k_c, asymmetry", [(0.0, 0.0, 0.0), (60.5, 0.0, 0.0), (100.0, 120.0, 0.0),
+                                                      (60.5, 30.0, 0.4)])
+def test_state_matrix_equals_numerical_jacobian_of_the_kernel(speed_hz, k_c, asymmetry):
+    # asymmetry: the upper bearing plane that much weaker along Y, the lower one half as much
+    params = resolve_params(overrides={"mu": 0.0, "U": 0.0, "k_c": k_c, "k_asym_up": asymmetry,
+                                       "k_asym_low": asymmetry / 2})
     steps = np.array([1e-7, 1e-7, 1e-6, 1e-6, 1e-5, 1e-5, 1e-4, 1e-4])
     jacobian = np.column_stack([
         (nonlinear_rate(params, speed_hz, h * e) - nonlinear_rate(params, speed_hz, -h * e)) / (2 * h)

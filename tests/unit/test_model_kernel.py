@@ -55,3 +55,28 @@ def test_kernel_rhs_equals_reference_elements(seed):
         np.testing.assert_allclose(diag[[kernel.D_BFX, kernel.D_BFY], s], parts["bearing_force"][:2], rtol=1e-12)
         np.testing.assert_allclose(diag[[kernel.D_PFX, kernel.D_PFY], s], parts["pivot_force"][:2], rtol=1e-12,
                                    atol=1e-12 * float(np.max(np.abs(parts["pivot_force"][:2])) + 1e-30))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_kernel_rhs_with_the_rub_and_asymmetric_bearings_equals_reference_elements(seed):
+    # touchdown 1 with a clearance inside the random states' reach: planes in contact and out of it, both bearing
+    # planes asymmetric; seed 2 with the absorber and the Contensou pivot
+    rng = np.random.default_rng(100 + seed)
+    params = resolve_params(overrides={"touchdown": 1.0, "clearance": 9e-5, "rub_damping": 80.0, "mu_rub": 0.3,
+                                       "k_asym_up": 0.25, "k_asym_low": 0.6, "k_c": 30.0, "U": 1e-5,
+                                       "pivot_friction": float(seed == 2), **(ABSORBER if seed == 2 else {})})
+    commanded = 2 * np.pi * 60.5
+    states = [random_state(rng, params) for _ in range(12)]
+    y = np.array(states).T.copy()
+    column = kernel.pack_params(params, commanded)
+    dy, diag = kernel.rhs_columns(0.0, y, np.repeat(column[:, None], len(states), axis=1))
+    touching = [0, 0]
+    for s, state in enumerate(states):
+        expected, parts = reference_rhs(0.0, state, params, commanded)
+        touching = [t + (n > 0) for t, n in zip(touching, parts["rub_normal_force"])]
+        np.testing.assert_allclose(dy[:, s], expected, rtol=1e-9, atol=1e-9 * float(np.max(np.abs(expected))))
+        np.testing.assert_allclose(diag[kernel.D_RUB, s], sum(parts["rub_normal_force"]), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(diag[[kernel.D_BFX, kernel.D_BFY], s], parts["bearing_force"][:2], rtol=1e-12)
+        np.testing.assert_allclose(diag[kernel.D_LOSS, s], parts["friction_torque"], rtol=1e-11, atol=1e-18)
+    # the states cover both planes in contact and out of it
+    assert all(0 < t < len(states) for t in touching), touching

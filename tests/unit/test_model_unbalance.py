@@ -51,12 +51,14 @@ def test_batch_equals_single_runs():
 
 def test_a_batch_mixing_the_model_elements_equals_single_runs():
     # the lane code selects each element per lane (no branches): lanes with and without the bias magnet, the
-    # magnetic force harmonics and rolling-bearing torque side by side give what each gives alone
+    # magnetic force harmonics, rolling-bearing torque, an asymmetric bearing and a full rub (touchdown = 1 with
+    # the gap closed to 14 um) side by side give what each gives alone
     base = resolve_params()
     absorber = {"absorber_mass": 0.038, "absorber_stiffness": 5700.0, "absorber_damping": 0.3,
                 "absorber_coupling": 50.0, "absorber_height": 7e-3, "bias_force": 0.539}
     scenarios = [base, {**base, **absorber}, {**base, "umf_2x": 0.05, "umf_3x": 0.02, "axial_6x": 0.01},
-                 {**base, "rolling_torque": 4e-6, "mu": 0.0}, {**base, **absorber, "speed_hz": 40.0}]
+                 {**base, "rolling_torque": 4e-6, "mu": 0.0}, {**base, **absorber, "speed_hz": 40.0},
+                 {**base, "k_asym_low": 0.4}, {**base, "touchdown": 1.0, "clearance": 1.4e-5}]
     batch = simulate_batch(scenarios, duration_s=0.6)
     for scenario, result in zip(scenarios, batch):
         single = simulate(scenario, duration_s=0.6)

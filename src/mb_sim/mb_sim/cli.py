@@ -65,7 +65,7 @@ def _simulate(argv):
         return 0
     print(f"preset {args.preset}, speed {params['speed_hz'] * 60:.0f} rpm, U {params['U']:.3g} kg m, "
           f"{args.duration:g} s rotor time from {args.start} (rtf {summary['rtf']:.0f})")
-    if summary["touchdown"] is not False:
+    if result.touchdown is not None:
         print(result.touchdown.message())
         return 0
     print(f"{'RRO (pk-pk, rss of X and Y)':34s} {summary['rro_um']:10.3f} um")
@@ -75,7 +75,10 @@ def _simulate(argv):
     for order, value in summary["harmonics_um"].items():
         print(f"{order + ' (0-pk, laser X)':34s} {value:10.4f} um")
     print(f"{'drive torque (mean)':34s} {summary['drive_torque_nm']:10.3e} N m")
-    print(f"{'touchdown':34s} {'no':>10s}")
+    if result.rub is not None:
+        print(f"{'touchdown':34s} {'rub':>10s}: {result.rub.message()}")
+    else:
+        print(f"{'touchdown':34s} {'no':>10s}")
     return 0
 
 

@@ -1,10 +1,11 @@
 """Compiled fixed-step RK4 integrator of the rotor (numba).
 
-The right-hand side ``_rhs`` inlines the element reference functions of ``mb_sim.elements`` (``bearing``, ``pivot``,
-``unbalance``, ``motor``, ``hammer``, ``magnetic_force``, ``absorber``) and the Newton-Euler equations of ``rotor``
-as scalar code (a unit test holds it to ``reference.reference_rhs``). It works on a block of ``L`` scenarios stored
-flat, row by row (``y[i * L + lane]``): with ``L`` a compile-time constant and a loop body without branches, the
-compiler turns the loop over lanes into SIMD code. A single run is a block of one lane; the batch integrator
+The right-hand side ``_rhs`` inlines the element reference functions of ``mb_sim.elements`` (``bearing``, ``rub``,
+``pivot``, ``unbalance``, ``motor``, ``hammer``, ``magnetic_force``, ``absorber``) and the Newton-Euler equations of
+``rotor`` as scalar code (a unit test holds it to ``reference.reference_rhs``). It works on a block of ``L``
+scenarios stored flat, row by row (``y[i * L + lane]``): with ``L`` a compile-time constant and a loop body without
+branches, the compiler turns the loop over lanes into SIMD code (the rub is compiled into the right-hand side only
+for the blocks where some lane has ``touchdown = 1``). A single run is a block of one lane; the batch integrator
 advances blocks of ``LANES`` scenarios, the blocks in parallel threads. Callers see scenario columns ``y[NY, NS]``
 and parameter columns ``P[NPK, NS]``. RK4 with a fixed step as in the dissertation (eqs. 38-43); the quaternion is
 renormalised after every step. State rows and truth channels are read by their names in ``mb_sim.state``.
@@ -56,21 +57,23 @@ KERNEL_PARAMS = (
     "b_v", "g", "pivot_stiffness", "pivot_damping", "friction_v_reg", "speed_kp", "speed_ki", "torque_max",
     "clearance", "umf_2x", "umf_3x", "l_umf", "axial_6x", "axial_12x", "absorber_mass", "absorber_stiffness",
     "absorber_damping", "absorber_coupling", "absorber_height", "bias_force", "rolling_torque", "pivot_friction",
+    "k_asym_up", "k_asym_low", "touchdown", "rub_stiffness", "rub_damping", "mu_rub", "rub_radius",
     # derived / run-time rows
     "unbalance_cos", "unbalance_sin", "umf_2x_cos", "umf_2x_sin", "umf_3x_cos", "umf_3x_sin", "axial_6x_cos",
     "axial_6x_sin", "axial_12x_cos", "axial_12x_sin", "commanded_rate", "hammer_start", "hammer_duration",
     "hammer_peak", "hammer_dx", "hammer_dy", "hammer_z", "inv_m", "inv_It", "inv_Ip", "inv_absorber_mass",
+    "k_y_up", "k_y_low",
 )
 (P_M, P_IP, P_IT, P_MU, P_FA, P_K, P_KC, P_C, P_U, P_LUP, P_LLOW, P_L3, P_RF, P_LE, P_HL, P_AC, P_BV, P_G,
  P_KP, P_CP, P_VREG, P_SKP, P_SKI, P_TMAX, P_CLEAR, P_UMF2, P_UMF3, P_LUMF, P_AX6, P_AX12, P_MA, P_KA, P_CA, P_KAB,
- P_LA, P_FBIAS, P_ROLL, P_PF, P_UCOS, P_USIN,
+ P_LA, P_FBIAS, P_ROLL, P_PF, P_KAUP, P_KALOW, P_TD, P_KRUB, P_CRUB, P_MURUB, P_RRUB, P_UCOS, P_USIN,
  P_U2COS, P_U2SIN, P_U3COS, P_U3SIN, P_A6COS, P_A6SIN, P_A12COS, P_A12SIN, P_CMD, P_HT0, P_HT, P_HPEAK, P_HDX,
- P_HDY, P_HZ, P_INVM, P_INVIT, P_INVIP, P_INVMA) = range(len(KERNEL_PARAMS))
+ P_HDY, P_HZ, P_INVM, P_INVIT, P_INVIP, P_INVMA, P_KYUP, P_KYLOW) = range(len(KERNEL_PARAMS))
 NPK = len(KERNEL_PARAMS)
 
 # Diagnostics rows written by _rhs when asked.
-D_DRIVE, D_LOSS, D_NORMAL, D_BFX, D_BFY, D_HAMMER, D_PFX, D_PFY = range(8)
-NDIAG = 8
+D_DRIVE, D_LOSS, D_NORMAL, D_BFX, D_BFY, D_HAMMER, D_PFX, D_PFY, D_RUB = range(9)
+NDIAG = 9
 
 # truth channel indices, read by name from the one table of mb_sim.state
 (C_LASER_X, C_LASER_Y, C_ACCEL_X, C_ACCEL_Y, C_CM_X, C_CM_Y, C_CM_Z, C_TILT_X, C_TILT_Y, C_SPIN, C_SPEED,
@@ -82,7 +85,7 @@ GAP_CHANNELS = np.array([C_UPPER_GAP, C_LOWER_GAP])
 # diagnostics row of each truth channel taken from the diagnostics (-1: not one of them)
 _DIAG_ROWS = {"drive_torque": D_DRIVE, "friction_torque": D_LOSS, "pivot_normal_force": D_NORMAL,
               "hammer_force": D_HAMMER, "bearing_force_x": D_BFX, "bearing_force_y": D_BFY,
-              "pivot_force_x": D_PFX, "pivot_force_y": D_PFY}
+              "pivot_force_x": D_PFX, "pivot_force_y": D_PFY, "rub_normal_force": D_RUB}
 DIAG_OF_CHANNEL = np.array([_DIAG_ROWS.get(name, -1) for name, _ in TRUTH_CHANNELS], dtype=np.int64)
 
 # Scenarios per SIMD block of the batch integrator: 16 double lanes keep the compiler's vectoriser on (it leaves
@@ -107,6 +110,9 @@ def pack_params(params, commanded_rate, pulse=None):
     column[P_INVIT] = 1.0 / params["It"]
     column[P_INVIP] = 1.0 / params["Ip"]
     column[P_INVMA] = 1.0 / params["absorber_mass"] if params["absorber_mass"] > 0.0 else 0.0
+    # stiffness of each bearing plane along Y (bearing.plane_stiffness)
+    column[P_KYUP] = params["k"] * (1.0 - params["k_asym_up"])
+    column[P_KYLOW] = params["k"] * (1.0 - params["k_asym_low"])
     set_pulse(column, pulse)
     return column
 
@@ -151,166 +157,231 @@ def _add_force_at(fx, fy, fz, tx, ty, tz, lx, ly, lz, gx, gy, gz):
             tx + ly * gz - lz * gy, ty + lz * gx - lx * gz, tz + lx * gy - ly * gx)
 
 
+@njit(inline="always")
+def _rub_plane(px, py, vpx, vpy, spin_z, on, gap, stiffness, damping, mu, radius, vreg):
+    """Rub of one bearing plane (rub.rub_forces) at the point ``p`` moving at ``v``.
+
+    Returns the normal force, the friction force along the tangent ``t = (-n_y, n_x)``, the force's X and Y and
+    the radial direction ``n``. No branch: selects only.
+    """
+    r = math.sqrt(px * px + py * py)
+    inv = 1.0 / max(r, gap)
+    nx = px * inv
+    ny = py * inv
+    pressed = max(0.0, stiffness * (r - gap) + damping * (nx * vpx + ny * vpy))
+    normal = on * pressed if r > gap else 0.0
+    slip = nx * vpy - ny * vpx + radius * spin_z
+    friction = -mu * normal * slip / math.sqrt(slip * slip + vreg * vreg)
+    return normal, friction, -normal * nx - friction * ny, -normal * ny + friction * nx, nx, ny
+
+
+@njit(inline="always")
+def _lane_rhs(y, P, hammer_mag, dy, diag, L, s, rub):
+    """Derivative and diagnostics of lane ``s`` of a block (see ``_rhs``).
+
+    ``rub`` is a constant of each call site: False leaves the rub out of the compiled code.
+    """
+    vx, vy, vz = y[VX * L + s], y[VY * L + s], y[VZ * L + s]
+    qw, qx, qy, qz = y[QW * L + s], y[QX * L + s], y[QY * L + s], y[QZ * L + s]
+    wx, wy, wz = y[WX * L + s], y[WY * L + s], y[WZ * L + s]
+    m, ip, it = P[P_M * L + s], P[P_IP * L + s], P[P_IT * L + s]
+    inv_m, inv_it, inv_ip = P[P_INVM * L + s], P[P_INVIT * L + s], P[P_INVIP * L + s]
+    r00, r10, r20, r01, r11, r21, ex, ey, ez = _rotation(qw, qx, qy, qz)
+    # inertial angular velocity
+    ox = r00 * wx + r01 * wy + ex * wz
+    oy = r10 * wx + r11 * wy + ey * wz
+    oz = r20 * wx + r21 * wy + ez * wz
+    fz = -(m * P[P_G * L + s] + P[P_FA * L + s])
+    # bearings (bearing.bearing_forces): planes at +l_up and -l_low on the axis, k (1 - k_asym_*) along Y
+    k, kc, c = P[P_K * L + s], P[P_KC * L + s], P[P_C * L + s]
+    kya = P[P_KYUP * L + s]
+    kyb = P[P_KYLOW * L + s]
+    za = P[P_LUP * L + s]
+    zb = -P[P_LLOW * L + s]
+    pax = y[X * L + s] + za * ex
+    pay = y[Y * L + s] + za * ey
+    pbx = y[X * L + s] + zb * ex
+    pby = y[Y * L + s] + zb * ey
+    vax = vx + (oy * ez - oz * ey) * za
+    vay = vy + (oz * ex - ox * ez) * za
+    vbx = vx + (oy * ez - oz * ey) * zb
+    vby = vy + (oz * ex - ox * ez) * zb
+    gax = -(k * pax + kc * pay) - c * vax
+    gay = -(-kc * pax + kya * pay) - c * vay
+    gbx = -(k * pbx + kc * pby) - c * vbx
+    gby = -(-kc * pbx + kyb * pby) - c * vby
+    tx = -(za * gay + zb * gby) * ez
+    ty = (za * gax + zb * gbx) * ez
+    tz = (za * gay + zb * gby) * ex - (za * gax + zb * gbx) * ey
+    fx = gax + gbx
+    fy = gay + gby
+    # rub at the rings (rub.rub_forces), past the clearance with touchdown 1 (factor on_rub); compiled out of
+    # the blocks where no lane rubs
+    vreg = P[P_VREG * L + s]
+    rub_a = 0.0
+    rub_b = 0.0
+    rub_spin = 0.0
+    if rub:
+        on_rub = P[P_TD * L + s]
+        gap = P[P_CLEAR * L + s]
+        krub, crub, murub, rr = P[P_KRUB * L + s], P[P_CRUB * L + s], P[P_MURUB * L + s], P[P_RRUB * L + s]
+        rub_a, fta, rax, ray, nax, nay = _rub_plane(pax, pay, vax, vay, oz, on_rub, gap, krub, crub, murub, rr,
+                                                    vreg)
+        rub_b, ftb, rbx, rby, nbx, nby = _rub_plane(pbx, pby, vbx, vby, oz, on_rub, gap, krub, crub, murub, rr,
+                                                    vreg)
+        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, za * ex + rr * nax, za * ey + rr * nay,
+                                               za * ez, rax, ray, 0.0)
+        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, zb * ex + rr * nbx, zb * ey + rr * nby,
+                                               zb * ez, rbx, rby, 0.0)
+        # the rub's torque about the rotor axis (the normal force passes through it): rub_radius F_t along Z
+        rub_spin = rr * (fta + ftb) * ez
+    bfx = fx
+    bfy = fy
+    # pivot (pivot.pivot_contact)
+    zc = -(P[P_L3 * L + s] - P[P_RF * L + s])
+    clx = zc * ex
+    cly = zc * ey
+    clz = zc * ez
+    penetration = P[P_RF * L + s] - (y[Z * L + s] + clz)
+    centre_vz = vz + ox * cly - oy * clx
+    pressed = max(0.0, P[P_KP * L + s] * penetration - P[P_CP * L + s] * centre_vz)
+    normal = pressed if penetration > 0.0 else 0.0
+    clz -= P[P_RF * L + s]
+    cvx = vx + oy * clz - oz * cly
+    cvy = vy + oz * clx - ox * clz
+    # pivot.lateral_friction_scale: Coulomb (pivot_friction 0) or the Contensou patch (1, no branch)
+    law = P[P_PF * L + s]
+    slip2 = cvx * cvx + cvy * cvy
+    slip_reg = math.sqrt(slip2 + vreg * vreg)
+    rim = wz * P[P_AC * L + s]
+    t_spin = abs(rim) / slip_reg
+    lateral = 1.0 + law * (_polynomial(CONTENSOU_FORCE_NUM, t_spin) / _polynomial(CONTENSOU_FORCE_DEN, t_spin)
+                           - 1.0)
+    scale = -P[P_MU * L + s] * normal * lateral / slip_reg
+    ffx = scale * cvx
+    ffy = scale * cvy
+    fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, clx, cly, clz, ffx, ffy, normal)
+    # unbalance (unbalance.unbalance_force)
+    mag = P[P_U * L + s] * wz * wz
+    ubx = mag * P[P_UCOS * L + s]
+    uby = mag * P[P_USIN * L + s]
+    ux = r00 * ubx + r01 * uby
+    uy = r10 * ubx + r11 * uby
+    uz = r20 * ubx + r21 * uby
+    le = P[P_LE * L + s]
+    fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, le * ex, le * ey, le * ez, ux, uy, uz)
+    # unbalanced magnetic force (magnetic_force.magnetic_force): cos/sin of n psi as powers of the body x
+    # axis direction in the stator plane
+    inv_horizontal = 1.0 / math.sqrt(r00 * r00 + r10 * r10)
+    c1 = r00 * inv_horizontal
+    s1 = r10 * inv_horizontal
+    c2 = c1 * c1 - s1 * s1
+    s2 = 2.0 * c1 * s1
+    c3 = c2 * c1 - s2 * s1
+    s3 = s2 * c1 + c2 * s1
+    a2 = P[P_UMF2 * L + s]
+    a3 = P[P_UMF3 * L + s]
+    p2c, p2s = P[P_U2COS * L + s], P[P_U2SIN * L + s]
+    p3c, p3s = P[P_U3COS * L + s], P[P_U3SIN * L + s]
+    umx = a2 * (c2 * p2c - s2 * p2s) + a3 * (c3 * p3c - s3 * p3s)
+    umy = a2 * (s2 * p2c + c2 * p2s) + a3 * (s3 * p3c + c3 * p3s)
+    lu = P[P_LUMF * L + s]
+    fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, lu * ex, lu * ey, lu * ez, umx, umy, 0.0)
+    c6 = c3 * c3 - s3 * s3
+    s6 = 2.0 * c3 * s3
+    c12 = c6 * c6 - s6 * s6
+    s12 = 2.0 * c6 * s6
+    fz -= P[P_AX6 * L + s] * (c6 * P[P_A6COS * L + s] - s6 * P[P_A6SIN * L + s]) \
+        + P[P_AX12 * L + s] * (c12 * P[P_A12COS * L + s] - s12 * P[P_A12SIN * L + s])
+    # bias magnet (absorber.absorber_forces): upward pull at the shaft top; radial coupling and the
+    # absorber's own motion only when it has mass (factor ``on``)
+    on = 1.0 if P[P_MA * L + s] > 0.0 else 0.0
+    inv_ma = P[P_INVMA * L + s]
+    fb = P[P_FBIAS * L + s]
+    la = P[P_LA * L + s]
+    tlx = la * ex
+    tly = la * ey
+    tlz = la * ez
+    kab = on * P[P_KAB * L + s]
+    afx = kab * (y[ABSORBER_X * L + s] - (y[X * L + s] + tlx))
+    afy = kab * (y[ABSORBER_Y * L + s] - (y[Y * L + s] + tly))
+    dy[ABSORBER_X * L + s] = on * y[ABSORBER_VX * L + s]
+    dy[ABSORBER_Y * L + s] = on * y[ABSORBER_VY * L + s]
+    ka, ca = P[P_KA * L + s], P[P_CA * L + s]
+    dy[ABSORBER_VX * L + s] = (-ka * y[ABSORBER_X * L + s] - ca * y[ABSORBER_VX * L + s] - afx) * inv_ma
+    dy[ABSORBER_VY * L + s] = (-ka * y[ABSORBER_Y * L + s] - ca * y[ABSORBER_VY * L + s] - afy) * inv_ma
+    fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, tlx, tly, tlz, afx, afy, fb)
+    # hammer (hammer.hammer_force)
+    hm = hammer_mag[s]
+    hx = hm * P[P_HDX * L + s]
+    hy = hm * P[P_HDY * L + s]
+    hz = P[P_HZ * L + s]
+    fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, hz * ex, hz * ey, hz * ez, hx, hy, 0.0)
+    # motor (motor.motor_torque): drive from the PI speed loop, loss from pivot spin friction, rolling
+    # bearings and b_v
+    error = P[P_CMD * L + s] - wz
+    raw = P[P_SKP * L + s] * error + P[P_SKI * L + s] * y[SPEED_INTEGRAL * L + s]
+    limit = P[P_TMAX * L + s]
+    drive = min(max(raw, -limit), limit)
+    winding_up = (raw > limit and error > 0.0) or (raw < -limit and error < 0.0)
+    # pivot.spin_friction_factor: the spin torque of the sliding Contensou patch
+    rim_reg = math.sqrt(rim * rim + vreg * vreg)
+    u_slip = math.sqrt(slip2) / rim_reg
+    spin = 1.0 + law * (_polynomial(CONTENSOU_TORQUE_NUM, u_slip) / _polynomial(CONTENSOU_TORQUE_DEN, u_slip)
+                        - 1.0)
+    loss = ((2.0 / 3.0) * P[P_MU * L + s] * normal * P[P_AC * L + s] * spin + P[P_ROLL * L + s]) \
+        * rim / rim_reg + P[P_BV * L + s] * wz
+    # rigid body (rotor.rigid_body_rhs): torque to body frame, Euler's equations with gyroscopic term
+    tbx = r00 * tx + r10 * ty + r20 * tz
+    tby = r01 * tx + r11 * ty + r21 * tz
+    tbz = ex * tx + ey * ty + ez * tz + (drive - loss)
+    dy[X * L + s] = vx
+    dy[Y * L + s] = vy
+    dy[Z * L + s] = vz
+    dy[VX * L + s] = fx * inv_m
+    dy[VY * L + s] = fy * inv_m
+    dy[VZ * L + s] = fz * inv_m
+    dy[QW * L + s] = 0.5 * (-qx * wx - qy * wy - qz * wz)
+    dy[QX * L + s] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    dy[QY * L + s] = 0.5 * (qw * wy - qx * wz + qz * wx)
+    dy[QZ * L + s] = 0.5 * (qw * wz + qx * wy - qy * wx)
+    dy[WX * L + s] = (tbx - (ip - it) * wy * wz) * inv_it
+    dy[WY * L + s] = (tby + (ip - it) * wx * wz) * inv_it
+    dy[WZ * L + s] = tbz * inv_ip
+    dy[SPIN_INTEGRAL * L + s] = wz
+    dy[SPEED_INTEGRAL * L + s] = 0.0 if winding_up else error
+    diag[D_DRIVE * L + s] = drive
+    diag[D_LOSS * L + s] = loss - rub_spin
+    diag[D_NORMAL * L + s] = normal
+    diag[D_BFX * L + s] = bfx
+    diag[D_BFY * L + s] = bfy
+    diag[D_HAMMER * L + s] = abs(hm)
+    diag[D_PFX * L + s] = ffx
+    diag[D_PFY * L + s] = ffy
+    diag[D_RUB * L + s] = rub_a + rub_b
+
+
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _rhs(y, P, hammer_mag, dy, diag, L):
+def _rhs(y, P, hammer_mag, dy, diag, L, rub):
     """Derivative of every scenario column of ``y`` into ``dy`` and its diagnostics into ``diag``.
 
     The loop body has no branches (selects and 0/1 factors instead), so the compiler turns the loop over
-    scenarios into SIMD code: a batch advances several scenarios per instruction.
+    scenarios into SIMD code: a batch advances several scenarios per instruction. ``rub`` (a compile-time
+    constant, True where some lane of the block has ``touchdown = 1``, ``block_rubs``) compiles the rub in or
+    leaves it out: the scenarios that do not rub keep the code and the cost they had without it.
     """
+    literally(rub)
     for s in range(L):
-        vx, vy, vz = y[VX * L + s], y[VY * L + s], y[VZ * L + s]
-        qw, qx, qy, qz = y[QW * L + s], y[QX * L + s], y[QY * L + s], y[QZ * L + s]
-        wx, wy, wz = y[WX * L + s], y[WY * L + s], y[WZ * L + s]
-        m, ip, it = P[P_M * L + s], P[P_IP * L + s], P[P_IT * L + s]
-        inv_m, inv_it, inv_ip = P[P_INVM * L + s], P[P_INVIT * L + s], P[P_INVIP * L + s]
-        r00, r10, r20, r01, r11, r21, ex, ey, ez = _rotation(qw, qx, qy, qz)
-        # inertial angular velocity
-        ox = r00 * wx + r01 * wy + ex * wz
-        oy = r10 * wx + r11 * wy + ey * wz
-        oz = r20 * wx + r21 * wy + ez * wz
-        fz = -(m * P[P_G * L + s] + P[P_FA * L + s])
-        # bearings (bearing.bearing_forces): planes at +l_up and -l_low on the axis
-        k, kc, c = P[P_K * L + s], P[P_KC * L + s], P[P_C * L + s]
-        za = P[P_LUP * L + s]
-        zb = -P[P_LLOW * L + s]
-        pax = y[X * L + s] + za * ex
-        pay = y[Y * L + s] + za * ey
-        pbx = y[X * L + s] + zb * ex
-        pby = y[Y * L + s] + zb * ey
-        gax = -(k * pax + kc * pay) - c * (vx + (oy * ez - oz * ey) * za)
-        gay = -(-kc * pax + k * pay) - c * (vy + (oz * ex - ox * ez) * za)
-        gbx = -(k * pbx + kc * pby) - c * (vx + (oy * ez - oz * ey) * zb)
-        gby = -(-kc * pbx + k * pby) - c * (vy + (oz * ex - ox * ez) * zb)
-        bfx = gax + gbx
-        bfy = gay + gby
-        fx = bfx
-        fy = bfy
-        tx = -(za * gay + zb * gby) * ez
-        ty = (za * gax + zb * gbx) * ez
-        tz = (za * gay + zb * gby) * ex - (za * gax + zb * gbx) * ey
-        # pivot (pivot.pivot_contact)
-        zc = -(P[P_L3 * L + s] - P[P_RF * L + s])
-        clx = zc * ex
-        cly = zc * ey
-        clz = zc * ez
-        penetration = P[P_RF * L + s] - (y[Z * L + s] + clz)
-        centre_vz = vz + ox * cly - oy * clx
-        pressed = max(0.0, P[P_KP * L + s] * penetration - P[P_CP * L + s] * centre_vz)
-        normal = pressed if penetration > 0.0 else 0.0
-        clz -= P[P_RF * L + s]
-        cvx = vx + oy * clz - oz * cly
-        cvy = vy + oz * clx - ox * clz
-        vreg = P[P_VREG * L + s]
-        # pivot.lateral_friction_scale: Coulomb (pivot_friction 0) or the Contensou patch (1, no branch)
-        law = P[P_PF * L + s]
-        slip2 = cvx * cvx + cvy * cvy
-        slip_reg = math.sqrt(slip2 + vreg * vreg)
-        rim = wz * P[P_AC * L + s]
-        t_spin = abs(rim) / slip_reg
-        lateral = 1.0 + law * (_polynomial(CONTENSOU_FORCE_NUM, t_spin) / _polynomial(CONTENSOU_FORCE_DEN, t_spin)
-                               - 1.0)
-        scale = -P[P_MU * L + s] * normal * lateral / slip_reg
-        ffx = scale * cvx
-        ffy = scale * cvy
-        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, clx, cly, clz, ffx, ffy, normal)
-        # unbalance (unbalance.unbalance_force)
-        mag = P[P_U * L + s] * wz * wz
-        ubx = mag * P[P_UCOS * L + s]
-        uby = mag * P[P_USIN * L + s]
-        ux = r00 * ubx + r01 * uby
-        uy = r10 * ubx + r11 * uby
-        uz = r20 * ubx + r21 * uby
-        le = P[P_LE * L + s]
-        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, le * ex, le * ey, le * ez, ux, uy, uz)
-        # unbalanced magnetic force (magnetic_force.magnetic_force): cos/sin of n psi as powers of the body x
-        # axis direction in the stator plane
-        inv_horizontal = 1.0 / math.sqrt(r00 * r00 + r10 * r10)
-        c1 = r00 * inv_horizontal
-        s1 = r10 * inv_horizontal
-        c2 = c1 * c1 - s1 * s1
-        s2 = 2.0 * c1 * s1
-        c3 = c2 * c1 - s2 * s1
-        s3 = s2 * c1 + c2 * s1
-        a2 = P[P_UMF2 * L + s]
-        a3 = P[P_UMF3 * L + s]
-        p2c, p2s = P[P_U2COS * L + s], P[P_U2SIN * L + s]
-        p3c, p3s = P[P_U3COS * L + s], P[P_U3SIN * L + s]
-        umx = a2 * (c2 * p2c - s2 * p2s) + a3 * (c3 * p3c - s3 * p3s)
-        umy = a2 * (s2 * p2c + c2 * p2s) + a3 * (s3 * p3c + c3 * p3s)
-        lu = P[P_LUMF * L + s]
-        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, lu * ex, lu * ey, lu * ez, umx, umy, 0.0)
-        c6 = c3 * c3 - s3 * s3
-        s6 = 2.0 * c3 * s3
-        c12 = c6 * c6 - s6 * s6
-        s12 = 2.0 * c6 * s6
-        fz -= P[P_AX6 * L + s] * (c6 * P[P_A6COS * L + s] - s6 * P[P_A6SIN * L + s]) \
-            + P[P_AX12 * L + s] * (c12 * P[P_A12COS * L + s] - s12 * P[P_A12SIN * L + s])
-        # bias magnet (absorber.absorber_forces): upward pull at the shaft top; radial coupling and the
-        # absorber's own motion only when it has mass (factor ``on``)
-        on = 1.0 if P[P_MA * L + s] > 0.0 else 0.0
-        inv_ma = P[P_INVMA * L + s]
-        fb = P[P_FBIAS * L + s]
-        la = P[P_LA * L + s]
-        tlx = la * ex
-        tly = la * ey
-        tlz = la * ez
-        kab = on * P[P_KAB * L + s]
-        afx = kab * (y[ABSORBER_X * L + s] - (y[X * L + s] + tlx))
-        afy = kab * (y[ABSORBER_Y * L + s] - (y[Y * L + s] + tly))
-        dy[ABSORBER_X * L + s] = on * y[ABSORBER_VX * L + s]
-        dy[ABSORBER_Y * L + s] = on * y[ABSORBER_VY * L + s]
-        ka, ca = P[P_KA * L + s], P[P_CA * L + s]
-        dy[ABSORBER_VX * L + s] = (-ka * y[ABSORBER_X * L + s] - ca * y[ABSORBER_VX * L + s] - afx) * inv_ma
-        dy[ABSORBER_VY * L + s] = (-ka * y[ABSORBER_Y * L + s] - ca * y[ABSORBER_VY * L + s] - afy) * inv_ma
-        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, tlx, tly, tlz, afx, afy, fb)
-        # hammer (hammer.hammer_force)
-        hm = hammer_mag[s]
-        hx = hm * P[P_HDX * L + s]
-        hy = hm * P[P_HDY * L + s]
-        hz = P[P_HZ * L + s]
-        fx, fy, fz, tx, ty, tz = _add_force_at(fx, fy, fz, tx, ty, tz, hz * ex, hz * ey, hz * ez, hx, hy, 0.0)
-        # motor (motor.motor_torque): drive from the PI speed loop, loss from pivot spin friction, rolling
-        # bearings and b_v
-        error = P[P_CMD * L + s] - wz
-        raw = P[P_SKP * L + s] * error + P[P_SKI * L + s] * y[SPEED_INTEGRAL * L + s]
-        limit = P[P_TMAX * L + s]
-        drive = min(max(raw, -limit), limit)
-        winding_up = (raw > limit and error > 0.0) or (raw < -limit and error < 0.0)
-        # pivot.spin_friction_factor: the spin torque of the sliding Contensou patch
-        rim_reg = math.sqrt(rim * rim + vreg * vreg)
-        u_slip = math.sqrt(slip2) / rim_reg
-        spin = 1.0 + law * (_polynomial(CONTENSOU_TORQUE_NUM, u_slip) / _polynomial(CONTENSOU_TORQUE_DEN, u_slip)
-                            - 1.0)
-        loss = ((2.0 / 3.0) * P[P_MU * L + s] * normal * P[P_AC * L + s] * spin + P[P_ROLL * L + s]) \
-            * rim / rim_reg + P[P_BV * L + s] * wz
-        # rigid body (rotor.rigid_body_rhs): torque to body frame, Euler's equations with gyroscopic term
-        tbx = r00 * tx + r10 * ty + r20 * tz
-        tby = r01 * tx + r11 * ty + r21 * tz
-        tbz = ex * tx + ey * ty + ez * tz + (drive - loss)
-        dy[X * L + s] = vx
-        dy[Y * L + s] = vy
-        dy[Z * L + s] = vz
-        dy[VX * L + s] = fx * inv_m
-        dy[VY * L + s] = fy * inv_m
-        dy[VZ * L + s] = fz * inv_m
-        dy[QW * L + s] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-        dy[QX * L + s] = 0.5 * (qw * wx + qy * wz - qz * wy)
-        dy[QY * L + s] = 0.5 * (qw * wy - qx * wz + qz * wx)
-        dy[QZ * L + s] = 0.5 * (qw * wz + qx * wy - qy * wx)
-        dy[WX * L + s] = (tbx - (ip - it) * wy * wz) * inv_it
-        dy[WY * L + s] = (tby + (ip - it) * wx * wz) * inv_it
-        dy[WZ * L + s] = tbz * inv_ip
-        dy[SPIN_INTEGRAL * L + s] = wz
-        dy[SPEED_INTEGRAL * L + s] = 0.0 if winding_up else error
-        diag[D_DRIVE * L + s] = drive
-        diag[D_LOSS * L + s] = loss
-        diag[D_NORMAL * L + s] = normal
-        diag[D_BFX * L + s] = bfx
-        diag[D_BFY * L + s] = bfy
-        diag[D_HAMMER * L + s] = abs(hm)
-        diag[D_PFX * L + s] = ffx
-        diag[D_PFY * L + s] = ffy
+        _lane_rhs(y, P, hammer_mag, dy, diag, L, s, rub)
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def block_rubs(P, s0, L):
+    """True when one of the scenario columns ``s0 .. s0 + L - 1`` of ``P`` that exist has ``touchdown = 1``."""
+    rubs = False
+    for s in range(s0, min(s0 + L, P.shape[1])):
+        rubs = rubs or P[P_TD, s] != 0.0
+    return rubs
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
@@ -348,7 +419,10 @@ def rhs_columns(t, y, P):
         _load_block(y, s, 1, yb)
         _load_block(P, s, 1, pb)
         _hammer_magnitudes(pb, t, hammer_mag, 1)
-        _rhs(yb, pb, hammer_mag, dyb, diagb, 1)
+        if block_rubs(P, s, 1):
+            _rhs(yb, pb, hammer_mag, dyb, diagb, 1, True)
+        else:
+            _rhs(yb, pb, hammer_mag, dyb, diagb, 1, False)
         _store_block(dyb, s, 1, dy)
         _store_block(diagb, s, 1, diag)
     return dy, diag
@@ -425,9 +499,14 @@ def truth_values(t, y, P):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch):
-    """RK4 over the scenario columns ``s0 .. s0 + L - 1`` as one block of ``L`` SIMD lanes (see ``integrate``)."""
+def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch,
+             rub):
+    """RK4 over the scenario columns ``s0 .. s0 + L - 1`` as one block of ``L`` SIMD lanes (see ``integrate``).
+
+    ``rub``: whether the block's right-hand side holds the rub (``block_rubs``), a compile-time constant.
+    """
     literally(L)
+    literally(rub)
     ns = y.shape[1]
     lanes = min(L, ns - s0)
     yb = np.empty(NY * L)
@@ -463,7 +542,7 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
             ts = t0 + (j * steps_per_sample + step) * dt
             if struck:
                 _hammer_magnitudes(pb, ts, hammer_mag, L)
-            _rhs(yb, pb, hammer_mag, k1, diag, L)
+            _rhs(yb, pb, hammer_mag, k1, diag, L, rub)
             if step == 0 and j >= record_from:
                 # the sample is the state at the start of the step, whose first RK4 stage is its derivative
                 for lane in range(lanes):
@@ -476,15 +555,15 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
                 stage[i] = yb[i] + half * k1[i]
             if struck:
                 _hammer_magnitudes(pb, ts + half, hammer_mag, L)
-            _rhs(stage, pb, hammer_mag, k2, diag, L)
+            _rhs(stage, pb, hammer_mag, k2, diag, L, rub)
             for i in range(NY * L):
                 stage[i] = yb[i] + half * k2[i]
-            _rhs(stage, pb, hammer_mag, k3, diag, L)
+            _rhs(stage, pb, hammer_mag, k3, diag, L, rub)
             for i in range(NY * L):
                 stage[i] = yb[i] + dt * k3[i]
             if struck:
                 _hammer_magnitudes(pb, ts + dt, hammer_mag, L)
-            _rhs(stage, pb, hammer_mag, k4, diag, L)
+            _rhs(stage, pb, hammer_mag, k4, diag, L, rub)
             for i in range(NY):
                 for lane in range(L):
                     k = i * L + lane
@@ -510,15 +589,19 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
                 gap = pb[P_CLEAR * L + lane]
                 reach[lane] = max(ux * ux + uy * uy, lx * lx + ly * ly) / (gap * gap)
             for lane in range(lanes):
-                if gain[lane] != 0.0 and reach[lane] >= 1.0:
+                s = s0 + lane
+                # touchdown 0 stops the lane at its first contact; touchdown 1 (the rub) goes on, its first
+                # contact of the call recorded
+                rubbing = pb[P_TD * L + lane] != 0.0
+                if gain[lane] != 0.0 and reach[lane] >= 1.0 and not (rubbing and touch[0, s] != 0.0):
                     # the gap channels need neither the derivative nor the diagnostics (k1, diag: placeholders)
                     _truth(yb, k1, diag, pb, lane, L, GAP_CHANNELS, gaps)
                     upper, lower = gaps[0], gaps[1]
                     hit_upper = upper >= pb[P_CLEAR * L + lane]
-                    s = s0 + lane
-                    active[s] = False
-                    gain[lane] = 0.0
-                    n_active -= 1
+                    if not rubbing:
+                        active[s] = False
+                        gain[lane] = 0.0
+                        n_active -= 1
                     touch[0, s] = ts + dt
                     touch[1, s] = 0.0 if hit_upper else 1.0
                     touch[2, s] = upper if hit_upper else lower
@@ -532,12 +615,18 @@ def integrate(y, P, t0, dt, steps_per_sample, n_samples, record_from, channels, 
     ``y[NY, NS]`` holds the states, ``P[NPK, NS]`` the kernel parameter columns.  Sample ``j`` (time
     ``t0 + j * steps_per_sample * dt``) is recorded before the steps that follow it, for ``j >= record_from``, into
     ``out[c, s, j - record_from]`` for the channel indices ``channels``.  A scenario whose bearing point reaches
-    the clearance stops there: ``active[s]`` becomes False, ``touch[:, s]`` holds (time, plane, radial
-    displacement) and ``n_valid[s]`` counts the samples recorded before it.
+    the clearance stops there (``touchdown = 0``): ``active[s]`` becomes False, ``touch[:, s]`` holds (time, plane,
+    radial displacement) and ``n_valid[s]`` counts the samples recorded before it.  With ``touchdown = 1`` (the
+    rub) it goes on, ``active[s]`` stays True and ``touch[:, s]`` holds its first contact of the call (time 0:
+    none; ``touch`` comes in zeroed).
     """
     for s in range(y.shape[1]):
-        _advance(y, P, s, 1, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid,
-                 touch)
+        if block_rubs(P, s, 1):
+            _advance(y, P, s, 1, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid,
+                     touch, True)
+        else:
+            _advance(y, P, s, 1, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid,
+                     touch, False)
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
@@ -545,9 +634,15 @@ def integrate_batch(y, P, t0, dt, steps_per_sample, n_samples, record_from, chan
     """``integrate`` for many scenarios: blocks of ``LANES`` scenarios in SIMD lanes, the blocks in threads.
 
     Every scenario runs through the same lane code whatever its block, so its result does not depend on
-    the other scenarios of the batch.
+    the other scenarios of the batch (but for one thing: a block with a rubbing lane, ``touchdown = 1``, runs
+    the loop that holds the rub for all its lanes, which may round the last bits of the others differently).
     """
     n_blocks = (y.shape[1] + LANES - 1) // LANES
     for block in prange(n_blocks):
-        _advance(y, P, block * LANES, LANES, t0, dt, steps_per_sample, n_samples, record_from, channels, out,
-                 active, n_valid, touch)
+        s0 = block * LANES
+        if block_rubs(P, s0, LANES):
+            _advance(y, P, s0, LANES, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active,
+                     n_valid, touch, True)
+        else:
+            _advance(y, P, s0, LANES, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active,
+                     n_valid, touch, False)

@@ -9,7 +9,10 @@ position and the small tilts about inertial X and Y; the rotor axis then points 
 
 - ``M = diag(m, m, It, It)``;
 - bearings at body ``z = l_up, -l_low``: the plane point is ``p = B q`` with
-  ``B = [[1, 0, 0, z], [0, 1, -z, 0]]``, so ``K += B^T K_b B``, ``C += c B^T B``;
+  ``B = [[1, 0, 0, z], [0, 1, -z, 0]]``, so ``K += B^T K_b B``, ``C += c B^T B``, with each plane's
+  ``K_b = [[k, k_c], [-k_c, k (1 - a)]]`` (``a`` its stiffness asymmetry ``k_asym_up`` or ``k_asym_low``,
+  ``mb_sim.elements.bearing``: the steady response of an asymmetric bearing is an ellipse, which the complex
+  amplitudes of X and Y hold);
 - pivot normal force ``N = m g + Fa`` at the contact below the sphere centre ``l3 - r_f`` under the CM: a
   negative tilt stiffness ``-N (l3 - r_f)`` on both tilts;
 - gyroscopics from the polar angular momentum ``Ip Omega`` along the tilted axis:
@@ -34,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from .elements.bearing import bearing_asymmetries, bearing_plane_offsets, plane_stiffness
 from .elements.pivot import lateral_friction_scale
 from .params import ParameterError, absorber_active, check_params, pivot_load
 
@@ -93,14 +97,13 @@ def linear_matrices(params, speed_hz, pivot="sliding"):
     if pivot not in PIVOTS:
         raise ParameterError(f"pivot {pivot!r}: allowed values are {', '.join(PIVOTS)}")
     m, it, ip = params["m"], params["It"], params["Ip"]
-    k, k_c, c = params["k"], params["k_c"], params["c"]
+    c = params["c"]
     mass = np.diag([m, m, it, it])
     damping = np.zeros((4, 4))
     stiffness = np.zeros((4, 4))
-    bearing_stiffness = np.array([[k, k_c], [-k_c, k]])
-    for z in (params["l_up"], -params["l_low"]):
+    for z, asymmetry in zip(bearing_plane_offsets(params), bearing_asymmetries(params)):
         b = np.array([[1.0, 0.0, 0.0, z], [0.0, 1.0, -z, 0.0]])
-        stiffness += b.T @ bearing_stiffness @ b
+        stiffness += b.T @ plane_stiffness(params, asymmetry) @ b
         damping += c * b.T @ b
     tilt_stiffness = params["bias_force"] * params["absorber_height"] \
         - pivot_load(params) * (params["l3"] - params["r_f"])

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel
-from .elements.clearance import PLANES, Touchdown
+from .elements.clearance import Touchdown, touchdown_from_kernel
 from .elements.hammer import make_pulse
 from .elements.motor import balancing_integral
 from .elements.pivot import static_penetration
@@ -119,12 +119,15 @@ class TruthBlock:
         One array per channel of ``TRUTH_CHANNELS``, all of length ``n``.
     touchdown : Touchdown or None
         Set when the block was cut at a touchdown; no sample lies at or after it.
+    rub : Touchdown or None
+        With ``touchdown = 1``: the first contact of the rub within the block (mode "rub"); the block goes on.
     """
 
     t0: float
     sample_rate_hz: float
     data: dict
     touchdown: Touchdown | None = None
+    rub: Touchdown | None = None
 
     @property
     def n(self) -> int:
@@ -262,7 +265,8 @@ class RotorSimulation:
 
         The first sample is the state at the current time; afterwards ``t`` has moved by ``n_samples /
         sample_rate_hz``.  If a bearing point reaches the clearance, the block ends before it, ``touchdown``
-        is set and the simulation refuses to advance further (``reset`` starts again).
+        is set and the simulation refuses to advance further (``reset`` starts again); with ``touchdown = 1`` the
+        rotor rubs on instead and the block's ``rub`` holds the first contact in it.
         """
         if self.touchdown is not None:
             raise RuntimeError(f"the rotor touched down ({self.touchdown.message()}); call reset() to start again")
@@ -278,17 +282,19 @@ class RotorSimulation:
         channels = np.arange(NCH, dtype=np.int64)
         kernel.integrate(self._y, self._column.reshape(-1, 1), t_start, self._params["dt"], sps, n_samples, 0,
                          channels, out, active, n_valid, touch)
-        block_touchdown = None
+        block_touchdown = block_rub = None
         if active[0]:
             self._t = t_start + n_samples * sps * self._params["dt"]
+            if touch[0, 0] > 0.0:  # the kernel's first contact of a rub (touchdown = 1)
+                block_rub = touchdown_from_kernel(touch[:, 0], self._params["clearance"], rub=True)
         else:
-            block_touchdown = Touchdown(float(touch[0, 0]), PLANES[int(touch[1, 0])], float(touch[2, 0]),
-                                        self._params["clearance"])
+            block_touchdown = touchdown_from_kernel(touch[:, 0], self._params["clearance"])
             self.touchdown = block_touchdown
             self._t = block_touchdown.time_s
         n = int(n_valid[0])
         data = {name: out[i, 0, :n].copy() for i, (name, _) in enumerate(TRUTH_CHANNELS)}
-        return TruthBlock(t0=t_start, sample_rate_hz=float(sample_rate_hz), data=data, touchdown=block_touchdown)
+        return TruthBlock(t0=t_start, sample_rate_hz=float(sample_rate_hz), data=data, touchdown=block_touchdown,
+                          rub=block_rub)
 
     def state_summary(self) -> dict:
         """Current state for the RotorState message (SI units)."""

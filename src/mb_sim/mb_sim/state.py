@@ -75,7 +75,9 @@ TRUTH_TABLE = (
     ("friction_torque", "N m", "torque loss about the spin axis"),
     ("pivot_normal_force", "N", "normal force of the pivot contact"),
     ("hammer_force", "N", "magnitude of the hammer force"),
-    ("bearing_force_x", "N", "total force of both bearings on the rotor along X (the base feels minus it)"),
+    ("bearing_force_x", "N",
+     "total force of both bearings on the rotor along X, with their rub when touchdown = 1 (the base feels minus "
+     "it)"),
     ("bearing_force_y", "N", "total force of both bearings on the rotor along Y"),
     ("upper_gap_radial", "m",
      "radial displacement of the upper bearing point from the bearing axis (touchdown when it reaches clearance)"),
@@ -84,6 +86,8 @@ TRUTH_TABLE = (
      "lateral (friction) force of the pivot contact on the rotor along X (the thrust plate, on the base, feels "
      "minus it)"),
     ("pivot_force_y", "N", "lateral force of the pivot contact on the rotor along Y"),
+    ("rub_normal_force", "N",
+     "normal force of the rub at the bearing rings, both planes summed (0 off contact and with touchdown = 0)"),
 )
 
 TRUTH_CHANNELS = [(name, unit) for name, unit, _ in TRUTH_TABLE]

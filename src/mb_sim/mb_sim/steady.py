@@ -11,7 +11,7 @@ import numpy as np
 from mb_rig_common.quantities import order_fit, runout, whole_revolutions
 
 from . import kernel
-from .elements.clearance import PLANES, Touchdown
+from .elements.clearance import Touchdown, touchdown_from_kernel
 from .params import ParameterError, check_params
 from .simulation import initial_state, steps_per_sample
 from .state import CHANNEL_INDEX, NY
@@ -28,10 +28,15 @@ class SimulationResult:
     ----------
     rro_x_m, rro_y_m, rro_m : float or None
         RRO of the laser target over the whole revolutions of the last third (``mb_rig_common.quantities.runout``):
-        pk-pk of the synchronous average per axis and their root-sum-square (None after a touchdown).
+        pk-pk of the synchronous average per axis and their root-sum-square (None after a touchdown that stopped
+        the run).
     harmonics_x_m, harmonics_y_m : dict of int to float
         0-pk amplitude of the orders 1, 2, 3 of the laser-target displacement along X and along Y.
     touchdown : Touchdown or None
+        The touchdown that stopped the run (``touchdown = 0``).
+    rub : Touchdown or None
+        With ``touchdown = 1``: the first contact of the rub; the run went on and the figures include the rub
+        (status "rub").
     drive_torque_nm : float or None
         Mean drive torque over the same window.
     revolutions : int
@@ -58,6 +63,7 @@ class SimulationResult:
     tir_y_m: float | None = None
     tir_m: float | None = None
     status: str = "ok"
+    rub: Touchdown | None = None
     laser_x: np.ndarray = field(default=None, repr=False)
     laser_y: np.ndarray = field(default=None, repr=False)
     spin_angle: np.ndarray = field(default=None, repr=False)
@@ -72,6 +78,8 @@ class SimulationResult:
         def um(value):
             return None if value is None else value * 1e6
 
+        first = self.touchdown or self.rub  # the first touchdown: the stop, or the first contact of a rub
+
         return {
             "rro_um": um(self.rro_m),
             "rro_x_um": um(self.rro_x_m),
@@ -85,8 +93,8 @@ class SimulationResult:
             "harmonics_um": {f"{k}X": um(v) for k, v in self.harmonics_x_m.items()},
             "harmonics_kind": "0-pk of the laser-target displacement along X (harmonics_y_um: along Y)",
             "harmonics_y_um": {f"{k}X": um(v) for k, v in self.harmonics_y_m.items()},
-            "touchdown": False if self.touchdown is None else self.touchdown.time_s,
-            "touchdown_detail": None if self.touchdown is None else self.touchdown.to_dict(),
+            "touchdown": False if first is None else first.time_s,
+            "touchdown_detail": None if first is None else first.to_dict(),
             "drive_torque_nm": self.drive_torque_nm,
             "revolutions": self.revolutions,
             "duration_s": self.duration_s,
@@ -151,14 +159,16 @@ def _prepare(params_list, duration_s, sample_rate_hz, start, record_from_s=None)
 
 def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
     laser_x, laser_y, spin, drive = (out_s[i, :n_valid] for i in range(4))
-    touchdown = None
+    touchdown = rub = None
     if not active:
-        touchdown = Touchdown(float(touch_s[0]), PLANES[int(touch_s[1])], float(touch_s[2]), params["clearance"])
+        touchdown = touchdown_from_kernel(touch_s, params["clearance"])
+    elif touch_s[0] > 0.0:  # the first contact of a rub (touchdown = 1): the run went on
+        rub = touchdown_from_kernel(touch_s, params["clearance"], rub=True)
     empty = {k: None for k in HARMONIC_ORDERS}
     n_rev, n = whole_revolutions(spin)
     if touchdown is not None or n_rev < 1:
         return SimulationResult(None, None, None, empty, dict(empty), touchdown, None, n_rev, params, duration_s,
-                                wall_s, status="touchdown" if touchdown is not None else "too short",
+                                wall_s, status="touchdown" if touchdown is not None else "too short", rub=rub,
                                 laser_x=laser_x, laser_y=laser_y, spin_angle=spin)
     x, yy, psi = laser_x[:n], laser_y[:n], spin[:n]
     figures = runout(x, yy, psi)
@@ -166,7 +176,8 @@ def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
     harmonics_x, harmonics_y = ({k: float(a) for k, a in zip(HARMONIC_ORDERS, amplitudes[:, j])} for j in (0, 1))
     return SimulationResult(figures.rro_x, figures.rro_y, figures.rro, harmonics_x, harmonics_y, None,
                             float(np.mean(drive[:n])), n_rev, params, duration_s, wall_s, tir_x_m=figures.tir_x,
-                            tir_y_m=figures.tir_y, tir_m=figures.tir, laser_x=x, laser_y=yy, spin_angle=psi)
+                            tir_y_m=figures.tir_y, tir_m=figures.tir, status="ok" if rub is None else "rub", rub=rub,
+                            laser_x=x, laser_y=yy, spin_angle=psi)
 
 
 def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady",

@@ -91,7 +91,7 @@ class SweepScenario:
 
     @property
     def status(self) -> str:
-        """"invalid", "not run", or the status of the result ("ok", "touchdown", "too short")."""
+        """"invalid", "not run", or the status of the result ("ok", "rub", "touchdown", "too short")."""
         if self.error is not None:
             return "invalid"
         return "not run" if self.result is None else self.result.status
@@ -171,7 +171,8 @@ class SweepResult:
         return {"rro_um": _stats(self.rro_um()),
                 "rro_kind": "pk-pk of the synchronous average at the laser target, rss of X and Y",
                 "n_scenarios": len(self.scenarios), "ok_count": statuses.count("ok"),
-                "touchdown_count": statuses.count("touchdown"), "invalid_count": statuses.count("invalid"),
+                "touchdown_count": statuses.count("touchdown"), "rub_count": statuses.count("rub"),
+                "invalid_count": statuses.count("invalid"),
                 "too_short_count": statuses.count("too short")}
 
     def to_dict(self) -> dict:
@@ -196,6 +197,8 @@ class SweepResult:
             r = s.result
             ok = r is not None and r.rro_m is not None
             touchdown = "-" if r is None else ("no" if r.touchdown is None else f"{r.touchdown.time_s:.4f}")
+            if r is not None and r.rub is not None:
+                touchdown = f"rub {r.rub.time_s:.4f}"
             rows.append([str(s.index)] + [f"{s.changed[n]:.6g}" for n in names] + [
                 f"{r.rro_m * 1e6:.3f}" if ok else "-", f"{r.harmonics_x_m[1] * 1e6:.3f}" if ok else "-", touchdown,
                 f"{r.drive_torque_nm:.4e}" if ok else "-", s.status])
@@ -647,8 +650,9 @@ def _sweep(argv):
     if rro["n"]:
         print(f"RRO pk-pk over {rro['n']} steady scenarios: mean {rro['mean']:.3f} um, std {rro['std']:.3f} um, "
               f"min {rro['min']:.3f} um, max {rro['max']:.3f} um")
-    print(f"{summary['n_scenarios']} scenarios: {summary['ok_count']} ok, {summary['touchdown_count']} touchdown, "
-          f"{summary['invalid_count']} invalid; {result.wall_s:.1f} s wall on {result.runner}")
+    rubs = f"{summary['rub_count']} rubbing, " if summary["rub_count"] else ""
+    print(f"{summary['n_scenarios']} scenarios: {summary['ok_count']} ok, {rubs}{summary['touchdown_count']} "
+          f"touchdown, {summary['invalid_count']} invalid; {result.wall_s:.1f} s wall on {result.runner}")
     for kind, path in result.files.items():
         print(f"{kind}: {path}")
     return 0
