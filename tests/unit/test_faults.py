@@ -100,6 +100,57 @@ def test_stiffness_loss_and_bad_requests():
         make_fault("unbalance", 1e-6, 0.0, ramp_s=-1.0)
 
 
+def test_stiffness_asymmetry_weakens_one_plane_along_y():
+    params = resolve_params("wang2005", {"k_asym_up": 0.2})
+    sim = RotorSimulation(params, start="steady")
+    schedule = FaultSchedule(params)
+    fault = make_fault("stiffness_asymmetry", 0.5, start_s=0.0, ramp_s=0.2, duration_s=0.4, options={"plane": "upper"})
+    assert "plane upper" in fault.describe()
+    schedule.add(fault)
+    run(sim, schedule, 0.11, block=100)  # last applied at 0.1 s: half-way up the ramp
+    assert sim.params["k_asym_up"] == pytest.approx(1 - 0.8 * (1 - 0.5 * 0.5), rel=1e-12)
+    assert sim.params["k_asym_low"] == 0.0 and sim.params["k"] == params["k"]
+    run(sim, schedule, 0.15, block=100)
+    assert sim.params["k_asym_up"] == pytest.approx(1 - 0.8 * 0.5, rel=1e-12)  # k_y = k (1 - a) = 0.4 k
+    run(sim, schedule, 0.2, block=100)
+    assert sim.params["k_asym_up"] == 0.2 and not schedule.faults
+    # the default plane is the lower one; 0 / 1 name the planes too
+    schedule.add(make_fault("stiffness_asymmetry", 0.3, start_s=sim.t))
+    schedule.apply(sim, sim.t)
+    assert sim.params["k_asym_low"] == pytest.approx(0.3) and sim.params["k_asym_up"] == 0.2
+    assert make_fault("stiffness_asymmetry", 0.3, 0.0, options={"plane": "0"}).options["plane"] == 0.0
+    with pytest.raises(ParameterError, match="plane = 'middle': upper or lower"):
+        make_fault("stiffness_asymmetry", 0.3, 0.0, options={"plane": "middle"})
+    with pytest.raises(ParameterError, match="fraction"):
+        make_fault("stiffness_asymmetry", 1.0, 0.0)
+
+
+def test_rub_closes_the_clearance_and_the_rotor_rubs_on():
+    # wang2005 at 60.5 Hz whirls 17 um at the upper and 16 um at the lower plane: a gap closed from 500 um to 14 um
+    # makes both rub; the run goes on and the rub ends with the fault (clearance and stop back)
+    params = resolve_params("wang2005", {})
+    sim = RotorSimulation(params, start="steady")
+    schedule = FaultSchedule(params)
+    schedule.add(make_fault("rub", 4.86e-4, start_s=0.1, ramp_s=0.1, duration_s=0.4))
+    run(sim, schedule, 0.11, block=100)  # last applied at 0.1 s: the ramp's start
+    assert sim.params["touchdown"] == 0.0 and sim.params["clearance"] == params["clearance"]
+    run(sim, schedule, 0.1, block=100)
+    assert sim.params["clearance"] == pytest.approx(params["clearance"] - 4.86e-4, rel=1e-9)
+    assert sim.params["touchdown"] == 1.0
+    contact = sim.advance(1000, RATE)
+    assert sim.touchdown is None and contact.rub is not None and contact.n == 1000
+    assert np.mean(contact["rub_normal_force"]) > 0.05  # N: a full rub
+    run(sim, schedule, 0.3, block=100)
+    assert sim.params["touchdown"] == 0.0 and sim.params["clearance"] == params["clearance"] and not schedule.faults
+    assert np.all(sim.advance(100, RATE)["rub_normal_force"] == 0.0)
+    with pytest.raises(ParameterError, match="fault rub: magnitude = 0.0005 m"):
+        schedule.add(make_fault("rub", 5e-4, start_s=0.0))
+    # a rub the step cannot integrate is refused when scheduled, not when it begins
+    stiff = FaultSchedule({**params, "rub_stiffness": 1e8})
+    with pytest.raises(ParameterError, match="rub contact mode"):
+        stiff.add(make_fault("rub", 1e-4, start_s=0.0))
+
+
 FS = 1000.0
 
 
