@@ -163,7 +163,10 @@ def test_hammer_at_rest_decays_at_the_linear_model_frequency(ros):
 def test_touchdown_is_an_event_and_reset_goes_on(ros):
     """A touchdown (U large enough that the steady orbit reaches the clearance) is reported on /rig/events with
     the plane and the radial displacement, as the model alone reports it; the node stays up, takes a smaller
-    unbalance, and ~/reset restarts the rotor (simulated time and sample indices go on)."""
+    unbalance, and ~/reset restarts the rotor (simulated time and sample indices go on). Then a rub fault
+    (~/inject_fault: the gap closed to 14 um, touchdown = rub): a RUB event at the first contact, and the run
+    goes on rubbing, without a TOUCHDOWN."""
+    from mb_interfaces.srv import InjectFault
     from rcl_interfaces.srv import SetParameters
     from std_srvs.srv import Trigger
 
@@ -192,6 +195,19 @@ def test_touchdown_is_an_event_and_reset_goes_on(ros):
     ros.spin_until(lambda: any(e.type == RigEvent.RESET for e in events), 30, 'a RESET event')
     ros.spin_until(lambda: len(truth) > blocks_before + 2, 30, 'truth blocks after the reset')
     samples(truth, 'laser_x')  # sample indices stay continuous across the touchdown and the reset
+    assert proc.poll() is None, ros.log_of(proc)
+    injector = ros.node.create_client(InjectFault, '/rotor_sim/inject_fault')
+    reply = ros.call(injector, InjectFault.Request(kind='rub', magnitude=params['clearance'] - 1.4e-5), 30)
+    assert reply.accepted, reply.message
+    ros.spin_until(lambda: any(e.type == RigEvent.RUB for e in events), 60, 'a RUB event')
+    rub = next(e for e in events if e.type == RigEvent.RUB)
+    details = dict(zip(rub.keys, rub.values))
+    assert float(details['clearance_m']) == pytest.approx(1.4e-5) and rub.value >= 1.4e-5 and rub.value_unit == 'm'
+    seen = len(truth)
+    ros.spin_until(lambda: len(truth) > seen + 20, 30, 'truth blocks while rubbing')
+    assert sum(e.type == RigEvent.TOUCHDOWN for e in events) == 1  # the first touchdown's, none for the rub
+    rub_force = samples(truth[seen:], 'rub_normal_force')
+    assert np.all(np.isfinite(rub_force)) and rub_force.mean() > 0.05  # N: both planes rub
     assert proc.poll() is None, ros.log_of(proc)
 
 

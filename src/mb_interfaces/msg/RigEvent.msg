@@ -19,6 +19,10 @@ uint8 FAULT_CLEARED = 11
 uint8 ALARM = 12
 # a monitor's alarm went back below its limit
 uint8 ALARM_CLEARED = 13
+# a bearing point reached the clearance with touchdown = rub: the ring pushes back and the rotor rubs on, the run
+# goes on (keys: plane, time_s, radial_m, clearance_m; value: the radial displacement [m]); once per episode of
+# contact (a new one after RUB_QUIET_S = 1 s without contact)
+uint8 RUB = 14
 
 # stamp: simulated time of the event.
 std_msgs/Header header

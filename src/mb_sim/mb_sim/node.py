@@ -58,6 +58,8 @@ MODES = ('realtime', 'fast')
 SPEED_TOLERANCE = 0.005
 # Longest run of work in one timer callback [s], so services and parameter changes stay responsive.
 CALLBACK_BUDGET_S = 0.02
+# With touchdown = rub: simulated time without contact after which a new contact is a new RUB event [s].
+RUB_QUIET_S = 1.0
 
 
 def float_array(values) -> array.array:
@@ -92,6 +94,7 @@ class RotorSimNode(Node):
         self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
         self.finished_reported = False
         self.touchdown_reported = False
+        self.last_rub_s = None  # touchdown = rub: simulated time of the last block with contact [s]
         self.ramp_target_hz = None  # speed_hz target while a speed ramp is under way [Hz]
 
         self.truth_pub = self.create_publisher(SampleBlock, topics.TRUTH, BLOCK_QOS)
@@ -221,10 +224,10 @@ class RotorSimNode(Node):
         try:
             fault = make_fault(request.kind, request.magnitude, max(request.start_s, now), request.ramp_s,
                                request.duration_s, dict(zip(request.keys, request.values)))
+            self.faults.add(fault)
         except ParameterError as error:
             response.accepted, response.message = False, f'{error} (kinds: {", ".join(MECHANICAL_FAULTS)})'
             return response
-        self.faults.add(fault)
         response.accepted, response.message = True, f'scheduled: {fault.describe()}'
         self.get_logger().info(response.message)
         return response
@@ -234,13 +237,13 @@ class RotorSimNode(Node):
         self._event(kind, f'fault {what}: {fault.describe()}', fault.magnitude, fault.unit, stamp=t,
                     fault=fault.kind, target=self.get_fully_qualified_name(),
                     mode='ramp' if fault.ramp_s > 0 else 'step', start_s=f'{fault.start_s:.9f}',
-                    ramp_s=f'{fault.ramp_s:g}', duration_s=f'{fault.duration_s:g}',
-                    **{k: f'{v:g}' for k, v in fault.options.items()})
+                    ramp_s=f'{fault.ramp_s:g}', duration_s=f'{fault.duration_s:g}', **fault.option_texts())
 
     def _on_reset(self, request, response):
         self.time_offset_s = self.sim_time
         self.sim.reset(start=self._param('start'))
         self.touchdown_reported = False
+        self.last_rub_s = None
         self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
         self._event(RigEvent.RESET, f"rotor restarted from '{self._param('start')}' at {self.time_offset_s:.6f} s",
                     self.time_offset_s, 's')
@@ -348,6 +351,9 @@ class RotorSimNode(Node):
         if self.sim.touchdown is not None:
             td = self.sim.touchdown
             return Status.error(f'touchdown: {td.message()}; stopped until ~/reset', plane=td.plane, **values)
+        if self.last_rub_s is not None and sim - self.last_rub_s <= RUB_QUIET_S:
+            return Status.warn(f'rubbing: a bearing point at the clearance within the last {RUB_QUIET_S:g} s '
+                               '(touchdown = rub)', **values)
         if self.lagging:
             return Status.warn(f'real time not kept: achieved factor {achieved:.3g} of '
                                f"{self._param('real_time_factor'):g}", **values)
@@ -429,6 +435,17 @@ class RotorSimNode(Node):
                         td.radial_m, 'm', stamp=t_td, plane=td.plane, time_s=f'{t_td:.9f}',
                         radial_m=f'{td.radial_m:.9g}', clearance_m=f'{td.clearance_m:.9g}')
             self.get_logger().error(f'touchdown at {t_td:.6f} s: {td.message()}; stopped')
+        if block.rub is not None:
+            self._report_rub(block.rub)
+
+    def _report_rub(self, rub) -> None:
+        """A RUB event at the first contact of an episode of rubbing (touchdown = rub: the run goes on)."""
+        t_rub = self.time_offset_s + rub.time_s
+        if self.last_rub_s is None or t_rub - self.last_rub_s > RUB_QUIET_S:
+            self._event(RigEvent.RUB, f'rub: {rub.message()}', rub.radial_m, 'm', stamp=t_rub, plane=rub.plane,
+                        time_s=f'{t_rub:.9f}', radial_m=f'{rub.radial_m:.9g}', clearance_m=f'{rub.clearance_m:.9g}')
+            self.get_logger().warning(f'rub from {t_rub:.6f} s: {rub.message()}')
+        self.last_rub_s = self.sim_time  # the contact may last to the end of the block
 
     def _check_speed(self) -> None:
         if self.speed_reached_reported or self.ramp_target_hz is not None:
