@@ -14,12 +14,13 @@ def test_faults_campaign_quick(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     results = json.loads(out.stdout)['results']
     faults = {f['name']: f for f in results['faults']}
-    assert len(faults) == 12 and all(f['status'] == 'ok' for f in faults.values())
+    assert len(faults) == 14 and all(f['status'] == 'ok' for f in faults.values())
     for f in faults.values():
         assert set(f) >= {'name', 'caught', 'latency_s', 'caught_by'}
         assert (f['latency_s'] is None) == (not f['caught'])
     # the mechanical faults by the vibration figures, within two windows of 0.5 s of their onset
-    for name in ('unbalance step', 'unbalance growth', 'pivot wear', 'bearing stiffness loss', 'stator loosening'):
+    for name in ('unbalance step', 'unbalance growth', 'pivot wear', 'bearing stiffness loss',
+                 'stiffness loss in one plane', 'rub at the touchdown ring', 'stator loosening'):
         assert faults[name]['caught'] and 0 < faults[name]['latency_s'] <= 1.0, faults[name]
         assert faults[name]['expect'] == 'vibration'
     # a 30 % loss of bearing stiffness takes the bearing force's 1X down by a third at 60.5 Hz (above the 23.5 Hz
@@ -28,6 +29,11 @@ def test_faults_campaign_quick(tmp_path):
     assert faults['bearing stiffness loss']['caught_by'] == ['1X']
     # the loosened mount brings its resonance from 79.6 to 66.6 Hz, towards the running speed: the base 1X rises
     assert faults['stator loosening']['caught_by'] == ['1X']
+    # a bearing plane 30 % softer along Y turns the Y 1X by about 4 degrees against X: the orbit check (vibration);
+    # the balance moves too (x1.06), but a gain change would not turn the phase
+    assert faults['stiffness loss in one plane']['caught_by'] == ['orbit']
+    # the ring closed to 14 um: both planes rub, the contact forces reach the base through the bearings
+    assert '1X' in faults['rub at the touchdown ring']['caught_by']
     assert '1X' in faults['unbalance step']['checks_fired']
     # the instrument faults by the sensor-health check of their own kind
     for name, check in (('accelerometer dropout', 'gap'), ('accelerometer stuck', 'stuck'),
@@ -39,6 +45,7 @@ def test_faults_campaign_quick(tmp_path):
     # a gain change of the X channel alone: the X/Y balance of the 1X (a sensor check) moves by it; the 1X vector of
     # X fires too, as it must (one accelerometer: its own X reading did change)
     assert 'balance' in faults['accelerometer gain change']['checks_fired']
+    assert 'orbit' not in faults['accelerometer gain change']['checks_fired']  # a gain leaves the X-Y phase
     assert results['false_alarms'] == 0
     # the report's trend figure of the monitor over the campaign
     assert list(tmp_path.glob('*/figures/faults_monitor_trend.png'))

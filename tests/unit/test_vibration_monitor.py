@@ -144,6 +144,33 @@ def test_axis_balance_tells_a_one_channel_gain_from_a_machine_change():
     assert balance.value == pytest.approx(1.0, abs=0.01)  # the machine's change
 
 
+def test_orbit_phase_tells_a_one_plane_change_of_the_machine_from_a_one_channel_gain():
+    """The Y 1X turned by 4 degrees against X (a bearing plane soft along one axis) is an orbit alarm (vibration);
+    a gain change of X alone leaves the relative phase as it was (a balance alarm only); a change of the machine
+    alike in X and Y leaves both. The turn read is the one put in, within the noise's 0.1 degree."""
+    monitor = VibrationMonitor(MonitorSettings(baseline_windows=3))
+    t, theta, a = healthy_window()
+    for _ in range(3):
+        monitor.update(a, theta, FS, t[-1])
+    assert math.degrees(monitor.baseline["orbit_phase"]) == pytest.approx(-90.0, abs=0.2)
+    for name, changed, turn, orbit_alarm, balance_alarm in (
+            ("Y turned 4 deg", np.vstack([a[0], tone(t, 0.05, SPEED, -math.pi / 2 + math.radians(4.0))]), 4.0,
+             True, False),
+            ("Y turned 1 deg", np.vstack([a[0], tone(t, 0.05, SPEED, -math.pi / 2 + math.radians(1.0))]), 1.0,
+             False, False),  # inside the 1.5 degree floor
+            ("X gain -30 %", a * np.array([[0.7], [1.0]]), 0.0, False, True),
+            ("machine", np.vstack([tone(t, 0.1, SPEED, 0.8), tone(t, 0.1, SPEED, 0.8 - math.pi / 2)]), 0.0,
+             False, False)):
+        monitor.relearn()
+        for _ in range(3):
+            monitor.update(a, theta, FS, t[-1])
+        result, _, _ = monitor.update(changed, theta, FS, t[-1])
+        orbit, balance = result.check("orbit"), result.check("balance")
+        assert orbit.value == pytest.approx(turn, abs=0.1), (name, orbit.text)
+        assert orbit.alarm is orbit_alarm and orbit.category == "vibration", (name, orbit.text)
+        assert balance.alarm is balance_alarm, (name, balance.text)
+
+
 def test_mains_is_a_line_at_its_frequency_not_a_mode_ringing_near_it():
     """The rotor's forward conical whirl (101.5 Hz, zeta 0.0065 at 3630 rpm) rings after a step of the machine: a
     narrow line 1.5 Hz off the 100 Hz harmonic, which is not mains pick-up; a hum at 100 Hz is, and a broad hump

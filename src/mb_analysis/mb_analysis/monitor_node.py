@@ -51,6 +51,10 @@ _LIMITS = (
      "baseline's log X/Y 1X ratio [-]", 1.0, 1e3),
     ("balance_limit", _DEFAULTS.balance_limit, "balance alarm (sensor): smallest change of the X/Y 1X ratio "
      "over the baseline's, relative [-]", 1e-3, 10.0),
+    ("orbit_sigma", _DEFAULTS.orbit_sigma, "orbit alarm (vibration): limit in scatters of the baseline's Y-to-X "
+     "1X phase [-]", 1.0, 1e3),
+    ("orbit_limit_deg", _DEFAULTS.orbit_limit_deg, "orbit alarm (vibration): smallest change of the Y-to-X 1X "
+     "phase [deg]", 1e-3, 180.0),
     ("band_ratio_limit", _DEFAULTS.band_ratio_limit, "band alarm: RMS over the baseline's [-]", 1.0, 1e3),
     ("band_floor", _DEFAULTS.band_floor, "band alarm: smallest RMS [m/s^2 RMS]", 1e-9, 1e3),
     ("mains_ratio_db", _DEFAULTS.mains_ratio_db, "mains alarm: line over the spectrum around it [dB]", 1.0, 200.0),
@@ -106,8 +110,8 @@ class VibrationMonitorNode(Node):
             window_s=float(p["window_s"]), zone_limits=(p["zone_ab"], p["zone_bc"], p["zone_cd"]),
             alarm_zone=str(self.get_parameter("alarm_zone").value),
             **{k: p[k] for k in ("vector_sigma", "vector_change_limit", "vector_change_floor", "balance_sigma",
-                                 "balance_limit", "band_ratio_limit", "band_floor", "mains_ratio_db", "mains_floor",
-                                 "spike_sigma", "bias_limit")},
+                                 "balance_limit", "orbit_sigma", "orbit_limit_deg", "band_ratio_limit",
+                                 "band_floor", "mains_ratio_db", "mains_floor", "spike_sigma", "bias_limit")},
             **{k: int(p[k]) for k, *_ in _COUNTS})
         settings.validate()
         return settings

@@ -51,6 +51,16 @@ tachometer gives one :class:`WindowResult`, made of checks, each with a status i
     bearing plane, a base loosened along one axis) reads as a sensor fault, and a gain change of both channels
     alike leaves the ratio alone and reads as a change of the machine (the ``1X`` check); telling those apart
     takes a second transducer (a second accelerometer, or the shaft's displacement).
+``orbit``
+    the shape of the 1X orbit: the phase of the Y 1X relative to the X 1X against the baseline's, off by more than
+    the largest of ``orbit_sigma`` times its scatter over the baseline windows and ``orbit_limit_deg``, on steady
+    windows as the balance. An isotropic machine whirls on a circle (Y a quarter turn behind X); a bearing plane
+    that has lost stiffness along one axis responds along that axis with a phase of its own, so the relative phase
+    moves (a 30 % loss along Y in one plane of wang2005 at 60.5 Hz: 4.1 degrees, with the base's X/Y ratio x1.06).
+    A change of a channel's sensitivity is real and leaves the relative phase exactly as it was: this is what
+    tells a one-plane change of the machine (an ``orbit`` alarm, vibration) from a gain change of one channel
+    (``balance`` alone, sensor). A phase shift inside one channel's chain (a failing cable's filter) would read
+    as the machine.
 
 :class:`VibrationMonitor` keeps the baseline and the alarm states across windows; :func:`analyse_window` is the
 stateless part. The windows come from :func:`windows_of` for a record, or the node's own assembly of blocks.
@@ -68,13 +78,13 @@ from mb_rig_common.quantities import order_fit
 
 __all__ = ["MonitorSettings", "Check", "CheckStatus", "WindowResult", "VibrationMonitor", "analyse_window",
            "velocity_rms", "zone_of", "ZONES", "MonitorSettingsError", "windows_of", "CATEGORIES", "vector_limit",
-           "balance_limit", "replay"]
+           "balance_limit", "orbit_limit", "replay"]
 
 ZONES = ("A", "B", "C", "D")
 #: The category of each check: what an alarm of it points at.
 CATEGORIES = {"velocity": "vibration", "1X": "vibration", "bands": "vibration", "stuck": "sensor",
               "saturation": "sensor", "gap": "sensor", "mains": "sensor", "spikes": "sensor", "bias": "sensor",
-              "balance": "sensor"}
+              "balance": "sensor", "orbit": "vibration"}
 
 
 class MonitorSettingsError(ValueError):
@@ -108,6 +118,8 @@ class MonitorSettings:
     vector_change_floor: float = 2e-3  # m/s^2
     balance_sigma: float = 6.0  # baseline scatters of the log X/Y 1X ratio
     balance_limit: float = 0.05  # relative change of the X/Y 1X ratio
+    orbit_sigma: float = 6.0  # baseline scatters of the Y-to-X 1X phase
+    orbit_limit_deg: float = 1.5  # change of the Y-to-X 1X phase [deg]
     orders_removed: int = 10  # shaft orders taken out before the mains and spike checks
     bands: tuple = (("sub-synchronous 0.2-0.8X", 0.2, 0.8), ("2X", 1.8, 2.2), ("3-10X", 2.8, 10.2))
     band_ratio_limit: float = 3.0
@@ -126,7 +138,8 @@ class MonitorSettings:
     def validate(self) -> None:
         """Raise :class:`MonitorSettingsError` for any setting outside what the monitor can use."""
         positive = ("window_s", "vector_sigma", "vector_change_limit", "vector_change_floor", "balance_sigma",
-                    "balance_limit", "band_ratio_limit", "band_floor", "mains_floor", "mains_tolerance",
+                    "balance_limit", "orbit_sigma", "orbit_limit_deg",
+                    "band_ratio_limit", "band_floor", "mains_floor", "mains_tolerance",
                     "spike_sigma", "bias_limit")
         for name in positive:
             value = getattr(self, name)
@@ -395,15 +408,17 @@ def analyse_window(accel, angle, fs: float, t_end_s: float, settings: MonitorSet
                         f"{spikes} spikes beyond {settings.spike_sigma:g} robust sigma of their neighbours"))
     # -- against the baseline -------------------------------------------------------------------------------
     if baseline is None:
-        for name in ("1X", "balance", "bands", "bias"):
+        for name in ("1X", "balance", "orbit", "bands", "bias"):
             checks.append(Check(name, CheckStatus.LEARNING, text="learning the baseline"))
     else:
         if theta is None:
             checks.append(Check("1X", CheckStatus.NO_DATA, text="no shaft angle over a revolution"))
             checks.append(Check("balance", CheckStatus.NO_DATA, text="no shaft angle over a revolution"))
+            checks.append(Check("orbit", CheckStatus.NO_DATA, text="no shaft angle over a revolution"))
         else:
             checks.append(_vector_check(vector, baseline, settings))
             checks.append(_balance_check(vector, baseline, settings, unsteady))
+            checks.append(_orbit_check(vector, baseline, settings, unsteady))
         worst_band, worst_ratio = "", 0.0
         for name, value in bands.items():
             ref = baseline["bands"].get(name)
@@ -466,6 +481,26 @@ def _balance_check(vector: np.ndarray, baseline: dict, settings: MonitorSettings
                  f"X/Y 1X ratio x{ratio:.3f} of the baseline's (limits x{1.0 / limit:.3f} and x{limit:.3f})")
 
 
+def orbit_limit(baseline: dict, settings: MonitorSettings) -> float:
+    """Largest change of the Y-to-X 1X phase from the baseline's [deg] (module docstring)."""
+    return max(settings.orbit_sigma * math.degrees(float(baseline.get("orbit_scatter", 0.0))),
+               settings.orbit_limit_deg)
+
+
+def _orbit_check(vector: np.ndarray, baseline: dict, settings: MonitorSettings, unsteady: float = 0.0) -> Check:
+    """The phase of the Y 1X relative to the X 1X against the baseline's (module docstring, ``orbit``)."""
+    reference = baseline.get("orbit_phase")
+    if reference is None or not np.all(np.abs(vector) > 0):
+        return Check("orbit", CheckStatus.NO_DATA, text="the 1X is too small on an axis for an orbit phase")
+    if unsteady > settings.balance_limit:
+        return Check("orbit", CheckStatus.NO_DATA, float(unsteady), settings.balance_limit, "-",
+                     f"the 1X moved by {100 * unsteady:.0f} % within the window: no orbit phase")
+    turn = math.degrees(float(np.angle(vector[1] / vector[0] * np.exp(-1j * reference))))
+    limit = orbit_limit(baseline, settings)
+    return Check("orbit", CheckStatus.ALARM if abs(turn) > limit else CheckStatus.OK, abs(turn), limit, "deg",
+                 f"Y-to-X 1X phase {turn:+.2f} deg from the baseline's (limit {limit:.2f} deg)")
+
+
 class VibrationMonitor:
     """Windows in, results and alarm transitions out; the baseline is learned over the first healthy windows.
 
@@ -518,11 +553,15 @@ class VibrationMonitor:
         amplitude = np.abs(reference)
         balanced = bool(np.min(amplitude) > self.settings.vector_change_floor)
         logs = np.log(np.abs(vectors[:, 0]) / np.abs(vectors[:, 1])) if balanced else np.zeros(n)
+        orbit = float(np.angle(reference[1] / reference[0])) if balanced else None
+        turns = np.angle(vectors[:, 1] / vectors[:, 0] * np.exp(-1j * orbit)) if balanced else np.zeros(n)
         self.baseline = {
             "vector_1x": reference,
             "vector_scatter": float(np.max(scatter)),
             "balance": float(amplitude[0] / amplitude[1]) if balanced else None,
             "balance_scatter": float(np.std(logs, ddof=1)) if n > 1 else 0.0,
+            "orbit_phase": orbit,
+            "orbit_scatter": float(np.sqrt(np.sum(turns ** 2) / (n - 1))) if n > 1 else 0.0,
             "bands": {k: float(np.mean([r.bands.get(k, 0.0) for r in self._learning])) for k in names},
             "mean": np.mean([r.mean for r in self._learning], axis=0),
             "windows": len(self._learning),

@@ -37,6 +37,11 @@ runs:
          fault: {target: rotor_sim, kind: pivot_wear, magnitude: 1.0, options: {r_f_per_m: 1.0e-3}}}
       - {label: "bearing stiffness loss", procedure: fault, expect: vibration,
          fault: {target: rotor_sim, kind: stiffness_loss, magnitude: 0.3}}
+      - {label: "stiffness loss in one plane", procedure: fault, expect: vibration,
+         fault: {target: rotor_sim, kind: stiffness_asymmetry, magnitude: 0.3, options: {plane: lower}}}
+      # the touchdown ring closes to 14 um all round (from the 0.5 mm clearance): both planes rub and whirl on
+      - {label: "rub at the touchdown ring", procedure: fault, expect: vibration,
+         fault: {target: rotor_sim, kind: rub, magnitude: 4.86e-4}}
       - {label: "stator loosening", procedure: fault, expect: vibration,
          fault: {target: accelerometer, kind: stator_loosening, magnitude: 0.3, ramp_s: 0.5}}
       - {label: "accelerometer dropout", procedure: fault, expect: sensor,

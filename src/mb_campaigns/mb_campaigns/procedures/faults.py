@@ -188,15 +188,21 @@ HOW = (
     'healthy scatter being a hundred times smaller), inside the fixed 25 % that the monitor had. A gain change of one '
     'accelerometer channel is seen by the axis balance, the X/Y ratio of the 1X amplitudes against the baseline\'s: '
     'the machine\'s orbit at the base is round (an isotropic rotor and mount), so a change of the machine alike in X '
-    'and Y leaves the ratio, and a sensitivity change of one channel moves it by that change.')
+    'and Y leaves the ratio, and a sensitivity change of one channel moves it by that change. A bearing plane that '
+    'loses stiffness along one axis (30 % along Y in the lower plane) moves that ratio too (x1.06), and also turns '
+    'the Y 1X against the X 1X by about 4 degrees, which a sensitivity change cannot do: the orbit check '
+    '(vibration) catches it and tells it from a gain change. A rub at the touchdown ring (closed to 14 um all '
+    'round) adds the contact forces to the bearing forces the base carries: the 1X vector leaves its region.')
 
 #: what the monitor cannot see, and why (the closing note of the report)
 MISSES = (
     'What the monitor misses, and why. (1) A gain change of both accelerometer channels alike: the axis balance '
     'does not move, and the 1X vector check reads it as a change of the machine; one biaxial accelerometer cannot '
     'tell a sensitivity from a transmissibility, a second transducer (a second accelerometer, the shaft\'s '
-    'displacement) can. (2) A change of the machine in one direction only (a one-plane stiffness asymmetry, a base '
-    'loosened along one axis) moves the axis balance and reads as a sensor fault. (3) Changes inside the '
+    'displacement) can. (2) A change of the machine in one direction only moves the axis balance, a sensor alarm, '
+    'beside the orbit check; a base loosened along one axis, whose mount turns the phase of that axis too, reads '
+    'the same, and a phase shift inside the chain of one channel (a failing cable) would read as the machine. '
+    '(3) Changes inside the '
     'acceptance regions: a 1X change under the largest of 6 baseline scatters, 10 % of the baseline 1X and 2e-3 '
     'm/s^2 0-pk, a one-channel gain change under 5 %. The bearing-stiffness loss is caught with a margin of under 2: '
     'a loss of about 15 %, or a pivot with more friction, stays inside. (4) A loosened mount whose resonance stays '
