@@ -499,8 +499,8 @@ def truth_values(t, y, P):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch,
-             rub):
+def _advance(y, P, s0, L, t0, dt, halves_per_sample, n_samples, record_from, channels, out, active, n_valid,
+             touch, rub):
     """RK4 over the scenario columns ``s0 .. s0 + L - 1`` as one block of ``L`` SIMD lanes (see ``integrate``).
 
     ``rub``: whether the block's right-hand side holds the rub (``block_rubs``), a compile-time constant.
@@ -518,6 +518,7 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
     k3 = np.empty(NY * L)
     k4 = np.empty(NY * L)
     stage = np.empty(NY * L)
+    k_mid = np.empty(NY * L)  # derivative at a step's midpoint (samples there only)
     diag = np.empty(NDIAG * L)
     hammer_mag = np.zeros(L)
     # a block without a hammer pulse keeps its hammer force at zero and skips the pulse-shape evaluations
@@ -535,86 +536,133 @@ def _advance(y, P, s0, L, t0, dt, steps_per_sample, n_samples, record_from, chan
             gain[lane] = dt / 6.0
             n_active += 1
     half = 0.5 * dt
-    for j in range(n_samples):
+    # samples at step midpoints (odd half-step indices) exist only for an odd number of half steps per sample
+    midpoints = halves_per_sample % 2 == 1
+    n_steps = (n_samples * halves_per_sample) // 2
+    for step in range(n_steps):
         if n_active == 0:
             break
-        for step in range(steps_per_sample):
-            ts = t0 + (j * steps_per_sample + step) * dt
-            if struck:
-                _hammer_magnitudes(pb, ts, hammer_mag, L)
-            _rhs(yb, pb, hammer_mag, k1, diag, L, rub)
-            if step == 0 and j >= record_from:
-                # the sample is the state at the start of the step, whose first RK4 stage is its derivative
-                for lane in range(lanes):
-                    if gain[lane] != 0.0:
-                        _truth(yb, k1, diag, pb, lane, L, channels, values)
-                        for c in range(channels.shape[0]):
-                            out[c, s0 + lane, j - record_from] = values[c]
-                        n_valid[s0 + lane] = j - record_from + 1
-            for i in range(NY * L):
-                stage[i] = yb[i] + half * k1[i]
-            if struck:
-                _hammer_magnitudes(pb, ts + half, hammer_mag, L)
-            _rhs(stage, pb, hammer_mag, k2, diag, L, rub)
-            for i in range(NY * L):
-                stage[i] = yb[i] + half * k2[i]
-            _rhs(stage, pb, hammer_mag, k3, diag, L, rub)
-            for i in range(NY * L):
-                stage[i] = yb[i] + dt * k3[i]
-            if struck:
-                _hammer_magnitudes(pb, ts + dt, hammer_mag, L)
-            _rhs(stage, pb, hammer_mag, k4, diag, L, rub)
-            for i in range(NY):
-                for lane in range(L):
-                    k = i * L + lane
-                    yb[k] += gain[lane] * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
-            for lane in range(L):
-                qw, qx, qy, qz = yb[QW * L + lane], yb[QX * L + lane], yb[QY * L + lane], yb[QZ * L + lane]
-                norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-                qw /= norm
-                qx /= norm
-                qy /= norm
-                qz /= norm
-                yb[QW * L + lane], yb[QX * L + lane], yb[QY * L + lane], yb[QZ * L + lane] = qw, qx, qy, qz
-                # clearance.check_clearance: squared ratio of the farther bearing point's radial displacement to
-                # the gap
-                ex = 2.0 * (qx * qz + qw * qy)
-                ey = 2.0 * (qy * qz - qw * qx)
-                lup = P_LUP * L + lane
-                llow = P_LLOW * L + lane
-                ux = yb[X * L + lane] + pb[lup] * ex
-                uy = yb[Y * L + lane] + pb[lup] * ey
-                lx = yb[X * L + lane] - pb[llow] * ex
-                ly = yb[Y * L + lane] - pb[llow] * ey
-                gap = pb[P_CLEAR * L + lane]
-                reach[lane] = max(ux * ux + uy * uy, lx * lx + ly * ly) / (gap * gap)
+        ts = t0 + step * dt
+        if struck:
+            _hammer_magnitudes(pb, ts, hammer_mag, L)
+        _rhs(yb, pb, hammer_mag, k1, diag, L, rub)
+        j = (2 * step) // halves_per_sample
+        if j * halves_per_sample == 2 * step and j >= record_from:
+            # the sample is the state at the start of the step, whose first RK4 stage is its derivative
             for lane in range(lanes):
-                s = s0 + lane
-                # touchdown 0 stops the lane at its first contact; touchdown 1 (the rub) goes on, its first
-                # contact of the call recorded
-                rubbing = pb[P_TD * L + lane] != 0.0
-                if gain[lane] != 0.0 and reach[lane] >= 1.0 and not (rubbing and touch[0, s] != 0.0):
-                    # the gap channels need neither the derivative nor the diagnostics (k1, diag: placeholders)
-                    _truth(yb, k1, diag, pb, lane, L, GAP_CHANNELS, gaps)
-                    upper, lower = gaps[0], gaps[1]
-                    hit_upper = upper >= pb[P_CLEAR * L + lane]
-                    if not rubbing:
-                        active[s] = False
-                        gain[lane] = 0.0
-                        n_active -= 1
-                    touch[0, s] = ts + dt
-                    touch[1, s] = 0.0 if hit_upper else 1.0
-                    touch[2, s] = upper if hit_upper else lower
+                if gain[lane] != 0.0:
+                    _truth(yb, k1, diag, pb, lane, L, channels, values)
+                    for c in range(channels.shape[0]):
+                        out[c, s0 + lane, j - record_from] = values[c]
+                    n_valid[s0 + lane] = j - record_from + 1
+        for i in range(NY * L):
+            stage[i] = yb[i] + half * k1[i]
+        if struck:
+            _hammer_magnitudes(pb, ts + half, hammer_mag, L)
+        _rhs(stage, pb, hammer_mag, k2, diag, L, rub)
+        for i in range(NY * L):
+            stage[i] = yb[i] + half * k2[i]
+        _rhs(stage, pb, hammer_mag, k3, diag, L, rub)
+        for i in range(NY * L):
+            stage[i] = yb[i] + dt * k3[i]
+        if struck:
+            _hammer_magnitudes(pb, ts + dt, hammer_mag, L)
+        _rhs(stage, pb, hammer_mag, k4, diag, L, rub)
+        j = (2 * step + 1) // halves_per_sample
+        if midpoints and j * halves_per_sample == 2 * step + 1 and j >= record_from:
+            _midpoint_sample(yb, pb, k1, k2, k3, k4, stage, k_mid, diag, hammer_mag, struck, ts + half, dt, L,
+                             lanes, gain, channels, values, out, s0, j - record_from, n_valid, rub)
+        for i in range(NY):
+            for lane in range(L):
+                k = i * L + lane
+                yb[k] += gain[lane] * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
+        for lane in range(L):
+            qw, qx, qy, qz = yb[QW * L + lane], yb[QX * L + lane], yb[QY * L + lane], yb[QZ * L + lane]
+            norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+            qw /= norm
+            qx /= norm
+            qy /= norm
+            qz /= norm
+            yb[QW * L + lane], yb[QX * L + lane], yb[QY * L + lane], yb[QZ * L + lane] = qw, qx, qy, qz
+            # clearance.check_clearance: squared ratio of the farther bearing point's radial displacement to
+            # the gap
+            ex = 2.0 * (qx * qz + qw * qy)
+            ey = 2.0 * (qy * qz - qw * qx)
+            lup = P_LUP * L + lane
+            llow = P_LLOW * L + lane
+            ux = yb[X * L + lane] + pb[lup] * ex
+            uy = yb[Y * L + lane] + pb[lup] * ey
+            lx = yb[X * L + lane] - pb[llow] * ex
+            ly = yb[Y * L + lane] - pb[llow] * ey
+            gap = pb[P_CLEAR * L + lane]
+            reach[lane] = max(ux * ux + uy * uy, lx * lx + ly * ly) / (gap * gap)
+        for lane in range(lanes):
+            s = s0 + lane
+            # touchdown 0 stops the lane at its first contact; touchdown 1 (the rub) goes on, its first
+            # contact of the call recorded
+            rubbing = pb[P_TD * L + lane] != 0.0
+            if gain[lane] != 0.0 and reach[lane] >= 1.0 and not (rubbing and touch[0, s] != 0.0):
+                # the gap channels need neither the derivative nor the diagnostics (k1, diag: placeholders)
+                _truth(yb, k1, diag, pb, lane, L, GAP_CHANNELS, gaps)
+                upper, lower = gaps[0], gaps[1]
+                hit_upper = upper >= pb[P_CLEAR * L + lane]
+                if not rubbing:
+                    active[s] = False
+                    gain[lane] = 0.0
+                    n_active -= 1
+                touch[0, s] = ts + dt
+                touch[1, s] = 0.0 if hit_upper else 1.0
+                touch[2, s] = upper if hit_upper else lower
     _store_block(yb, s0, L, y)
 
 
-@njit(cache=True, error_model="numpy", fastmath=True)
-def integrate(y, P, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch):
-    """Advance every active scenario ``n_samples * steps_per_sample`` RK4 steps of ``dt`` from ``t0``, one by one.
+# Weights of the classical RK4 continuous extension y(t + theta dt) = y + dt sum_i b_i(theta) k_i (third order;
+# Hairer, Norsett & Wanner, Solving ODEs I, II.6) at theta = 1/2: b1 = theta - 3 theta^2 / 2 + 2 theta^3 / 3,
+# b2 = b3 = theta^2 - 2 theta^3 / 3, b4 = -theta^2 / 2 + 2 theta^3 / 3. At theta = 1 they are RK4's own weights.
+MID_B1 = 5.0 / 24.0
+MID_B23 = 1.0 / 6.0
+MID_B4 = -1.0 / 24.0
 
-    ``y[NY, NS]`` holds the states, ``P[NPK, NS]`` the kernel parameter columns.  Sample ``j`` (time
-    ``t0 + j * steps_per_sample * dt``) is recorded before the steps that follow it, for ``j >= record_from``, into
-    ``out[c, s, j - record_from]`` for the channel indices ``channels``.  A scenario whose bearing point reaches
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _midpoint_sample(yb, pb, k1, k2, k3, k4, stage, k_mid, diag, hammer_mag, struck, t_mid, dt, L, lanes, gain,
+                     channels, values, out, s0, column, n_valid, rub):
+    """Record the truth at the midpoint of the step from ``yb`` (stages ``k1 .. k4``) into ``out[:, :, column]``.
+
+    The state there is RK4's continuous extension at theta = 1/2, its quaternion normalised as a step's; the
+    derivative and diagnostics channels come from the right-hand side at that state and ``t_mid`` (the hammer
+    force at the midpoint). ``stage`` and ``k_mid`` are work arrays; the step itself is not changed.
+    """
+    literally(rub)
+    for i in range(NY * L):
+        stage[i] = yb[i] + dt * (MID_B1 * k1[i] + MID_B23 * (k2[i] + k3[i]) + MID_B4 * k4[i])
+    for lane in range(L):
+        qw, qx, qy, qz = stage[QW * L + lane], stage[QX * L + lane], stage[QY * L + lane], stage[QZ * L + lane]
+        norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        stage[QW * L + lane], stage[QX * L + lane] = qw / norm, qx / norm
+        stage[QY * L + lane], stage[QZ * L + lane] = qy / norm, qz / norm
+    if struck:
+        _hammer_magnitudes(pb, t_mid, hammer_mag, L)
+    _rhs(stage, pb, hammer_mag, k_mid, diag, L, rub)
+    for lane in range(lanes):
+        if gain[lane] != 0.0:
+            _truth(stage, k_mid, diag, pb, lane, L, channels, values)
+            for c in range(channels.shape[0]):
+                out[c, s0 + lane, column] = values[c]
+            n_valid[s0 + lane] = column + 1
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def integrate(y, P, t0, dt, halves_per_sample, n_samples, record_from, channels, out, active, n_valid, touch):
+    """Advance every active scenario ``n_samples * halves_per_sample / 2`` RK4 steps of ``dt`` from ``t0``.
+
+    ``y[NY, NS]`` holds the states, ``P[NPK, NS]`` the kernel parameter columns.  The sample period is
+    ``halves_per_sample`` half steps (``h``, a whole number >= 1; ``n_samples * h`` must be even, so that the
+    run ends on a whole step: a caller checks it, ``simulation.half_steps_per_sample``).  Sample ``j`` (time
+    ``t0 + j * h * dt / 2``) is recorded, for ``j >= record_from``, into ``out[c, s, j - record_from]`` for the
+    channel indices ``channels``: at a whole step (``j h`` even) the state there; at a step's midpoint (``j h``
+    odd) RK4's continuous extension at theta = 1/2 (``_midpoint_sample``, third order), which leaves the steps,
+    and so the trajectory, exactly as they are at any sample rate.  A scenario whose bearing point reaches
     the clearance stops there (``touchdown = 0``): ``active[s]`` becomes False, ``touch[:, s]`` holds (time, plane,
     radial displacement) and ``n_valid[s]`` counts the samples recorded before it.  With ``touchdown = 1`` (the
     rub) it goes on, ``active[s]`` stays True and ``touch[:, s]`` holds its first contact of the call (time 0:
@@ -622,15 +670,16 @@ def integrate(y, P, t0, dt, steps_per_sample, n_samples, record_from, channels, 
     """
     for s in range(y.shape[1]):
         if block_rubs(P, s, 1):
-            _advance(y, P, s, 1, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid,
+            _advance(y, P, s, 1, t0, dt, halves_per_sample, n_samples, record_from, channels, out, active, n_valid,
                      touch, True)
         else:
-            _advance(y, P, s, 1, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid,
+            _advance(y, P, s, 1, t0, dt, halves_per_sample, n_samples, record_from, channels, out, active, n_valid,
                      touch, False)
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def integrate_batch(y, P, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active, n_valid, touch):
+def integrate_batch(y, P, t0, dt, halves_per_sample, n_samples, record_from, channels, out, active, n_valid,
+                    touch):
     """``integrate`` for many scenarios: blocks of ``LANES`` scenarios in SIMD lanes, the blocks in threads.
 
     Every scenario runs through the same lane code whatever its block, so its result does not depend on
@@ -641,8 +690,8 @@ def integrate_batch(y, P, t0, dt, steps_per_sample, n_samples, record_from, chan
     for block in prange(n_blocks):
         s0 = block * LANES
         if block_rubs(P, s0, LANES):
-            _advance(y, P, s0, LANES, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active,
+            _advance(y, P, s0, LANES, t0, dt, halves_per_sample, n_samples, record_from, channels, out, active,
                      n_valid, touch, True)
         else:
-            _advance(y, P, s0, LANES, t0, dt, steps_per_sample, n_samples, record_from, channels, out, active,
+            _advance(y, P, s0, LANES, t0, dt, halves_per_sample, n_samples, record_from, channels, out, active,
                      n_valid, touch, False)

@@ -92,18 +92,36 @@ def initial_state(params, start):
     return state, commanded_rate
 
 
-def steps_per_sample(params, sample_rate_hz):
-    """Number of integration steps per output sample; refuses a rate whose period is not a multiple of dt."""
+def half_steps_per_sample(params, sample_rate_hz):
+    """Sample period in half integration steps: ``h = 2 / (sample_rate_hz dt)``, which must be a whole number >= 1.
+
+    The allowed rates are ``2 / (h dt)``: ``1 / (n dt)`` (``h = 2 n``, samples at whole steps) and the rates
+    whose period ends at a step's midpoint (``h`` odd: 2/dt, 2/(3 dt), ...), where the sample is RK4's continuous
+    extension (``kernel.integrate``); the steps, and so the trajectory, are the same at every rate. With ``h`` odd
+    a block must hold an even number of samples, so that it ends on a whole step (``whole_step_samples``).
+    """
     if not (isinstance(sample_rate_hz, (int, float)) and math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
         raise ParameterError(f"sample_rate_hz = {sample_rate_hz!r}: must be a positive number")
-    ratio = 1.0 / (sample_rate_hz * params["dt"])
-    steps = round(ratio)
-    if steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
+    ratio = 2.0 / (sample_rate_hz * params["dt"])
+    halves = round(ratio)
+    if halves < 1 or abs(ratio - halves) > 1e-9 * ratio:
+        dt = params["dt"]
         raise ParameterError(
-            f"sample_rate_hz = {sample_rate_hz:g}: its period must be an integer number of steps dt = "
-            f"{params['dt']:g} s; allowed rates are 1/(n dt), e.g. {1.0 / params['dt']:g}, "
-            f"{0.5 / params['dt']:g}, {0.25 / params['dt']:g} Hz")
-    return steps
+            f"sample_rate_hz = {sample_rate_hz:g}: its period must be a whole number of half steps dt / 2 = "
+            f"{0.5 * dt:g} s; allowed rates are 2/(h dt) for h = 1, 2, 3, ..., e.g. {2.0 / dt:g}, {1.0 / dt:g}, "
+            f"{2.0 / (3.0 * dt):g}, {0.5 / dt:g} Hz")
+    return halves
+
+
+def whole_step_samples(params, sample_rate_hz, n_samples):
+    """The number of samples nearest ``n_samples`` (not above it, at least one step) that ends on a whole step.
+
+    Unchanged where a sample period is a whole number of steps; where it is an odd number of half steps
+    (``half_steps_per_sample``) an odd count becomes the even one below it, and at least 2.
+    """
+    if half_steps_per_sample(params, sample_rate_hz) % 2 == 0:
+        return int(n_samples)
+    return max(2, int(n_samples) - int(n_samples) % 2)
 
 
 @dataclass
@@ -264,27 +282,33 @@ class RotorSimulation:
         """Integrate ``n_samples`` output periods and return the truth samples.
 
         The first sample is the state at the current time; afterwards ``t`` has moved by ``n_samples /
-        sample_rate_hz``.  If a bearing point reaches the clearance, the block ends before it, ``touchdown``
-        is set and the simulation refuses to advance further (``reset`` starts again); with ``touchdown = 1`` the
-        rotor rubs on instead and the block's ``rub`` holds the first contact in it.
+        sample_rate_hz``; ``n_samples`` must end the block on a whole step (``half_steps_per_sample``).  If a
+        bearing point reaches the clearance, the block ends before it, ``touchdown`` is set and the simulation
+        refuses to advance further (``reset`` starts again); with ``touchdown = 1`` the rotor rubs on instead and
+        the block's ``rub`` holds the first contact in it.
         """
         if self.touchdown is not None:
             raise RuntimeError(f"the rotor touched down ({self.touchdown.message()}); call reset() to start again")
         n_samples = int(n_samples)
         if n_samples < 0:
             raise ParameterError(f"n_samples = {n_samples}: must be >= 0")
-        sps = steps_per_sample(self._params, sample_rate_hz)
+        halves = half_steps_per_sample(self._params, sample_rate_hz)
+        if (n_samples * halves) % 2:
+            raise ParameterError(
+                f"n_samples = {n_samples} at sample_rate_hz = {sample_rate_hz:g} (dt = {self._params['dt']:g} s, "
+                f"a sample every {halves} half steps): a block must end on a whole step; give an even n_samples "
+                f"(whole_step_samples rounds it)")
         t_start = self._t
         out = np.zeros((NCH, 1, n_samples))
         active = np.ones(1, dtype=np.bool_)
         n_valid = np.zeros(1, dtype=np.int64)
         touch = np.zeros((3, 1))
         channels = np.arange(NCH, dtype=np.int64)
-        kernel.integrate(self._y, self._column.reshape(-1, 1), t_start, self._params["dt"], sps, n_samples, 0,
+        kernel.integrate(self._y, self._column.reshape(-1, 1), t_start, self._params["dt"], halves, n_samples, 0,
                          channels, out, active, n_valid, touch)
         block_touchdown = block_rub = None
         if active[0]:
-            self._t = t_start + n_samples * sps * self._params["dt"]
+            self._t = t_start + (n_samples * halves // 2) * self._params["dt"]
             if touch[0, 0] > 0.0:  # the kernel's first contact of a rub (touchdown = 1)
                 block_rub = touchdown_from_kernel(touch[:, 0], self._params["clearance"], rub=True)
         else:

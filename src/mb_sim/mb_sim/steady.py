@@ -13,7 +13,7 @@ from mb_rig_common.quantities import order_fit, runout, whole_revolutions
 from . import kernel
 from .elements.clearance import Touchdown, touchdown_from_kernel
 from .params import ParameterError, check_params
-from .simulation import initial_state, steps_per_sample
+from .simulation import half_steps_per_sample, initial_state, whole_step_samples
 from .state import CHANNEL_INDEX, NY
 
 STEADY_CHANNELS = ("laser_x", "laser_y", "spin_angle", "drive_torque")
@@ -120,7 +120,7 @@ def _default_rate(dt):
 def _warm_up(y, P, dt, channels, batch):
     """Load (or compile) the kernel before the timed call, so ``rtf`` measures integration only."""
     ns = 1
-    args = (y[:, :ns].copy(), P[:, :ns].copy(), 0.0, dt, 1, 0, 0, channels, np.zeros((len(channels), ns, 0)),
+    args = (y[:, :ns].copy(), P[:, :ns].copy(), 0.0, dt, 2, 0, 0, channels, np.zeros((len(channels), ns, 0)),
             np.ones(ns, dtype=np.bool_), np.zeros(ns, dtype=np.int64), np.zeros((3, ns)))
     if batch:
         kernel.integrate_batch(*args)
@@ -137,8 +137,8 @@ def _prepare(params_list, duration_s, sample_rate_hz, start, record_from_s=None)
         raise ParameterError(f"dt: a batch needs one integration step for all scenarios, got {sorted(dts)}")
     dt = dts.pop()
     rate = _default_rate(dt) if sample_rate_hz is None else sample_rate_hz
-    sps = steps_per_sample(checked[0], rate)
-    n_samples = int(round(duration_s * rate))
+    halves = half_steps_per_sample(checked[0], rate)
+    n_samples = whole_step_samples(checked[0], rate, int(round(duration_s * rate)))
     if record_from_s is None:
         record_from = int(math.ceil(n_samples * 2.0 / 3.0))
     elif not (math.isfinite(record_from_s) and 0.0 <= record_from_s < duration_s):
@@ -154,7 +154,7 @@ def _prepare(params_list, duration_s, sample_rate_hz, start, record_from_s=None)
         P[:, s] = kernel.pack_params(p, rate_cmd)
     channels = np.array([CHANNEL_INDEX[c] for c in STEADY_CHANNELS], dtype=np.int64)
     out = np.zeros((len(channels), ns, n_samples - record_from))
-    return checked, dt, rate, sps, n_samples, record_from, y, P, channels, out
+    return checked, dt, rate, halves, n_samples, record_from, y, P, channels, out
 
 
 def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
@@ -199,14 +199,14 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady",
     record_from_s : float, optional
         Start of the window summarised and kept (``laser_x``, ...) [s]; default the last third.
     """
-    checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
+    checked, dt, rate, halves, n_samples, record_from, y, P, channels, out = _prepare(
         [params], duration_s, sample_rate_hz, start, record_from_s)
     active = np.ones(1, dtype=np.bool_)
     n_valid = np.zeros(1, dtype=np.int64)
     touch = np.zeros((3, 1))
     _warm_up(y, P, dt, channels, batch=False)
     wall = time.perf_counter()
-    kernel.integrate(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch)
+    kernel.integrate(y, P, 0.0, dt, halves, n_samples, record_from, channels, out, active, n_valid, touch)
     wall = time.perf_counter() - wall
     return _summarise(checked[0], out[:, 0], int(n_valid[0]), touch[:, 0], bool(active[0]), duration_s, wall)
 
@@ -226,7 +226,7 @@ def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="stea
     params_list = list(params_list)
     if not params_list:
         return []
-    checked, dt, rate, sps, n_samples, record_from, y, P, channels, out = _prepare(
+    checked, dt, rate, halves, n_samples, record_from, y, P, channels, out = _prepare(
         params_list, duration_s, sample_rate_hz, start, record_from_s)
     ns = len(checked)
     active = np.ones(ns, dtype=np.bool_)
@@ -234,7 +234,7 @@ def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="stea
     touch = np.zeros((3, ns))
     _warm_up(y, P, dt, channels, batch=True)
     wall = time.perf_counter()
-    kernel.integrate_batch(y, P, 0.0, dt, sps, n_samples, record_from, channels, out, active, n_valid, touch)
+    kernel.integrate_batch(y, P, 0.0, dt, halves, n_samples, record_from, channels, out, active, n_valid, touch)
     wall = time.perf_counter() - wall
     return [_summarise(checked[s], out[:, s], int(n_valid[s]), touch[:, s], bool(active[s]), duration_s, wall)
             for s in range(ns)]
