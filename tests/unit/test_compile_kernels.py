@@ -9,7 +9,7 @@ from mb_sim.steady import simulate, simulate_batch
 simulate(duration_s=0.01)
 simulate_batch([{}, {}], duration_s=0.01)
 sim = RotorSimulation(start="spinning")
-sim.advance(10, 10_000.0)
+sim.advance(10, 20_000.0)
 sim.state_summary()
 for f in (kernel.integrate, kernel.integrate_batch, kernel.truth_values):
     print(f.__name__, sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))

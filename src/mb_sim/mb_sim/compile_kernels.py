@@ -17,7 +17,7 @@ def compile_kernels() -> float:
     simulate(duration_s=0.01)  # integrate
     simulate_batch([{}, {}], duration_s=0.01)  # integrate_batch
     sim = RotorSimulation(start="spinning")
-    sim.advance(10, 10_000.0)  # the node's path: integrate with every truth channel
+    sim.advance(10, 20_000.0)  # the node's path: every truth channel, samples at step midpoints
     sim.state_summary()  # truth_values
     return time.monotonic() - start
 

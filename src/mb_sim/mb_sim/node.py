@@ -79,7 +79,8 @@ class RotorSimNode(Node):
         params = check_params({name: float(v) for name, v in values.items()})
         self.sim = RotorSimulation(params, start=self._param('start'))
         self.truth_rate_hz = float(self._param('truth_rate_hz'))
-        self.block_samples = max(1, int(round(self._param('block_duration_s') * self.truth_rate_hz)))
+        self.block_samples = self.sim.whole_step_samples(
+            max(1, int(round(self._param('block_duration_s') * self.truth_rate_hz))), self.truth_rate_hz)
         self.sim.advance(0, self.truth_rate_hz)  # refuses a truth rate that the step does not divide
 
         self.time_offset_s = 0.0  # simulated time at the last reset: published time = offset + model time
@@ -126,7 +127,9 @@ class RotorSimNode(Node):
             ('real_time_factor', 1.0, 'simulated seconds per wall second in realtime mode [-]'),
             ('max_lag_s', 0.5, 'realtime mode: wall time the run may fall behind before it reports REALTIME_LAG '
              'and slips [s]'),
-            ('truth_rate_hz', 10000.0, 'sample rate of /rig/truth; a whole number of steps dt per sample [Hz]'),
+            ('truth_rate_hz', 20000.0, 'sample rate of /rig/truth, twice the instruments\' 10 kHz (their DAQ '
+             'filter anti-aliases); a whole number of half steps dt / 2 per sample, 2/(h dt); at an odd h each '
+             'block holds an even number of samples, to end on a whole step [Hz]'),
             ('block_duration_s', 0.01, 'simulated time per published block [s]'),
             ('state_rate_hz', 50.0, 'rate of /rig/state [Hz]'),
             ('start', 'rest', f'initial condition and reset state: one of {STARTS}'),
@@ -314,6 +317,7 @@ class RotorSimNode(Node):
             transition = self.faults.next_transition(self.sim_time)
             if math.isfinite(transition):  # a block ends where a fault begins, ends or reaches its full size
                 n = min(n, max(1, int(round((transition - self.sim_time) * self.truth_rate_hz))))
+            n = self.sim.whole_step_samples(n, self.truth_rate_hz)  # a block ends on a whole step
             if self.sim_time + n / self.truth_rate_hz > self._allowed_until() + 1e-12:
                 if self._param('mode') == 'fast' and self.paced_ready:
                     slowest = min(self._paced_nodes(), key=lambda name: self.progress.get(name, 0.0))

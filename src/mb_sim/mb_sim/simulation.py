@@ -278,6 +278,10 @@ class RotorSimulation:
         return pulse.start_s, pulse.impulse_ns
 
     # --- stepping ---------------------------------------------------------------------------------------------
+    def whole_step_samples(self, n_samples, sample_rate_hz) -> int:
+        """``n_samples`` rounded so that a block ends on a whole step (module function ``whole_step_samples``)."""
+        return whole_step_samples(self._params, sample_rate_hz, n_samples)
+
     def advance(self, n_samples, sample_rate_hz) -> TruthBlock:
         """Integrate ``n_samples`` output periods and return the truth samples.
 
