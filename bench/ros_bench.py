@@ -128,8 +128,8 @@ def _start_graph(ros, mode: str, extra_paced=(), **sim_params):
     return consumer, sim, instruments
 
 
-def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 1e4, block_s: float = 0.01) -> float:
-    """Rotor-s per wall-s of RotorSimulation.advance alone on wang2005, in rotor_sim's blocks (no ROS)."""
+def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 2e4, block_s: float = 0.01) -> float:
+    """Rotor-s per wall-s of RotorSimulation.advance alone on wang2005, rotor_sim's blocks and truth rate (no ROS)."""
     from mb_sim.params import resolve_params
     from mb_sim.simulation import RotorSimulation
     sim = RotorSimulation(resolve_params('wang2005'), start='spinning')

@@ -18,7 +18,7 @@ import yaml
 from mb_sensors.models import GRAVITY, INSTRUMENTS, InstrumentChain, InstrumentSettings, measure_record
 from mb_sim.simulation import RotorSimulation
 
-TRUTH_RATE_HZ = 10_000.0
+TRUTH_RATE_HZ = 20_000.0  # rotor_sim's truth rate: the DAQ's decimation filter anti-aliases its 10 kHz
 DAQ_RATE_HZ = 10_000.0  # one rate for every channel of the acquisition
 HAMMER_MV_PER_N = 2.25
 PULSE_V = 5.0
