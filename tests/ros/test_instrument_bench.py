@@ -1,5 +1,6 @@
 """The DAQ chain on the running bench: rotor_sim on the wang2005 preset, spinning steadily at 60.5 Hz, and three
-accelerometer nodes (noise and resolution 0) at 100 Hz, 1 kHz and 10 kHz on the same 10 kHz truth."""
+accelerometer nodes (noise and resolution 0) at 100 Hz, 1 kHz and 10 kHz on rotor_sim's default 20 kHz truth (ratios
+200, 20 and 2: each through the DAQ's decimation filter)."""
 import math
 
 import numpy as np
