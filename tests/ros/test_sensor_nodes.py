@@ -9,11 +9,12 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 
 from mb_rig_common.qos import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
-from mb_sensors.models import daq_decimation_taps
+from mb_sensors.models import INSTRUMENTS, daq_decimation_taps
 from mb_sim.state import TRUTH_CHANNELS
 
-TRUTH_RATE = 10_000.0
-BLOCK = 100
+TRUTH_RATE = 20_000.0  # rotor_sim's default: twice the 10 kHz instruments' rate
+BLOCK = 200  # 10 ms
+TRUTH_NS = 50_000  # one truth sample
 TRUTH_NAMES = [name for name, _ in TRUTH_CHANNELS]
 WHIRL_HZ = 60.5
 AMPLITUDE_M = 30e-6  # 0-pk
@@ -31,7 +32,7 @@ def truth_block(first_index: int) -> SampleBlock:
     data[names.index("laser_y")] = AMPLITUDE_M * np.cos(2 * np.pi * WHIRL_HZ * t)
     data[names.index("pivot_normal_force")] = 2.58
     msg = SampleBlock()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(first_index * 100_000, 1_000_000_000)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(first_index * TRUTH_NS, 1_000_000_000)
     msg.header.frame_id = "stator"
     msg.sensor = "truth"
     msg.sample_rate_hz = TRUTH_RATE
@@ -89,26 +90,30 @@ def concatenated(blocks, channel):
 def test_laser_measures_the_whirl(ros):
     proc, truth, blocks, progress = start_and_connect(ros, "laser_displacement", "/sensors/laser_displacement")
     n_blocks = 400  # 4 s of truth
+    rate = INSTRUMENTS["laser_displacement"].sample_rate_hz
+    ratio = round(TRUTH_RATE / rate)
+    # the samples whose DAQ filter window has arrived
+    known = (n_blocks * BLOCK - 1 - (daq_decimation_taps(ratio).size - 1) // 2) // ratio + 1
     publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(n_blocks)], "/laser_displacement")
-    ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= n_blocks * BLOCK, 30, "all laser samples")
+    ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= known, 30, "all laser samples")
 
     first = blocks[0]
     assert (first.sensor, first.location, first.header.frame_id) == ("laser_displacement", "yoke_bush", "stator")
     assert list(first.channel_names) == ["x", "y"] and list(first.units) == ["m", "m"]
-    assert first.sample_rate_hz == TRUTH_RATE
+    assert first.sample_rate_hz == rate == TRUTH_RATE / 2
     assert_allclose(first.resolution, [0.5e-6, 0.5e-6])
     indices = [b.first_index for b in blocks]
     assert indices[0] == 0
     assert all(b.first_index == a.first_index + a.samples_per_channel for a, b in zip(blocks, blocks[1:]))
     for b in blocks[:5]:  # stamp = sim time of the first sample
-        assert b.header.stamp.sec * 10**9 + b.header.stamp.nanosec == b.first_index * 100_000
+        assert b.header.stamp.sec * 10**9 + b.header.stamp.nanosec == b.first_index * ratio * TRUTH_NS
 
     x = concatenated(blocks, "x")
     steady = x[2000:]  # after the filter's start-up
     spectrum = np.abs(np.fft.rfft(steady * np.hanning(steady.size), n=2**20))
-    frequencies = np.fft.rfftfreq(2**20, 1 / TRUTH_RATE)
+    frequencies = np.fft.rfftfreq(2**20, 1 / rate)
     assert_allclose(frequencies[np.argmax(spectrum)], WHIRL_HZ, rtol=0.005)
-    t = np.arange(steady.size) / TRUTH_RATE
+    t = np.arange(steady.size) / rate
     basis = np.column_stack([np.sin(2 * np.pi * WHIRL_HZ * t), np.cos(2 * np.pi * WHIRL_HZ * t)])
     coefficients, *_ = np.linalg.lstsq(basis, steady, rcond=None)
     assert_allclose(np.hypot(*coefficients), AMPLITUDE_M, rtol=0.01)  # 0-pk amplitude preserved
@@ -117,7 +122,7 @@ def test_laser_measures_the_whirl(ros):
     mine = [p for p in progress if p.node == "/laser_displacement"]
     assert mine[-1].blocks_processed == n_blocks and mine[-1].dropped_samples == 0
     last = mine[-1].header.stamp
-    assert last.sec * 10**9 + last.nanosec == n_blocks * BLOCK * 100_000  # end of the last truth block
+    assert last.sec * 10**9 + last.nanosec == n_blocks * BLOCK * TRUTH_NS  # end of the last truth block
 
 
 def test_gap_and_reset_reach_the_output(ros):
@@ -126,8 +131,9 @@ def test_gap_and_reset_reach_the_output(ros):
     # 20 blocks, 7 blocks missing, 10 more, then the simulation restarts at 0 for 6 blocks
     indices = [k * BLOCK for k in range(20)] + [k * BLOCK for k in range(27, 37)] + [k * BLOCK for k in range(6)]
     publish_lockstep(ros, truth, progress, indices, "/load_cell")
-    delay = (daq_decimation_taps(10).size - 1) // 2  # the filter's latency in truth samples
-    after_reset = (6 * BLOCK - 1 - delay) // 10 + 1
+    ratio = round(TRUTH_RATE / 1000.0)
+    delay = (daq_decimation_taps(ratio).size - 1) // 2  # the filter's latency in truth samples
+    after_reset = (6 * BLOCK - 1 - delay) // ratio + 1
     ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= 200 + 100 + after_reset, 30,
                    "load cell samples")
 
@@ -178,7 +184,8 @@ def test_parameter_change_is_validated(ros):
     publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(1, 5)], "/laser_displacement")
     ros.spin_until(lambda: len(blocks) >= 3, 30, "blocks at the new rate")
     new_rate = [b for b in blocks if b.sample_rate_hz == 2000.0]
-    assert new_rate[0].first_index == BLOCK // 5  # still tied to the truth index: the new chain began at 100
+    # still tied to the truth index: the new chain began at truth index BLOCK
+    assert new_rate[0].first_index == BLOCK * 2000.0 / TRUTH_RATE
     assert all(stamp(b) == b.first_index * 500_000 for b in new_rate)
 
 
@@ -195,11 +202,15 @@ def test_all_instruments_in_one_process(ros):
     def samples(name):
         return sum(b.samples_per_channel for b in received[name])
 
-    # every truth sample measured at 10 kHz; at 1 kHz the samples whose DAQ filter window has arrived (the old
-    # chain, without a filter delay, gave all 100); then every node's progress for block 10
-    delay = (daq_decimation_taps(10).size - 1) // 2
-    at_1khz = (10 * BLOCK - 1 - delay) // 10 + 1
-    expected = {name: at_1khz if name in ("torque_meter", "load_cell") else 10 * BLOCK for name in topics}
+    # the tachometer (a counter) every sample at its rate; the analogue instruments the samples whose DAQ filter
+    # window has arrived; then every node's progress for block 10
+    def known(name):
+        ratio = round(TRUTH_RATE / INSTRUMENTS[name].sample_rate_hz)
+        if INSTRUMENTS[name].counter:
+            return 10 * BLOCK // ratio
+        return (10 * BLOCK - 1 - (daq_decimation_taps(ratio).size - 1) // 2) // ratio + 1
+
+    expected = {name: known(name) for name in topics}
     ros.spin_until(lambda: all(samples(name) >= expected[name] for name in topics)
                    and {p.node for p in progress if p.blocks_processed == 10} == {f"/{n}" for n in topics},
                    30, "every instrument's samples and progress")

@@ -29,11 +29,16 @@ from mb_sensors.models import (
 TRUTH_RATE = 10_000.0
 
 
-def chain_for(instrument, rate=TRUTH_RATE, options=None, **changes):
+def chain_for(instrument, rate=None, options=None, **changes):
+    """The instrument's chain; on a truth at ``rate``, by default TRUTH_RATE, or twice the instrument's rate where an
+    analogue input with its DAQ filter samples at TRUTH_RATE (as rotor_sim's 20 kHz truth for the 10 kHz ones)."""
     settings = InstrumentSettings.defaults(instrument)
     for name, value in changes.items():
         setattr(settings, name, value)
     settings.options.update(options or {})
+    if rate is None:
+        analogue = settings.aaf_enabled and not INSTRUMENTS[instrument].counter
+        rate = 2 * TRUTH_RATE if analogue and settings.sample_rate_hz >= TRUTH_RATE else TRUTH_RATE
     return InstrumentChain(INSTRUMENTS[instrument], settings, rate)
 
 
@@ -164,7 +169,8 @@ def test_noise_density_as_stated(instrument):
 
 def test_noise_plus_quantisation_rms():
     """Rounding error of a signal spread over many steps is uniform and independent of the noise."""
-    chain = chain_for("laser_displacement", aaf_enabled=False, noise_density=np.full(2, 2e-9))
+    chain = chain_for("laser_displacement", aaf_enabled=False, sample_rate_hz=TRUTH_RATE,
+                      noise_density=np.full(2, 2e-9))
     q, sigma = chain.settings.resolution[0], chain.noise_sigma[0]
     truth = np.tile(np.linspace(0.0, 1000 * q, 200_000), (3, 1))
     truth[2] = 0.0
@@ -316,7 +322,8 @@ def test_block_split_invariance(instrument, block):
 
 def test_accelerometer_on_a_statically_tilted_rotor_reads_g_sin_tilt():
     """DC-coupled (highpass_hz 0), at rest: the sensor's tilted axes see the projection of gravity."""
-    chain = quiet("accelerometer", options={"highpass_hz": 0.0})
+    # the reading itself: the DAQ filter off, at the truth rate
+    chain = quiet("accelerometer", options={"highpass_hz": 0.0}, aaf_enabled=False, sample_rate_hz=TRUTH_RATE)
     tilts = np.array([-0.05, -1e-3, 2e-4, 0.02])
     for tilt in tilts:
         about_x = np.array([[0.0] * 50, [0.0] * 50, [tilt] * 50, [0.0] * 50])
@@ -340,7 +347,8 @@ def test_accelerometer_above_the_laser_target_adds_the_rocking_acceleration():
     x_dd = h * (ddtheta * np.cos(theta) - dtheta**2 * np.sin(theta))
     expected = x_dd * np.cos(theta) - GRAVITY * np.sin(theta)
     truth = np.vstack([np.zeros_like(t), np.zeros_like(t), np.zeros_like(t), theta])
-    chain = quiet("accelerometer", options={"highpass_hz": 0.0, "mount_offset": h})
+    chain = quiet("accelerometer", options={"highpass_hz": 0.0, "mount_offset": h}, aaf_enabled=False,
+                  sample_rate_hz=TRUTH_RATE)
     y, first = run(chain, truth)
     inner = slice(1, None)  # the first sample has no neighbour before it
     kinematic = h * th0 * w**2
@@ -354,7 +362,7 @@ def test_icp_high_pass_is_first_order_at_its_corner():
     rate = 1000.0
     for corner, frequency in [(0.5, 0.5), (2.0, 0.2)]:
         chain = chain_for("accelerometer", rate=rate, sample_rate_hz=rate, noise_density=np.zeros(2),
-                          resolution=np.zeros(2), options={"highpass_hz": corner})
+                          resolution=np.zeros(2), options={"highpass_hz": corner}, aaf_enabled=False)
         t = np.arange(int(400 / frequency * rate / 10)) / rate
         truth = np.vstack([np.sin(2 * np.pi * frequency * t), np.zeros_like(t), np.zeros_like(t), np.zeros_like(t)])
         y, _ = run(chain, truth, block=1000)
@@ -368,7 +376,8 @@ def test_icp_high_pass_is_first_order_at_its_corner():
 def test_laser_reads_the_eccentric_and_oval_target_surface():
     psi = np.linspace(0.0, 20.0, 2000)
     a1, p1, a2, p2 = 3e-6, 0.4, 1e-6, -1.1
-    chain = quiet("laser_displacement", options={"form_amplitudes": (a1, a2), "form_phases": (p1, p2)})
+    chain = quiet("laser_displacement", options={"form_amplitudes": (a1, a2), "form_phases": (p1, p2)},
+                  aaf_enabled=False, sample_rate_hz=TRUTH_RATE)
     truth = np.vstack([np.full_like(psi, 1e-5), np.full_like(psi, -2e-5), psi])
     x, y = chain.process(truth, 0).data
     # the surface r(theta) = a1 cos(theta - p1) + a2 cos(2 theta - p2), read at body angles -psi and pi/2 - psi
@@ -387,7 +396,8 @@ def test_torque_meter_error_is_systematic_within_the_accuracy():
     assert worst.max() <= accuracy and worst.max() > 0.9 * accuracy  # the bound is used, not exceeded
     assert abs(np.corrcoef(errors.T)[0, 1]) < 0.1
     # fixed per run: the same offset and gain at every sample and after a reseed; no per-sample scatter
-    chain = chain_for("torque_meter", resolution=np.zeros(1), noise_density=np.zeros(1), sample_rate_hz=TRUTH_RATE)
+    chain = chain_for("torque_meter", resolution=np.zeros(1), noise_density=np.zeros(1), sample_rate_hz=TRUTH_RATE,
+                      aaf_enabled=False)
     gain_error, offset = calibration_error(3, accuracy, capacity)
     torque = np.array([[1.6e-5] * 500 + [4e-5] * 500])
     first = chain.process(torque, 0).data
@@ -443,6 +453,19 @@ def test_decimation_ratio_errors_name_the_parameter():
         decimation_ratio(10_000.0, 20_000.0)
     with pytest.raises(InstrumentParameterError, match="sample_rate_hz"):
         chain_for("laser_displacement", sample_rate_hz=3_000.0)
+
+
+@pytest.mark.parametrize("instrument", ["accelerometer", "laser_displacement", "hammer_force", "torque_meter"])
+def test_an_analogue_instrument_samples_at_most_at_half_the_truth_rate(instrument):
+    """With its DAQ filter on, an analogue instrument at the truth rate would have nothing above its Nyquist
+    frequency to reject: refused, naming the rate allowed; the counter and a filter turned off may sample at it.
+    The default rates are at most half rotor_sim's default 20 kHz truth."""
+    assert INSTRUMENTS[instrument].sample_rate_hz <= 20_000.0 / 2
+    with pytest.raises(InstrumentParameterError, match=r"'sample_rate_hz' = 10000.0 .*at most 5000 Hz"):
+        chain_for(instrument, rate=TRUTH_RATE, sample_rate_hz=TRUTH_RATE)
+    assert chain_for(instrument, rate=TRUTH_RATE, sample_rate_hz=TRUTH_RATE, aaf_enabled=False).ratio == 1
+    assert chain_for(instrument, sample_rate_hz=TRUTH_RATE / 2).ratio == 2
+    assert chain_for("tachometer", sample_rate_hz=TRUTH_RATE).ratio == 1
 
 
 def test_bad_settings_are_refused_with_the_parameter_name():

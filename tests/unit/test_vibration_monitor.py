@@ -262,12 +262,13 @@ def test_no_data_is_a_status_not_an_exception():
 
 
 def test_no_alarm_over_60_s_of_the_healthy_rig():
-    """wang2005 at its rated speed, the base accelerometer and the tachometer with their datasheet noise."""
+    """wang2005 at its rated speed, the base accelerometer and the tachometer with their datasheet noise, at their
+    10 kHz on rotor_sim's 20 kHz truth."""
     from mb_sensors.models import InstrumentChain, InstrumentSettings, instrument_defaults
     from mb_sim.params import resolve_params
     from mb_sim.simulation import RotorSimulation
 
-    rate, block = 10_000.0, 5000
+    rate, block = 20_000.0, 10_000
     sim = RotorSimulation(resolve_params("wang2005", {}), start="steady")
     settings = InstrumentSettings.defaults("accelerometer")
     settings.location = "base"
@@ -280,10 +281,12 @@ def test_no_alarm_over_60_s_of_the_healthy_rig():
         truth = sim.advance(block, rate)
         a_parts.append(accel.process(np.vstack([truth[c] for c in accel.source_channels]), k * block).data)
         angle_parts.append(tach.process(np.vstack([truth[c] for c in tach.source_channels]), k * block).data[1])
+    a_parts.append(accel.drain().data)  # the samples still inside the DAQ filter at the end
     a, angle = np.hstack(a_parts), np.concatenate(angle_parts)
+    fs = settings.sample_rate_hz
     alarms = []
-    for w, theta, t_end in windows_of(a, angle, rate, monitor.settings.window_s):
-        _, raised, _ = monitor.update(w, theta, rate, t_end)
+    for w, theta, t_end in windows_of(a, angle, fs, monitor.settings.window_s):
+        _, raised, _ = monitor.update(w, theta, fs, t_end)
         alarms += [(t_end, c.name, c.text) for c in raised]
     assert len(monitor.results) == 120 and monitor.baseline is not None
     assert alarms == []

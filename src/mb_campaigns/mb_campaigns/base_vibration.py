@@ -34,7 +34,8 @@ AXIAL_SEED = 11  # noise seed of the axial accelerometer (the radial one keeps t
 
 def _accelerometer(base_mass: float, rate_hz: float, seed: int | None = None, ideal: bool = False) -> InstrumentChain:
     settings = InstrumentSettings.defaults("accelerometer")
-    settings.location, settings.sample_rate_hz = "base", rate_hz
+    # at the truth's own rate: nothing above the accelerometer's Nyquist frequency, its DAQ filter the identity
+    settings.location, settings.sample_rate_hz, settings.aaf_enabled = "base", rate_hz, False
     settings.options["base_mass"] = base_mass
     if ideal:
         settings.noise_density, settings.resolution = np.zeros(2), np.zeros(2)

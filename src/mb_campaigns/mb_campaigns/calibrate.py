@@ -76,6 +76,8 @@ def _chain(instrument: str) -> InstrumentChain:
     settings = InstrumentSettings.defaults(instrument)
     settings.noise_density = np.zeros_like(settings.noise_density)
     settings.resolution = np.zeros_like(settings.resolution)
+    # the model runs at FS_HZ, the instruments' rate: a truth with nothing above their Nyquist frequency to reject
+    settings.aaf_enabled = settings.aaf_enabled and settings.sample_rate_hz < FS_HZ
     return InstrumentChain(INSTRUMENTS[instrument], settings, FS_HZ)
 
 

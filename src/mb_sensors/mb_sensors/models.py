@@ -12,9 +12,10 @@ A counter input (the tachometer) samples its counts at the output instants and f
 The DAQ decimation filter is what a delta-sigma input does: flat within 0.1 dB up to 0.45 fs, at least 80 dB down
 from 0.55 fs, linear phase. Output sample ``j`` is the instrument's sample *at* truth index ``j * ratio``: the
 filter is centred on it, so its group delay is taken out of the index and hence of the stamp. The price is a
-latency: sample ``j`` is known once truth index ``j * ratio + delay`` has arrived. Where the instrument's rate
-equals the truth rate (ratio 1) the truth has nothing above the instrument's Nyquist frequency and the filter is
-the identity; to anti-alias an instrument at rate ``fs`` the truth rate must be at least ``2 fs``.
+latency: sample ``j`` is known once truth index ``j * ratio + delay`` has arrived. To anti-alias an instrument at
+rate ``fs`` the truth must reach above its Nyquist frequency: with its DAQ filter on, an analogue instrument accepts
+rates up to half the truth rate (ratio 2 or more; rotor_sim's default 20 kHz truth for the 10 kHz instruments);
+at the truth rate itself there would be nothing to reject, and that needs ``aaf_enabled`` off.
 
 Every stage with memory (filter states and histories, the noise generator) carries it from one block to the next,
 so that processing a record in blocks gives the same samples as processing it in one piece: block boundaries
@@ -1088,6 +1089,12 @@ class InstrumentChain:
         validate_settings(spec, settings)
         self.spec, self.settings, self.input_rate_hz = spec, settings, float(input_rate_hz)
         self.ratio = decimation_ratio(self.input_rate_hz, settings.sample_rate_hz)
+        if self.ratio < 2 and settings.aaf_enabled and not spec.counter:
+            raise InstrumentParameterError(
+                "sample_rate_hz", settings.sample_rate_hz,
+                f"a rate of at most {0.5 * self.input_rate_hz:g} Hz, half the truth rate {self.input_rate_hz:g} Hz: "
+                f"the DAQ filter rejects what lies above the instrument's Nyquist frequency only when the truth "
+                f"holds it (raise rotor_sim's truth_rate_hz for a faster instrument, or turn aaf_enabled off)")
         self.reading = spec.reading(settings, self.input_rate_hz)
         corner = settings.options.get("highpass_hz", 0.0)
         if corner >= 0.5 * self.input_rate_hz:
