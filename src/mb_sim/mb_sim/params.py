@@ -15,6 +15,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .design.magnets import GEOMETRY_NAMES, GeometryError, stiffness_from_geometry
 
 __all__ = [
@@ -29,6 +31,7 @@ __all__ = [
     "parse_set_args",
     "default_params",
     "check_params",
+    "check_params_batch",
     "pivot_load",
     "absorber_active",
 ]
@@ -381,8 +384,17 @@ def rub_contact_eigenvalues(p: dict[str, float]) -> tuple[complex, complex]:
     return (-damping + root) / 2.0, (-damping - root) / 2.0
 
 
-def _rub_stable(p: dict[str, float]) -> bool:
-    return p["touchdown"] == 0.0 or all(rk4_gain(lam * p["dt"]) <= 1.0 for lam in rub_contact_eigenvalues(p))
+def _rub_stable(p) -> bool:
+    """The RK4 check of the rub contact mode, for one scenario's values or arrays of many (then an array)."""
+    if np.ndim(p["touchdown"]) == 0:
+        return p["touchdown"] == 0.0 or all(rk4_gain(lam * p["dt"]) <= 1.0 for lam in rub_contact_eigenvalues(p))
+    stable = np.asarray(p["touchdown"]) != 1.0  # another value is refused by the touchdown rule
+    for s in np.flatnonzero(~stable):  # the scenarios with the rub on, one by one
+        try:
+            stable[s] = _rub_stable({name: float(values[s]) for name, values in p.items()})
+        except (ArithmeticError, ValueError):  # a scenario already refused by a range (m = 0, ...)
+            stable[s] = False
+    return stable
 
 
 def _rub_message(p: dict[str, float]) -> str:
@@ -395,34 +407,40 @@ def _rub_message(p: dict[str, float]) -> str:
             f"{RK4_STABILITY_LIMIT / omega:.3g} s or a smaller rub_stiffness")
 
 
+# Combinations that are geometrically impossible or numerically unstable: (name, holds(p), message(p)). ``holds``
+# takes one scenario's values or arrays of many (``check_params_batch``); ``message`` one scenario's values.
+_CROSS_CHECKS = (
+    ("r_f", lambda p: p["r_f"] <= p["l3"], lambda p: f"r_f = {p['r_f']:g} m must not exceed l3 = {p['l3']:g} m"),
+    ("ring_inner_od", lambda p: p["ring_inner_id"] < p["ring_inner_od"],
+     lambda p: f"ring_inner_id = {p['ring_inner_id']:g} m must be below ring_inner_od = {p['ring_inner_od']:g} m"),
+    ("ring_outer_id", lambda p: p["ring_inner_od"] < p["ring_outer_id"],
+     lambda p: f"ring_inner_od = {p['ring_inner_od']:g} m must be below ring_outer_id = {p['ring_outer_id']:g} m"),
+    ("ring_outer_od", lambda p: p["ring_outer_id"] < p["ring_outer_od"],
+     lambda p: f"ring_outer_id = {p['ring_outer_id']:g} m must be below ring_outer_od = {p['ring_outer_od']:g} m"),
+    ("pivot_friction", lambda p: (p["pivot_friction"] == 0.0) | (p["pivot_friction"] == 1.0),
+     lambda p: f"pivot_friction = {p['pivot_friction']:g} must be 0 (coulomb) or 1 (contensou)"),
+    ("bias_force", lambda p: (p["bias_force"] == 0.0) | (p["bias_force"] < p["m"] * p["g"] + p["Fa"]),
+     lambda p: f"bias_force = {p['bias_force']:g} N must stay below m g + Fa = {p['m'] * p['g'] + p['Fa']:g} N "
+               "(the rotor would lift off the pivot)"),
+    # the stiffest mode every run has, the axial pivot contact: RK4 is stable for |lambda dt| < 2.78 on the
+    # imaginary axis; beyond it the contact oscillation grows without bound
+    ("dt", lambda p: p["dt"] * np.sqrt(p["pivot_stiffness"] / p["m"]) < RK4_STABILITY_LIMIT,
+     lambda p: f"dt = {p['dt']:g} s is beyond RK4's stability for the pivot contact mode: dt sqrt(pivot_stiffness "
+               f"/ m) = {p['dt'] * math.sqrt(p['pivot_stiffness'] / p['m']):.3g} must stay below "
+               f"{RK4_STABILITY_LIMIT:.3g}; use dt < "
+               f"{RK4_STABILITY_LIMIT / math.sqrt(p['pivot_stiffness'] / p['m']):.3g} s"),
+    ("touchdown", lambda p: (p["touchdown"] == 0.0) | (p["touchdown"] == 1.0),
+     lambda p: f"touchdown = {p['touchdown']:g} must be 0 (stop) or 1 (rub)"),
+    # with the rub on, its contact mode is the stiffest of the run: the RK4 gain of each step must stay <= 1
+    ("dt", _rub_stable, _rub_message),
+)
+
+
 def _cross_check(p: dict[str, float]) -> None:
     """Refuse combinations that are geometrically impossible or numerically unstable."""
-    checks = [
-        ("r_f", p["r_f"] <= p["l3"], f"r_f = {p['r_f']:g} m must not exceed l3 = {p['l3']:g} m"),
-        ("ring_inner_od", p["ring_inner_id"] < p["ring_inner_od"],
-         f"ring_inner_id = {p['ring_inner_id']:g} m must be below ring_inner_od = {p['ring_inner_od']:g} m"),
-        ("ring_outer_id", p["ring_inner_od"] < p["ring_outer_id"],
-         f"ring_inner_od = {p['ring_inner_od']:g} m must be below ring_outer_id = {p['ring_outer_id']:g} m"),
-        ("ring_outer_od", p["ring_outer_id"] < p["ring_outer_od"],
-         f"ring_outer_id = {p['ring_outer_id']:g} m must be below ring_outer_od = {p['ring_outer_od']:g} m"),
-        ("pivot_friction", p["pivot_friction"] in (0.0, 1.0),
-         f"pivot_friction = {p['pivot_friction']:g} must be 0 (coulomb) or 1 (contensou)"),
-        ("bias_force", p["bias_force"] == 0.0 or p["bias_force"] < p["m"] * p["g"] + p["Fa"],
-         f"bias_force = {p['bias_force']:g} N must stay below m g + Fa = {p['m'] * p['g'] + p['Fa']:g} N "
-         "(the rotor would lift off the pivot)"),
-        # the stiffest mode every run has, the axial pivot contact: RK4 is stable for |lambda dt| < 2.78 on the
-        # imaginary axis; beyond it the contact oscillation grows without bound
-        ("dt", p["dt"] * math.sqrt(p["pivot_stiffness"] / p["m"]) < RK4_STABILITY_LIMIT,
-         f"dt = {p['dt']:g} s is beyond RK4's stability for the pivot contact mode: dt sqrt(pivot_stiffness / m) "
-         f"= {p['dt'] * math.sqrt(p['pivot_stiffness'] / p['m']):.3g} must stay below {RK4_STABILITY_LIMIT:.3g}; use "
-         f"dt < {RK4_STABILITY_LIMIT / math.sqrt(p['pivot_stiffness'] / p['m']):.3g} s"),
-        ("touchdown", p["touchdown"] in (0.0, 1.0), f"touchdown = {p['touchdown']:g} must be 0 (stop) or 1 (rub)"),
-        # with the rub on, its contact mode is the stiffest of the run: the RK4 gain of each step must stay <= 1
-        ("dt", _rub_stable(p), _rub_message(p) if not _rub_stable(p) else ""),
-    ]
-    for name, ok, message in checks:
-        if not ok:
-            raise ParameterError(f"parameter {name!r}: {message}")
+    for name, holds, message in _CROSS_CHECKS:
+        if not holds(p):
+            raise ParameterError(f"parameter {name!r}: {message(p)}")
 
 
 def _package_config_dir() -> Path:
@@ -545,6 +563,38 @@ def geometry_stiffness(*geometry: float) -> float:
 def check_params(params: dict) -> dict[str, float]:
     """Validate a complete or partial parameter dict, completing it with defaults."""
     return resolve_params(None, params)
+
+
+def check_params_batch(params_list) -> list[dict[str, float]]:
+    """``[check_params(p) for p in params_list]`` with the range and cross checks done on arrays over the scenarios.
+
+    The same dicts, and for bad input the same error: the first scenario in order that fails a check on the
+    arrays is handed to ``check_params``, which raises its message.  Scenarios with a value that is not a plain
+    number (a string, a bool) or with ``k_from_geometry`` on go through ``check_params`` one by one.
+    """
+    params_list = [dict(p or {}) for p in params_list]
+    if not params_list:
+        return []
+    defaults = default_params()
+    names = list(defaults)
+    merged = [{**defaults, **p} for p in params_list]
+    plain = np.array([len(m) == len(names) and all(type(v) is float or type(v) is int for v in m.values())
+                      for m in merged], dtype=bool)
+    values = np.array([list(m.values()) if ok else [math.nan] * len(names) for m, ok in zip(merged, plain)])
+    columns = dict(zip(names, values.T))
+    bad = ~plain | ~np.isfinite(values).all(axis=1)
+    for name, column in columns.items():
+        spec = PARAMS[name]
+        bad |= (column < spec.minimum) | ((column == spec.minimum) & (not spec.min_inclusive))
+        bad |= (column > spec.maximum) | ((column == spec.maximum) & (not spec.max_inclusive))
+    with np.errstate(all="ignore"):  # the rows already refused may hold anything
+        for _, holds, _ in _CROSS_CHECKS:
+            bad |= ~np.asarray(holds(columns), dtype=bool)
+    geometry = columns["k_from_geometry"] >= 0.5
+    checked = [dict(zip(names, row)) for row in values.tolist()]
+    for s in np.flatnonzero(bad | geometry):
+        checked[s] = check_params(params_list[s])  # raises the message of the first bad scenario
+    return checked
 
 
 # The most RK4 steps one command may ask for (scenarios x duration / dt): about six minutes of one core at the
