@@ -492,22 +492,42 @@ def harmonic_response(params, speed_hz, order, force, friction_damping=0.0):
     """
     mass, damping, stiffness = linear_matrices(params, speed_hz)
     contact, tilt = _contact_matrices(params)
-    omega = 2.0 * math.pi * speed_hz
-    frequency = order * omega
     force = _padded(force, mass.shape[0])
-    damping = damping + friction_damping * contact.T @ contact
-    stiffness = stiffness + friction_damping * omega * params["r_f"] * contact.T @ tilt
-    return np.linalg.solve(stiffness - frequency**2 * mass + 1j * frequency * damping, force)
+    matrix = _dynamic_matrix(mass, damping, stiffness, contact, tilt, 2.0 * math.pi * speed_hz, params["r_f"], order,
+                             friction_damping)
+    return np.linalg.solve(matrix, force)
+
+
+def _dynamic_matrix(mass, damping, stiffness, contact, tilt, omega, r_f, order, friction_damping):
+    """The matrix of ``harmonic_response``, of one scenario or of many.
+
+    Many: the matrices stacked on leading axes, ``omega``, ``r_f`` and ``friction_damping`` arrays over those axes.
+    """
+    omega, r_f, friction_damping = (np.asarray(v, dtype=float)[..., None, None] for v in (omega, r_f,
+                                                                                        friction_damping))
+    frequency = order * omega
+    contact_t = np.swapaxes(contact, -1, -2)
+    damping = damping + friction_damping * contact_t @ contact
+    stiffness = stiffness + friction_damping * omega * r_f * contact_t @ tilt
+    return stiffness - frequency**2 * mass + 1j * frequency * damping
 
 
 def _contact_speed(params, speed_hz, amplitudes):
     contact, tilt = _contact_matrices(params)
-    omega = 2.0 * math.pi * speed_hz
+    return float(_contact_speed_of(contact, tilt, 2.0 * math.pi * speed_hz, params["r_f"], amplitudes))
+
+
+def _contact_speed_of(contact, tilt, omega, r_f, amplitudes):
+    """Rms sliding speed of the contact for the amplitudes ``{order: q}``, of one scenario or of many.
+
+    Many: the matrices and ``q`` (shape (..., n)) stacked on leading axes, ``omega`` and ``r_f`` arrays over them.
+    """
+    omega, r_f = (np.asarray(v, dtype=float)[..., None, None] for v in (omega, r_f))
     total = 0.0
     for order, q in amplitudes.items():
-        velocity = (1j * order * omega * contact + omega * params["r_f"] * tilt) @ q
-        total += 0.5 * float(np.sum(np.abs(velocity) ** 2))
-    return math.sqrt(total)
+        velocity = (1j * order * omega * contact + omega * r_f * tilt) @ q[..., None]
+        total = total + 0.5 * np.sum(np.abs(velocity) ** 2, axis=(-2, -1))
+    return np.sqrt(total)
 
 
 def steady_response(params, speed_hz=None) -> SteadyResponse:
@@ -524,37 +544,155 @@ def steady_response(params, speed_hz=None) -> SteadyResponse:
     -------
     SteadyResponse
         With pivot friction the contact speed ``v`` solves ``v = speed(c_f(v))``, ``c_f = mu N / sqrt(v^2 +
-        v_reg^2)`` for Coulomb's law (``elements.pivot.lateral_friction_scale``; Brent's method), see
-        ``SteadyResponse``.
+        v_reg^2)`` for Coulomb's law (``elements.pivot.lateral_friction_scale``), see ``SteadyResponse``; the
+        root is bracketed and found by the search of ``steady_response_batch`` (to 1e-15 m/s).
     """
     params, speed_hz = _checked(params, speed_hz)
-    forces = periodic_forces(params, speed_hz)
+    return _steady_responses([{**params, "speed_hz": speed_hz}])[0]
 
-    def solve(friction_damping):
-        return {n: harmonic_response(params, speed_hz, n, f, friction_damping) for n, f in forces.items()}
 
-    friction_force = params["mu"] * pivot_load(params)
-    if friction_force == 0.0 or not forces:
-        amplitudes = solve(0.0)
-        return SteadyResponse(speed_hz, amplitudes, 0.0, _contact_speed(params, speed_hz, amplitudes))
+def steady_response_batch(params_list) -> list[SteadyResponse]:
+    """``steady_response`` of many scenarios (each at its ``speed_hz``), solved for all of them at once.
 
-    spin_rate = 2.0 * math.pi * speed_hz
+    The linear systems of every scenario and order are solved as stacked arrays, and the pivot-friction fixed point
+    ``v = speed(c_f(v))`` by one bracketed root search over all scenarios (:func:`_bracketed_roots`, to 1e-15 m/s
+    or 1e-12 relative, as scipy's ``brentq`` would be asked), so the responses equal those of ``steady_response``
+    to round-off.  Each scenario is solved on its own: its response does not depend on the others.
 
-    def damping(speed):
-        return friction_force * lateral_friction_scale(params, speed, spin_rate)
+    Parameters
+    ----------
+    params_list : sequence of dict
+        Parameter values of each scenario (completed with defaults and validated, ``check_params_batch``).
 
-    def mismatch(speed):
-        return _contact_speed(params, speed_hz, solve(damping(speed))) - speed
+    Returns
+    -------
+    list of SteadyResponse
+    """
+    from .params import check_params_batch
 
-    upper = _contact_speed(params, speed_hz, solve(0.0))
-    while mismatch(upper) > 0.0:  # more friction moving the contact faster: widen the bracket
-        upper *= 2.0
-        if upper > 1e3:
+    return _steady_responses(check_params_batch(params_list))
+
+
+def _steady_responses(checked) -> list[SteadyResponse]:
+    """``steady_response_batch`` of validated parameter sets."""
+    responses = [None] * len(checked)
+    groups = {}
+    for s, params in enumerate(checked):
+        groups.setdefault(len(coordinate_names(params)), []).append(s)
+    for indices in groups.values():
+        for s, response in zip(indices, _steady_group([checked[s] for s in indices])):
+            responses[s] = response
+    return responses
+
+
+# the orders of the forces locked to the spin angle (``periodic_forces``)
+_ORDERS = (1, 2, 3)
+
+
+def _steady_group(group) -> list[SteadyResponse]:
+    """Steady responses of scenarios with the same linear coordinates (all with or all without the absorber)."""
+    speeds = np.array([p["speed_hz"] for p in group])
+    matrices = [linear_matrices(p, p["speed_hz"]) for p in group]
+    mass, damping, stiffness = (np.array([m[i] for m in matrices]) for i in range(3))
+    contact, tilt = (np.array(c) for c in zip(*(_contact_matrices(p) for p in group)))
+    n = mass.shape[-1]
+    forces = np.zeros((len(group), len(_ORDERS), n), dtype=complex)
+    present = np.zeros((len(group), len(_ORDERS)), dtype=bool)
+    for s, p in enumerate(group):
+        for order, force in periodic_forces(p, speeds[s]).items():
+            forces[s, order - 1] = force
+            present[s, order - 1] = True
+    omega = 2.0 * math.pi * speeds
+    r_f = np.array([p["r_f"] for p in group])
+    friction_force = np.array([p["mu"] * pivot_load(p) for p in group])
+    friction = {name: np.array([p[name] for p in group]) for name in ("friction_v_reg", "a_c", "pivot_friction")}
+    # speed 0: no force (periodic_forces), nothing to solve; an identity keeps the stacked solve regular
+    still = omega == 0.0
+    eye = np.broadcast_to(np.eye(n), mass.shape)
+
+    def solve(index, friction_damping):
+        """Amplitudes ``{order: q (len(index), n)}`` of the scenarios ``index`` at the friction dampings given."""
+        amplitudes = {}
+        for order in _ORDERS:
+            matrix = _dynamic_matrix(mass[index], damping[index], stiffness[index], contact[index], tilt[index],
+                                     omega[index], r_f[index], order, friction_damping)
+            matrix = np.where(still[index, None, None], eye[index], matrix)
+            amplitudes[order] = np.linalg.solve(matrix, forces[index, order - 1][..., None])[..., 0]
+        return amplitudes
+
+    def speed_of(index, amplitudes):
+        return _contact_speed_of(contact[index], tilt[index], omega[index], r_f[index], amplitudes)
+
+    every = np.arange(len(group))
+    free = solve(every, np.zeros(len(group)))
+    free_speed = speed_of(every, free)
+    friction_damping = np.zeros(len(group))
+    contact_speed = free_speed.copy()
+    # as steady_response: a fixed point to solve where there is friction and a force
+    rooted = np.flatnonzero((friction_force != 0.0) & present.any(axis=1) & ~still)
+    if rooted.size:
+        def damping_at(index, speed):
+            columns = {name: values[index] for name, values in friction.items()}
+            return friction_force[index] * lateral_friction_scale(columns, speed, omega[index])
+
+        def mismatch(index, speed):
+            return speed_of(index, solve(index, damping_at(index, speed))) - speed
+
+        upper = free_speed[rooted].copy()
+        high = mismatch(rooted, upper)
+        widen = high > 0.0  # more friction moving the contact faster: widen the bracket
+        failed = np.zeros(rooted.size, dtype=bool)
+        while widen.any():
+            upper[widen] *= 2.0
+            failed |= widen & (upper > 1e3)
+            widen &= ~failed
+            high[widen] = mismatch(rooted[widen], upper[widen])
+            widen &= high > 0.0
+        if failed.any():
+            p = group[rooted[np.flatnonzero(failed)[0]]]
             raise ParameterError("steady_response: no periodic solution with pivot friction found "
-                                 f"(mu = {params['mu']:g}, speed_hz = {speed_hz:g})")
-    speed = brentq(mismatch, 0.0, upper, xtol=1e-15, rtol=1e-12)
-    friction_damping = damping(speed)
-    return SteadyResponse(speed_hz, solve(friction_damping), friction_damping, speed)
+                                 f"(mu = {p['mu']:g}, speed_hz = {p['speed_hz']:g})")
+        speed = _bracketed_roots(lambda i, v: mismatch(rooted[i], v), np.zeros(rooted.size), upper,
+                                 mismatch(rooted, np.zeros(rooted.size)), high, xtol=1e-15, rtol=1e-12)
+        friction_damping[rooted] = damping_at(rooted, speed)
+        contact_speed[rooted] = speed
+    amplitudes = solve(every, friction_damping) if rooted.size else free
+    return [SteadyResponse(float(speeds[s]), {order: amplitudes[order][s] for order in _ORDERS if present[s, order - 1]
+                                              and not still[s]},
+                           float(friction_damping[s]), float(contact_speed[s])) for s in range(len(group))]
+
+
+def _bracketed_roots(f, a, b, fa, fb, xtol, rtol, maxiter=100):
+    """Roots of many scalar functions at once, each bracketed by ``a``, ``b`` (``fa``, ``fb`` of opposite signs).
+
+    ``f(index, x)`` gives the values of the functions ``index`` at ``x``.  Illinois' regula falsi (a bisection when
+    the secant leaves the bracket), each function on its own and stopped by the criterion of scipy's ``brentq``:
+    its value 0, or the bracket within ``xtol + rtol |x|``; the end with the smaller ``|f|`` is returned.
+
+    Raises
+    ------
+    RuntimeError
+        A root not found in ``maxiter`` steps.
+    """
+    a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
+    if np.any(np.sign(fa) * np.sign(fb) > 0.0):
+        raise ValueError("_bracketed_roots: f(a) and f(b) must have opposite signs")
+    for _ in range(maxiter):
+        best = np.where(np.abs(fb) <= np.abs(fa), b, a)
+        open_ = np.flatnonzero((fb != 0.0) & (fa != 0.0) & (np.abs(b - a) >= xtol + rtol * np.abs(best)))
+        if open_.size == 0:
+            return best
+        ai, bi, fai, fbi = a[open_], b[open_], fa[open_], fb[open_]
+        with np.errstate(all="ignore"):
+            x = bi - fbi * (bi - ai) / (fbi - fai)
+        inside = (x > np.minimum(ai, bi)) & (x < np.maximum(ai, bi))
+        x = np.where(inside, x, 0.5 * (ai + bi))
+        fx = f(open_, x)
+        crossed = np.sign(fx) != np.sign(fbi)  # the root lies between b and x: b becomes the other end
+        a[open_] = np.where(crossed, bi, ai)
+        fa[open_] = np.where(crossed, fbi, 0.5 * fai)  # Illinois: halve the value kept at the end that stays
+        b[open_], fb[open_] = x, fx
+    raise RuntimeError(f"_bracketed_roots: no convergence in {maxiter} steps")
 
 
 @dataclass

@@ -68,6 +68,7 @@ def lateral_friction_scale(params, slip, spin_rate):
     Parameters
     ----------
     params : dict
+        Parameter values, or arrays of them over many scenarios (then ``slip`` and ``spin_rate`` are arrays too).
     slip : float
         Speed ``|v_t|`` of the contact point on the plate [m/s].
     spin_rate : float
@@ -79,7 +80,7 @@ def lateral_friction_scale(params, slip, spin_rate):
         ``1 / sqrt(|v_t|^2 + v_reg^2)`` for Coulomb's law, times ``f`` at ``t = |w| a_c / sqrt(|v_t|^2 + v_reg^2)``
         for Contensou's (exactly Coulomb's at ``w = 0``).
     """
-    slip_reg = math.sqrt(slip * slip + params["friction_v_reg"] ** 2)
+    slip_reg = np.sqrt(slip * slip + params["friction_v_reg"] ** 2)
     spin_to_slip = abs(spin_rate * params["a_c"]) / slip_reg
     return (1.0 + params["pivot_friction"] * (contensou_force_factor(spin_to_slip) - 1.0)) / slip_reg
 
