@@ -4,6 +4,8 @@ whole_revolutions     the whole-revolutions rule: how many, and which samples co
 order_fit             least-squares fit of the orders ``k`` (cos / sin of ``k theta``) against the shaft angle
 synchronous_average   the record averaged over its revolutions, in bins of shaft angle
 runout                RRO per axis (pk-pk of the synchronous average), RRO (root-sum-square of X and Y) and TIR
+runout_rows, order_amplitudes_rows
+                      ``runout`` and the amplitudes of ``order_fit`` of many records at once (rows of arrays)
 
 RRO follows MODEL.md and the dissertation (section 2.4): ``RRO_x`` and ``RRO_y`` peak-to-peak over whole
 revolutions of the repeatable part, the part that repeats every revolution, i.e. of the synchronous average;
@@ -20,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["REVOLUTION_TOLERANCE", "OrderFit", "Runout", "order_fit", "runout", "synchronous_average",
-           "whole_revolutions"]
+__all__ = ["REVOLUTION_TOLERANCE", "OrderFit", "Runout", "order_amplitudes_rows", "order_fit", "runout",
+           "runout_rows", "synchronous_average", "whole_revolutions"]
 
 REVOLUTION_TOLERANCE = 1e-9
 """Fraction of a revolution by which an angle may miss a whole revolution and still count as reaching it."""
@@ -240,3 +242,100 @@ def runout(x, y, theta) -> Runout:
     tir_y = float(np.ptp(ya[:n]))
     return Runout(rro_x=rro_x, rro_y=rro_y, rro=math.hypot(rro_x, rro_y), tir_x=tir_x, tir_y=tir_y,
                   tir=math.hypot(tir_x, tir_y), revolutions=revs, samples=n)
+
+
+def _rows(theta, lengths):
+    """Rows of angles as floats, the record lengths as ints, and the mask of the samples within each record."""
+    theta = np.asarray(theta, dtype=float)
+    lengths = np.asarray(lengths, dtype=np.int64)
+    if theta.ndim != 2 or lengths.shape != theta.shape[:1] or np.any((lengths < 0) | (lengths > theta.shape[1])):
+        raise ValueError(f"records as rows: theta of shape (m, L) and m lengths from 0 to L, got {theta.shape} and "
+                         f"{lengths.shape}")
+    return theta, lengths, np.arange(theta.shape[1]) < lengths[:, None]
+
+
+def runout_rows(x, y, theta, lengths) -> Runout:
+    """``runout`` of many records at once: row ``i`` of ``x``, ``y``, ``theta`` (m, L) cut to ``lengths[i]`` samples.
+
+    The synchronous averages of all records are taken by one ``bincount`` over their bins laid end to end, which
+    adds each bin's samples in the same order as ``synchronous_average``: the figures equal those of ``runout``
+    row by row, bit for bit.
+
+    Returns
+    -------
+    Runout
+        Its fields are arrays over the records.
+
+    Raises
+    ------
+    ValueError
+        A record covers less than one whole revolution.
+    """
+    theta, lengths, _ = _rows(theta, lengths)
+    xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    whole = [whole_revolutions(row[:n]) for row, n in zip(theta, lengths)]
+    revs = np.array([r for r, _ in whole], dtype=np.int64).reshape(-1)
+    n = np.array([k for _, k in whole], dtype=np.int64).reshape(-1)
+    if np.any(revs < 1):
+        raise ValueError(f"runout_rows: records {np.flatnonzero(revs < 1).tolist()} cover less than one whole "
+                         f"revolution")
+    inside = np.arange(theta.shape[1]) < n[:, None]
+    bins = np.maximum(1, n // revs)
+    offsets = np.concatenate(([0], np.cumsum(bins)[:-1]))
+    # fmod: np.mod of synchronous_average for these non-negative angles, bit for bit, at half the cost
+    phase = np.fmod(np.abs(theta - theta[:, :1]), 2.0 * math.pi)
+    index = np.rint(phase * (bins / (2.0 * math.pi))[:, None]).astype(int) % bins[:, None]
+    flat = (index + offsets[:, None])[inside]
+    counts = np.bincount(flat, minlength=int(bins.sum()))
+    filled = counts > 0
+
+    def synchronous_ptp(values):
+        sums = np.bincount(flat, weights=values[inside], minlength=counts.size)
+        mean = np.divide(sums, counts, out=np.zeros(counts.size), where=filled)
+        return (np.maximum.reduceat(np.where(filled, mean, -np.inf), offsets)
+                - np.minimum.reduceat(np.where(filled, mean, np.inf), offsets))
+
+    def ptp(values):
+        return np.where(inside, values, -np.inf).max(axis=1) - np.where(inside, values, np.inf).min(axis=1)
+
+    rro_x, rro_y = synchronous_ptp(xa), synchronous_ptp(ya)
+    tir_x, tir_y = ptp(xa), ptp(ya)
+    def rss(a, b):
+        return np.array([math.hypot(u, v) for u, v in zip(a.tolist(), b.tolist())])
+
+    return Runout(rro_x=rro_x, rro_y=rro_y, rro=rss(rro_x, rro_y), tir_x=tir_x, tir_y=tir_y, tir=rss(tir_x, tir_y),
+                  revolutions=revs, samples=n)
+
+
+def order_amplitudes_rows(theta, signals, lengths, orders) -> np.ndarray:
+    """0-pk amplitudes ``order_fit(theta, signals, orders).amplitudes`` of many records at once.
+
+    Parameters
+    ----------
+    theta : array_like (m, L)
+        Shaft angle [rad] of each record, row ``i`` cut to its first ``lengths[i]`` samples.
+    signals : array_like (m, L, k)
+        ``k`` signals per record, sharing the fit.
+    lengths : array_like of int (m,)
+    orders : iterable of int
+
+    Returns
+    -------
+    ndarray (m, K, k)
+        Per record, order (in ``orders`` order) and signal. The cosines and sines of every record are evaluated as
+        one array, the small normal equations record by record with the operations of ``order_fit``: the
+        amplitudes equal ``order_fit``'s bit for bit.
+    """
+    theta, lengths, _ = _rows(theta, lengths)
+    orders = tuple(int(k) for k in orders)
+    x = np.asarray(signals, dtype=float)
+    basis = np.empty((theta.shape[0], 1 + 2 * len(orders), theta.shape[1]))
+    basis[:, 0] = 1.0
+    for j, k in enumerate(orders):
+        basis[:, 1 + 2 * j], basis[:, 2 + 2 * j] = np.cos(k * theta), np.sin(k * theta)
+    amplitudes = np.empty((theta.shape[0], len(orders), x.shape[2]))
+    for i, n in enumerate(lengths.tolist()):
+        rows = np.ascontiguousarray(basis[i, :, :n])
+        coefficients = np.linalg.inv(rows @ rows.T) @ (rows @ np.ascontiguousarray(x[i, :n]))
+        amplitudes[i] = np.hypot(coefficients[1::2], coefficients[2::2])
+    return amplitudes

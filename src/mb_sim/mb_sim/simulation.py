@@ -13,7 +13,7 @@ from .elements.hammer import make_pulse
 from .elements.motor import balancing_integral
 from .elements.pivot import static_penetration
 from .elements.rotor import quaternion_from_tilt, quaternion_matrix, tilt_angles, twist_angle
-from .linear import steady_response
+from .linear import _steady_responses, steady_response
 from .params import ParameterError, check_params, pivot_load, validate_value
 from .state import (
     ABSORBER_POS,
@@ -66,7 +66,7 @@ def place_linear(state, params, q, rate, spin_rate):
     state[VZ] = -arm * (rate_x * math.sin(tilt_x) * math.cos(tilt_y) + rate_y * math.cos(tilt_x) * math.sin(tilt_y))
 
 
-def initial_state(params, start):
+def initial_state(params, start, response=None):
     """Initial state and commanded spin rate for ``start`` = "rest", "spinning" or "steady".
 
     "rest": centred, not spinning, on the pivot in static equilibrium, drive commanded to 0.
@@ -74,6 +74,7 @@ def initial_state(params, start):
     "steady": spinning as above, the rotor placed on the linearised model's steady periodic response at
     ``speed_hz`` (``mb_sim.linear.steady_response``: the unbalance whirl, pivot friction included), so that the
     slow, lightly damped modes (backward conical near 0.45 Hz, zeta ~0.006 at 60.5 Hz) are not excited.
+    ``response``, if given, is that steady response, already solved (``initial_states``).
     """
     if start not in STARTS:
         raise ParameterError(f"start {start!r}: allowed values are {', '.join(STARTS)}")
@@ -82,7 +83,7 @@ def initial_state(params, start):
     state[QUAT] = (1.0, 0.0, 0.0, 0.0)
     commanded_rate = 0.0
     if start == "steady":
-        response = steady_response(params)
+        response = steady_response(params) if response is None else response
         place_linear(state, params, *response.state(0.0), 2.0 * math.pi * params["speed_hz"])
     if start in ("spinning", "steady"):
         commanded_rate = 2.0 * math.pi * params["speed_hz"]
@@ -90,6 +91,22 @@ def initial_state(params, start):
         normal = pivot_load(params)
         state[SPEED_INTEGRAL] = balancing_integral(params, commanded_rate, normal)
     return state, commanded_rate
+
+
+def initial_states(params_list, start):
+    """``initial_state`` of many validated parameter sets: states ``(NY, NS)`` and commanded rates ``(NS,)``.
+
+    For "steady" the steady responses of all the scenarios are solved together
+    (``mb_sim.linear.steady_response_batch``).
+    """
+    if start not in STARTS:
+        raise ParameterError(f"start {start!r}: allowed values are {', '.join(STARTS)}")
+    responses = _steady_responses(params_list) if start == "steady" else [None] * len(params_list)
+    states = np.zeros((NY, len(params_list)))
+    rates = np.zeros(len(params_list))
+    for s, (params, response) in enumerate(zip(params_list, responses)):
+        states[:, s], rates[s] = initial_state(params, start, response)
+    return states, rates
 
 
 def half_steps_per_sample(params, sample_rate_hz):

@@ -8,12 +8,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mb_rig_common.quantities import order_fit, runout, whole_revolutions
+from mb_rig_common.quantities import order_amplitudes_rows, order_fit, runout, runout_rows, whole_revolutions
 
 from . import kernel
 from .elements.clearance import Touchdown, touchdown_from_kernel
-from .params import ParameterError, check_params
-from .simulation import half_steps_per_sample, initial_state, whole_step_samples
+from .params import ParameterError, check_params, check_params_batch
+from .simulation import half_steps_per_sample, initial_state, initial_states, whole_step_samples
 from .state import CHANNEL_INDEX, NY
 
 STEADY_CHANNELS = ("laser_x", "laser_y", "spin_angle", "drive_torque")
@@ -128,10 +128,17 @@ def _warm_up(y, P, dt, channels, batch):
         kernel.integrate(*args)
 
 
-def _prepare(params_list, duration_s, sample_rate_hz, start, record_from_s=None):
+def _prepare(params_list, duration_s, sample_rate_hz, start, record_from_s=None, batch=False):
+    """Checked parameters, step, rates and the kernel's arrays of a run.
+
+    ``batch``: checks, steady starts (``initial_states``) on arrays over the scenarios; else one by one.
+    """
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError(f"duration_s = {duration_s!r}: must be a positive number of seconds")
-    checked = [check_params(dict(p or {})) for p in params_list]
+    if batch:
+        checked = check_params_batch(params_list)
+    else:
+        checked = [check_params(dict(p or {})) for p in params_list]
     dts = {p["dt"] for p in checked}
     if len(dts) != 1:
         raise ParameterError(f"dt: a batch needs one integration step for all scenarios, got {sorted(dts)}")
@@ -146,12 +153,15 @@ def _prepare(params_list, duration_s, sample_rate_hz, start, record_from_s=None)
     else:
         record_from = int(round(record_from_s * rate))
     ns = len(checked)
-    y = np.zeros((NY, ns))
+    if batch:
+        y, rates = initial_states(checked, start)
+    else:
+        y, rates = np.zeros((NY, ns)), np.zeros(ns)
+        for s, p in enumerate(checked):
+            y[:, s], rates[s] = initial_state(p, start)
     P = np.zeros((kernel.NPK, ns))
     for s, p in enumerate(checked):
-        state, rate_cmd = initial_state(p, start)
-        y[:, s] = state
-        P[:, s] = kernel.pack_params(p, rate_cmd)
+        P[:, s] = kernel.pack_params(p, rates[s])
     channels = np.array([CHANNEL_INDEX[c] for c in STEADY_CHANNELS], dtype=np.int64)
     out = np.zeros((len(channels), ns, n_samples - record_from))
     return checked, dt, rate, halves, n_samples, record_from, y, P, channels, out
@@ -178,6 +188,49 @@ def _summarise(params, out_s, n_valid, touch_s, active, duration_s, wall_s):
                             float(np.mean(drive[:n])), n_rev, params, duration_s, wall_s, tir_x_m=figures.tir_x,
                             tir_y_m=figures.tir_y, tir_m=figures.tir, status="ok" if rub is None else "rub", rub=rub,
                             laser_x=x, laser_y=yy, spin_angle=psi)
+
+
+# samples of one record times the records summarised together by _summarise_batch (its arrays: ~30 MB)
+_SUMMARY_SAMPLES = 2**19
+
+
+def _summarise_batch(checked, out, n_valid, touch, active, duration_s, wall_s):
+    """``_summarise`` of every scenario of a batch: the runout and the order fits on arrays over the scenarios.
+
+    The figures equal those of ``_summarise`` scenario by scenario (RRO, TIR and harmonics bit for bit, the drive
+    torque to round-off); scenarios without a steady window (touchdown, too short) go through it.
+    """
+    ns = len(checked)
+    whole = [whole_revolutions(out[2, s, :n_valid[s]]) for s in range(ns)]
+    results = [None] * ns
+    steady = []
+    for s in range(ns):
+        if active[s] and whole[s][0] >= 1:
+            steady.append(s)
+        else:
+            results[s] = _summarise(checked[s], out[:, s], int(n_valid[s]), touch[:, s], bool(active[s]),
+                                    duration_s, wall_s)
+    per_chunk = max(1, _SUMMARY_SAMPLES // max(1, out.shape[2]))
+    for first in range(0, len(steady), per_chunk):
+        index = np.array(steady[first:first + per_chunk])
+        n = np.array([whole[s][1] for s in index])
+        x, y, psi, drive = (out[c, index] for c in range(4))
+        figures = runout_rows(x, y, psi, n)
+        amplitudes = order_amplitudes_rows(psi, np.stack((x, y), axis=-1), n, HARMONIC_ORDERS)
+        inside = np.arange(out.shape[2]) < n[:, None]
+        torque = np.where(inside, drive, 0.0).sum(axis=1) / n
+        for j, s in enumerate(index.tolist()):
+            harmonics_x, harmonics_y = ({k: float(a) for k, a in zip(HARMONIC_ORDERS, amplitudes[j, :, c])}
+                                        for c in (0, 1))
+            k = int(n[j])
+            # the first contact of a rub (touchdown = 1): the run went on, its figures include the rub
+            rub = touchdown_from_kernel(touch[:, s], checked[s]["clearance"], rub=True) if touch[0, s] > 0.0 else None
+            results[s] = SimulationResult(
+                float(figures.rro_x[j]), float(figures.rro_y[j]), float(figures.rro[j]), harmonics_x, harmonics_y,
+                None, float(torque[j]), whole[s][0], checked[s], duration_s, wall_s, tir_x_m=float(figures.tir_x[j]),
+                tir_y_m=float(figures.tir_y[j]), tir_m=float(figures.tir[j]), status="ok" if rub is None else "rub",
+                rub=rub, laser_x=out[0, s, :k], laser_y=out[1, s, :k], spin_angle=out[2, s, :k])
+    return results
 
 
 def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady",
@@ -214,10 +267,11 @@ def simulate(params=None, duration_s=6.0, sample_rate_hz=None, start="steady",
 def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="steady", record_from_s=None):
     """Run many scenarios together: blocks of ``kernel.LANES`` scenarios in SIMD lanes, the blocks in threads.
 
-    Results equal those of ``simulate`` for each scenario to round-off (the lane code and the one-scenario
-    code may round differently) and do not depend on the other scenarios of the batch; all scenarios need
-    the same ``dt``. The arguments are those of ``simulate``.
-    ``wall_s`` of each result is the wall time of the whole batch.
+    The parameter checks (``check_params_batch``), the steady starts (``simulation.initial_states``) and the
+    summaries (``_summarise_batch``) work on arrays over the scenarios too.  Results equal those of ``simulate``
+    for each scenario to round-off (the lane code and the one-scenario code may round differently) and do not
+    depend on the other scenarios of the batch; all scenarios need the same ``dt``. The arguments are those of
+    ``simulate``.  ``wall_s`` of each result is the wall time of the kernel call of the whole batch.
 
     Returns
     -------
@@ -227,7 +281,7 @@ def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="stea
     if not params_list:
         return []
     checked, dt, rate, halves, n_samples, record_from, y, P, channels, out = _prepare(
-        params_list, duration_s, sample_rate_hz, start, record_from_s)
+        params_list, duration_s, sample_rate_hz, start, record_from_s, batch=True)
     ns = len(checked)
     active = np.ones(ns, dtype=np.bool_)
     n_valid = np.zeros(ns, dtype=np.int64)
@@ -236,5 +290,4 @@ def simulate_batch(params_list, duration_s=6.0, sample_rate_hz=None, start="stea
     wall = time.perf_counter()
     kernel.integrate_batch(y, P, 0.0, dt, halves, n_samples, record_from, channels, out, active, n_valid, touch)
     wall = time.perf_counter() - wall
-    return [_summarise(checked[s], out[:, s], int(n_valid[s]), touch[:, s], bool(active[s]), duration_s, wall)
-            for s in range(ns)]
+    return _summarise_batch(checked, out, n_valid, touch, active, duration_s, wall)
