@@ -3,7 +3,9 @@
 - ``model_rtf``: rotor seconds per wall second on one core (wang2005, the default step ``dt``), against
   scipy ``solve_ivp`` DOP853 on a Python right-hand side of the same equations (the element reference
   functions), measured over a shorter span.
-- ``batch_speedup``: 256 scenarios advanced as one batch against 256 single runs.
+- ``batch_speedup``: 256 scenarios advanced as one batch against 256 single runs, end to end; beside it the same
+  for the kernel calls alone (``batch_kernel_speedup``), the ratio of the two (``batch_end_to_end_vs_kernel``,
+  target >= 0.9) and both against the machine's limit, float64 SIMD lanes times cores.
 - ``dt_study``: RRO error of each step against a tight reference (dt = 1e-5 s), to justify the default step.
 """
 
@@ -57,8 +59,55 @@ def model_rtf(duration_s=6.0, repeats=3, baseline_span_s=0.05):
                    dt_s=params["dt"], threads=1)
 
 
-def batch_speedup(n_scenarios=256, duration_s=0.5):
-    """Throughput of one batch of ``n_scenarios`` against the same scenarios run one by one."""
+def hardware_simd_lanes(itemsize=8):
+    """Lanes of the widest vector registers of this CPU for items of ``itemsize`` bytes (float64: 8)."""
+    import llvmlite.binding as llvm
+
+    features = llvm.get_host_cpu_features()
+    bits = 512 if features.get("avx512f") else 256 if features.get("avx") else 128 if features.get("sse2") else 64
+    return bits // (8 * itemsize)
+
+
+def compiled_simd_lanes():
+    """Float64 lanes of the vectors the compiler gives a float64 loop with the kernel's options on this CPU.
+
+    The widest register of the packed double instructions of a small compiled loop (LLVM may prefer narrower
+    vectors than the CPU has, e.g. 256 bits on AVX-512 cores; the kernel's lane loops get the same width).
+    """
+    import re
+
+    from numba import njit
+
+    @njit(cache=False, error_model="numpy", fastmath=True)
+    def loop(a, n):
+        out = np.empty(n)
+        for i in range(n):
+            out[i] = a[i] * a[i] + 2.0 * a[i]
+        return out
+
+    loop(np.ones(64), 64)
+    asm = loop.inspect_asm(loop.signatures[0])
+    for register, width in (("zmm", 8), ("ymm", 4), ("xmm", 2)):
+        if re.search(rf"v\w+pd\s[^\n]*%{register}", asm):
+            return width
+    return 1
+
+
+def cores():
+    """CPU cores this process may run on."""
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def batch_speedup(n_scenarios=256, duration_s=0.5, target=0.9):
+    """One batch of ``n_scenarios`` against the same scenarios run one by one: end to end and the kernel alone.
+
+    Returns the figures ``batch_speedup`` (end to end: checks, steady starts, integration, summaries),
+    ``batch_kernel_speedup`` (the kernel calls alone), ``batch_end_to_end_vs_kernel`` (the first speed-up over
+    the second; target >= ``target``) and both speed-ups beside the machine's limit, float64 SIMD lanes times
+    cores (``batch_speedup_vs_limit``, ``batch_kernel_speedup_vs_limit``).
+    """
     import numba
 
     from mb_sim import kernel
@@ -80,10 +129,28 @@ def batch_speedup(n_scenarios=256, duration_s=0.5):
     total = n_scenarios * duration_s
     # the integration alone (each result's wall_s times the kernel call only), without set-up and summaries
     single_kernel = sum(r.wall_s for r in singles)
-    return _figure("batch_speedup", total / batch_wall, "scenario rotor-s/wall-s", f"{n_scenarios} single runs",
-                   total / single_wall, batch_wall_s=batch_wall, single_runs_wall_s=single_wall,
-                   kernel_only_ratio=single_kernel / batch[0].wall_s, threads=numba.get_num_threads(),
-                   simd_lanes=kernel.LANES, duration_s=duration_s)
+    batch_kernel = batch[0].wall_s
+    threads, n_cores = numba.get_num_threads(), cores()
+    hardware, compiled = hardware_simd_lanes(), compiled_simd_lanes()
+    limit = hardware * n_cores
+    end_to_end, kernel_only = single_wall / batch_wall, single_kernel / batch_kernel
+    common = dict(threads=threads, cores=n_cores, block_lanes=kernel.LANES, hardware_simd_lanes_f64=hardware,
+                  compiled_simd_lanes_f64=compiled, duration_s=duration_s, n_scenarios=n_scenarios)
+    limit_name = (f"machine limit: {hardware} float64 SIMD lanes x {n_cores} cores (the compiled kernel's vectors: "
+                  f"{compiled} lanes)")
+    return [
+        _figure("batch_speedup", total / batch_wall, "scenario rotor-s/wall-s", f"{n_scenarios} single runs",
+                total / single_wall, batch_wall_s=batch_wall, single_runs_wall_s=single_wall,
+                kernel_only_ratio=kernel_only, limit=limit, **common),
+        _figure("batch_kernel_speedup", total / batch_kernel, "scenario rotor-s/wall-s",
+                f"{n_scenarios} single runs, kernel calls only", total / single_kernel, batch_kernel_s=batch_kernel,
+                single_kernels_s=single_kernel, limit=limit, **common),
+        _figure("batch_end_to_end_vs_kernel", end_to_end, "x", "batch_kernel_speedup", kernel_only,
+                target=f"ratio >= {target:g}", met=end_to_end >= target * kernel_only,
+                batch_overhead_s=batch_wall - batch_kernel, single_overhead_s=single_wall - single_kernel, **common),
+        _figure("batch_speedup_vs_limit", end_to_end, "x", limit_name, float(limit), **common),
+        _figure("batch_kernel_speedup_vs_limit", kernel_only, "x", limit_name, float(limit), **common),
+    ]
 
 
 def dt_study(steps=(1e-5, 2.5e-5, 5e-5, 1e-4, 2e-4), speeds_hz=(50.0, 60.5, 100.0), duration_s=3.0, out=sys.stdout):
@@ -108,12 +175,12 @@ def dt_study(steps=(1e-5, 2.5e-5, 5e-5, 1e-4, 2e-4), speeds_hz=(50.0, 60.5, 100.
     return rows
 
 
-FIGURES = {"model_rtf": model_rtf, "batch_speedup": batch_speedup}
+FIGURES = {"model_rtf": lambda: [model_rtf()], "batch_speedup": batch_speedup}
 
 
 def figures(only=None):
-    """Every figure of this file (or those named in ``only``)."""
-    return [FIGURES[name]() for name in (only or FIGURES)]
+    """Every figure of this file (or those of the groups named in ``only``)."""
+    return [figure for name in (only or FIGURES) for figure in FIGURES[name]()]
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@ from bench import model_bench, recording_bench, ros_bench
 # group -> (figure names it yields, function of the parsed options returning the figure dicts)
 GROUPS = {
     'model_rtf': (['model_rtf'], lambda o: [model_bench.model_rtf(duration_s=o.model_s)]),
-    'batch_speedup': (['batch_speedup'], lambda o: [model_bench.batch_speedup()]),
+    'batch_speedup': (['batch_speedup', 'batch_kernel_speedup', 'batch_end_to_end_vs_kernel', 'batch_speedup_vs_limit',
+                       'batch_kernel_speedup_vs_limit'], lambda o: model_bench.batch_speedup()),
     'recorder': (['recorder_msgs_per_s', 'recorder_mb_per_s'], lambda o: recording_bench.recorder_figures()),
     'replay': (['replay_rtf'], lambda o: [ros_bench.replay_figure(rotor_s=o.replay_s, block_s=o.replay_block_s)]),
     'ros_fast': (['ros_fast_rtf', 'ros_fast_dropped_samples'],
@@ -38,12 +39,17 @@ def _positive(text: str) -> float:
 def _table(figures: list[dict]) -> str:
     def number(v):
         return '-' if v is None else f'{v:.4g}' if isinstance(v, float) else str(v)
-    rows = [('figure', 'value', 'unit', 'baseline', 'ratio')]
+
+    def target(f):
+        if not f.get('target'):
+            return ''
+        return f"{f['target']}: {'met' if f.get('met') else 'NOT met'}"
+    rows = [('figure', 'value', 'unit', 'baseline', 'ratio', 'target' if any(f.get('target') for f in figures) else '')]
     for f in figures:
         baseline = '-' if f['baseline_value'] is None else f"{number(f['baseline_value'])} ({f['baseline_name']})"
-        rows.append((f['name'], number(f['value']), f['unit'], baseline, number(f['ratio'])))
-    widths = [max(len(r[i]) for r in rows) for i in range(4)]
-    return '\n'.join('  '.join(c.ljust(w) for c, w in zip(r[:4], widths)) + '  ' + r[4] for r in rows)
+        rows.append((f['name'], number(f['value']), f['unit'] or '-', baseline, number(f['ratio']), target(f)))
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    return '\n'.join(('  '.join(c.ljust(w) for c, w in zip(r[:5], widths)) + '  ' + r[5]).rstrip() for r in rows)
 
 
 def _stop_on_sigterm(signum, frame):
@@ -56,6 +62,8 @@ def bench_command(argv: list[str]) -> int:
                                      epilog=f'figures: {", ".join(NAMES)}')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout')
     parser.add_argument('--only', metavar='NAME[,NAME]', help='run only these figures')
+    parser.add_argument('--skip', metavar='NAME[,NAME]',
+                        help='leave these figures out')
     parser.add_argument('--realtime-s', type=_positive, default=60.0,
                         help='wall time of the realtime run [s] (default 60)')
     parser.add_argument('--fast-s', type=_positive, default=20.0,
@@ -73,13 +81,16 @@ def bench_command(argv: list[str]) -> int:
                         help='rotor time of each model_rtf run [s] (default 6)')
     options = parser.parse_args(argv)
     wanted = NAMES
-    if options.only:
-        wanted = [n.strip() for n in options.only.split(',') if n.strip()]
-        unknown = [n for n in wanted if n not in NAMES]
-        if unknown or not wanted:
-            print(f"rig bench: --only {options.only!r}: unknown figure(s) {', '.join(unknown) or '(none given)'}; "
+    for option, given in (('--only', options.only), ('--skip', options.skip)):
+        if given is None:
+            continue
+        names = [n.strip() for n in given.split(',') if n.strip()]
+        unknown = [n for n in names if n not in NAMES]
+        if unknown or not names:
+            print(f"rig bench: {option} {given!r}: unknown figure(s) {', '.join(unknown) or '(none given)'}; "
                   f"valid: {', '.join(NAMES)}", file=sys.stderr)
             return 2
+        wanted = names if option == '--only' else [n for n in wanted if n not in names]
     signal.signal(signal.SIGTERM, _stop_on_sigterm)
     figures, failed = [], False
     for group, (names, run) in GROUPS.items():
