@@ -11,7 +11,7 @@ import signal
 import sys
 import time
 
-from bench import model_bench, recording_bench, ros_bench
+from bench import model_bench, recording_bench, ros_bench, startup_bench
 
 # group -> (figure names it yields, function of the parsed options returning the figure dicts)
 GROUPS = {
@@ -25,6 +25,10 @@ GROUPS = {
                                                   window_s=o.fast_window_s)),
     'ros_realtime': (['ros_realtime_rtf', 'ros_realtime_dropped_samples', 'ros_realtime_cpu_percent'],
                      lambda o: ros_bench.realtime_figures(wall_s=o.realtime_s)),
+    'process_start': (['process_start_s'], lambda o: [startup_bench.process_figure()]),
+    'graph_start': (['graph_start_s'], lambda o: [startup_bench.graph_figure()]),
+    'campaigns': (['campaign_first_s', 'campaign_second_s'], lambda o: startup_bench.campaign_figures()),
+    'demo': (['demo_wall_s'], lambda o: [startup_bench.demo_figure()]),
 }
 NAMES = [name for names, _ in GROUPS.values() for name in names]
 
@@ -63,7 +67,7 @@ def bench_command(argv: list[str]) -> int:
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout')
     parser.add_argument('--only', metavar='NAME[,NAME]', help='run only these figures')
     parser.add_argument('--skip', metavar='NAME[,NAME]',
-                        help='leave these figures out')
+                        help='leave these figures out (e.g. demo_wall_s: ./rig demo, about two minutes)')
     parser.add_argument('--realtime-s', type=_positive, default=60.0,
                         help='wall time of the realtime run [s] (default 60)')
     parser.add_argument('--fast-s', type=_positive, default=20.0,

@@ -475,28 +475,13 @@ class CampaignRunner:
         return block
 
     def run(self) -> list[PointResult]:
-        from mb_sim.params import resolve_params
-        from mb_sim.simulation import STARTS
         total = sum(len(r['points']) for r in self.campaign['runs'])
         done = 0
         for i, run in enumerate(self.campaign['runs']):
-            preset = run.get('preset') or self.preset
-            params = resolve_params(preset, {**(run.get('set') or {}), **self.overrides})
-            start = run.get('start', self.campaign.get('start', 'rest'))
-            if start not in STARTS:
-                raise CampaignError(f'start = {start!r}: one of {STARTS}')
-            label = run.get('label', f'{i}_{preset}').replace(' ', '_')
-            node_params = {'mode': 'fast', 'start': start, 'preset': preset, 'speed_ramp_hz_per_s': 0.0,
-                           'block_duration_s': self.block_duration_s, 'pace_window_s': self.pace_window_s}
-            config = {'campaign': self.campaign['name'], 'preset': preset, 'run': label, 'params': params,
-                      'analysis_params': self.analysis_params(run, params), 'block_duration_s': self.block_duration_s,
-                      'versions': package_versions()}
-            self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} (start {start})')
-            session = RigSession(self.run_dir, label, params, node_params, self.analysis_params(run, params), config,
-                                 self.env)
-            session.stop_requested = self.stop_requested
-            if hasattr(self.procedure, 'start_nodes'):  # a procedure with a graph of its own
-                session.start_nodes = types.MethodType(self.procedure.start_nodes, session)
+            session = self.session(i)
+            preset, params, label = session.config['preset'], session.params, session.label
+            self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} '
+                     f'(start {session.node_params["start"]})')
             try:
                 with session:
                     self.say('  graph up')
@@ -512,6 +497,29 @@ class CampaignRunner:
                 self.sessions.append({'label': label, 'preset': preset, 'params': params,
                                       'recordings': session.recordings(), 'dropped_samples': session.dropped_samples})
         return self.points
+
+    def session(self, i: int) -> RigSession:
+        """The graph of run ``i`` of the campaign, not started yet (``with`` starts it)."""
+        from mb_sim.params import resolve_params
+        from mb_sim.simulation import STARTS
+        run = self.campaign['runs'][i]
+        preset = run.get('preset') or self.preset
+        params = resolve_params(preset, {**(run.get('set') or {}), **self.overrides})
+        start = run.get('start', self.campaign.get('start', 'rest'))
+        if start not in STARTS:
+            raise CampaignError(f'start = {start!r}: one of {STARTS}')
+        label = run.get('label', f'{i}_{preset}').replace(' ', '_')
+        node_params = {'mode': 'fast', 'start': start, 'preset': preset, 'speed_ramp_hz_per_s': 0.0,
+                       'block_duration_s': self.block_duration_s, 'pace_window_s': self.pace_window_s}
+        config = {'campaign': self.campaign['name'], 'preset': preset, 'run': label, 'params': params,
+                  'analysis_params': self.analysis_params(run, params), 'block_duration_s': self.block_duration_s,
+                  'versions': package_versions()}
+        session = RigSession(self.run_dir, label, params, node_params, self.analysis_params(run, params), config,
+                             self.env)
+        session.stop_requested = self.stop_requested
+        if hasattr(self.procedure, 'start_nodes'):  # a procedure with a graph of its own
+            session.start_nodes = types.MethodType(self.procedure.start_nodes, session)
+        return session
 
     def analysis_params(self, run: dict, params: dict) -> dict:
         c = lambda name, default: self.setting(run, name, default)  # noqa: E731
