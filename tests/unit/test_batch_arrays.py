@@ -12,7 +12,14 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from mb_rig_common.quantities import order_amplitudes_rows, order_fit, runout, runout_rows
+from mb_rig_common.quantities import (
+    order_amplitudes_rows,
+    order_fit,
+    runout,
+    runout_rows,
+    whole_revolutions,
+    whole_revolutions_rows,
+)
 from mb_sim import kernel, steady
 from mb_sim.elements.pivot import lateral_friction_scale
 from mb_sim.linear import (
@@ -164,12 +171,16 @@ def test_runout_and_order_fit_rows_equal_the_record_functions_on_ragged_records(
     x = 1e-5 * np.cos(theta + 0.3) + 2e-6 * np.sin(2 * theta) + rng.normal(0.0, 1e-7, theta.shape)
     y = 1e-5 * np.sin(theta + 0.3) - 1e-6 * np.cos(3 * theta) + rng.normal(0.0, 1e-7, theta.shape)
     rows = runout_rows(x, y, theta, lengths)
-    amplitudes = order_amplitudes_rows(theta, np.stack((x, y), axis=-1), lengths, (1, 2, 3))
+    amplitudes = order_amplitudes_rows(theta, (x, y), lengths, (1, 2, 3))
+    revs, n_whole = whole_revolutions_rows(theta, lengths)
     for i, n in enumerate(lengths):
         want = runout(x[i, :n], y[i, :n], theta[i, :n])
         assert (rows.rro_x[i], rows.rro_y[i], rows.rro[i], rows.tir[i]) == (want.rro_x, want.rro_y, want.rro, want.tir)
         assert (rows.revolutions[i], rows.samples[i]) == (want.revolutions, want.samples)
+        assert (revs[i], n_whole[i]) == whole_revolutions(theta[i, :n])
         fit = order_fit(theta[i, :n], np.column_stack((x[i, :n], y[i, :n])), (1, 2, 3)).amplitudes
         np.testing.assert_array_equal(amplitudes[i], fit)
+    short = whole_revolutions_rows(theta, [0, 1, 2, 10])
+    assert [list(v) for v in short] == [[0, 0, 0, 0], [0, 0, 0, 0]]
     with pytest.raises(ValueError, match="less than one whole revolution"):
         runout_rows(x, y, theta, [700, 1000, 10, 999])

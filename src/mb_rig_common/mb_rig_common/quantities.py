@@ -4,8 +4,9 @@ whole_revolutions     the whole-revolutions rule: how many, and which samples co
 order_fit             least-squares fit of the orders ``k`` (cos / sin of ``k theta``) against the shaft angle
 synchronous_average   the record averaged over its revolutions, in bins of shaft angle
 runout                RRO per axis (pk-pk of the synchronous average), RRO (root-sum-square of X and Y) and TIR
-runout_rows, order_amplitudes_rows
-                      ``runout`` and the amplitudes of ``order_fit`` of many records at once (rows of arrays)
+whole_revolutions_rows, runout_rows, order_amplitudes_rows
+                      ``whole_revolutions``, ``runout`` and the amplitudes of ``order_fit`` of many records at once
+                      (rows of arrays)
 
 RRO follows MODEL.md and the dissertation (section 2.4): ``RRO_x`` and ``RRO_y`` peak-to-peak over whole
 revolutions of the repeatable part, the part that repeats every revolution, i.e. of the synchronous average;
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["REVOLUTION_TOLERANCE", "OrderFit", "Runout", "order_amplitudes_rows", "order_fit", "runout",
-           "runout_rows", "synchronous_average", "whole_revolutions"]
+           "runout_rows", "synchronous_average", "whole_revolutions", "whole_revolutions_rows"]
 
 REVOLUTION_TOLERANCE = 1e-9
 """Fraction of a revolution by which an angle may miss a whole revolution and still count as reaching it."""
@@ -254,6 +255,35 @@ def _rows(theta, lengths):
     return theta, lengths, np.arange(theta.shape[1]) < lengths[:, None]
 
 
+def whole_revolutions_rows(theta, lengths) -> tuple[np.ndarray, np.ndarray]:
+    """``whole_revolutions`` of many records at once: row ``i`` of ``theta`` (m, L) cut to ``lengths[i]`` samples.
+
+    Returns
+    -------
+    revs, n : ndarray of int (m,)
+        As ``whole_revolutions`` gives them row by row.
+    """
+    theta, lengths, _ = _rows(theta, lengths)
+    return _whole_revolutions_rows(theta, lengths)[:2]
+
+
+def _whole_revolutions_rows(theta, lengths):
+    """``whole_revolutions_rows`` and the angle turned from each record's first sample."""
+    turned = np.abs(theta - theta[:, :1])
+    revs = np.zeros(theta.shape[0], dtype=np.int64)
+    n = np.zeros(theta.shape[0], dtype=np.int64)
+    rows = np.flatnonzero(lengths >= 2)
+    last = turned[rows, lengths[rows] - 1]
+    covered = last + (last - turned[rows, lengths[rows] - 2])
+    whole = np.floor(covered / (2.0 * math.pi) + REVOLUTION_TOLERANCE)
+    for i, r in zip(rows.tolist(), whole.tolist()):
+        if r >= 1:
+            revs[i] = int(r)
+            n[i] = np.searchsorted(turned[i, :lengths[i]], 2.0 * math.pi * (int(r) - REVOLUTION_TOLERANCE),
+                                   side="left")
+    return revs, n, turned
+
+
 def runout_rows(x, y, theta, lengths) -> Runout:
     """``runout`` of many records at once: row ``i`` of ``x``, ``y``, ``theta`` (m, L) cut to ``lengths[i]`` samples.
 
@@ -273,9 +303,7 @@ def runout_rows(x, y, theta, lengths) -> Runout:
     """
     theta, lengths, _ = _rows(theta, lengths)
     xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    whole = [whole_revolutions(row[:n]) for row, n in zip(theta, lengths)]
-    revs = np.array([r for r, _ in whole], dtype=np.int64).reshape(-1)
-    n = np.array([k for _, k in whole], dtype=np.int64).reshape(-1)
+    revs, n, turned = _whole_revolutions_rows(theta, lengths)
     if np.any(revs < 1):
         raise ValueError(f"runout_rows: records {np.flatnonzero(revs < 1).tolist()} cover less than one whole "
                          f"revolution")
@@ -283,7 +311,7 @@ def runout_rows(x, y, theta, lengths) -> Runout:
     bins = np.maximum(1, n // revs)
     offsets = np.concatenate(([0], np.cumsum(bins)[:-1]))
     # fmod: np.mod of synchronous_average for these non-negative angles, bit for bit, at half the cost
-    phase = np.fmod(np.abs(theta - theta[:, :1]), 2.0 * math.pi)
+    phase = np.fmod(turned, 2.0 * math.pi)
     index = np.rint(phase * (bins / (2.0 * math.pi))[:, None]).astype(int) % bins[:, None]
     flat = (index + offsets[:, None])[inside]
     counts = np.bincount(flat, minlength=int(bins.sum()))
@@ -314,8 +342,8 @@ def order_amplitudes_rows(theta, signals, lengths, orders) -> np.ndarray:
     ----------
     theta : array_like (m, L)
         Shaft angle [rad] of each record, row ``i`` cut to its first ``lengths[i]`` samples.
-    signals : array_like (m, L, k)
-        ``k`` signals per record, sharing the fit.
+    signals : sequence of array_like (m, L)
+        The ``k`` signals of the records, sharing the fit.
     lengths : array_like of int (m,)
     orders : iterable of int
 
@@ -328,14 +356,15 @@ def order_amplitudes_rows(theta, signals, lengths, orders) -> np.ndarray:
     """
     theta, lengths, _ = _rows(theta, lengths)
     orders = tuple(int(k) for k in orders)
-    x = np.asarray(signals, dtype=float)
+    signals = [np.asarray(signal, dtype=float) for signal in signals]
     basis = np.empty((theta.shape[0], 1 + 2 * len(orders), theta.shape[1]))
     basis[:, 0] = 1.0
     for j, k in enumerate(orders):
         basis[:, 1 + 2 * j], basis[:, 2 + 2 * j] = np.cos(k * theta), np.sin(k * theta)
-    amplitudes = np.empty((theta.shape[0], len(orders), x.shape[2]))
+    amplitudes = np.empty((theta.shape[0], len(orders), len(signals)))
     for i, n in enumerate(lengths.tolist()):
         rows = np.ascontiguousarray(basis[i, :, :n])
-        coefficients = np.linalg.inv(rows @ rows.T) @ (rows @ np.ascontiguousarray(x[i, :n]))
+        x = np.column_stack([signal[i, :n] for signal in signals])
+        coefficients = np.linalg.inv(rows @ rows.T) @ (rows @ x)
         amplitudes[i] = np.hypot(coefficients[1::2], coefficients[2::2])
     return amplitudes

@@ -8,7 +8,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mb_rig_common.quantities import order_amplitudes_rows, order_fit, runout, runout_rows, whole_revolutions
+from mb_rig_common.quantities import (
+    order_amplitudes_rows,
+    order_fit,
+    runout,
+    runout_rows,
+    whole_revolutions,
+    whole_revolutions_rows,
+)
 
 from . import kernel
 from .elements.clearance import Touchdown, touchdown_from_kernel
@@ -201,11 +208,11 @@ def _summarise_batch(checked, out, n_valid, touch, active, duration_s, wall_s):
     torque to round-off); scenarios without a steady window (touchdown, too short) go through it.
     """
     ns = len(checked)
-    whole = [whole_revolutions(out[2, s, :n_valid[s]]) for s in range(ns)]
+    revs, _ = whole_revolutions_rows(out[2], n_valid)
     results = [None] * ns
     steady = []
     for s in range(ns):
-        if active[s] and whole[s][0] >= 1:
+        if active[s] and revs[s] >= 1:
             steady.append(s)
         else:
             results[s] = _summarise(checked[s], out[:, s], int(n_valid[s]), touch[:, s], bool(active[s]),
@@ -213,10 +220,12 @@ def _summarise_batch(checked, out, n_valid, touch, active, duration_s, wall_s):
     per_chunk = max(1, _SUMMARY_SAMPLES // max(1, out.shape[2]))
     for first in range(0, len(steady), per_chunk):
         index = np.array(steady[first:first + per_chunk])
-        n = np.array([whole[s][1] for s in index])
-        x, y, psi, drive = (out[c, index] for c in range(4))
-        figures = runout_rows(x, y, psi, n)
-        amplitudes = order_amplitudes_rows(psi, np.stack((x, y), axis=-1), n, HARMONIC_ORDERS)
+        # a run of consecutive scenarios (the usual case) as views, without copies
+        rows = slice(index[0], index[-1] + 1) if index[-1] - index[0] == index.size - 1 else index
+        x, y, psi, drive = (out[c, rows] for c in range(4))
+        figures = runout_rows(x, y, psi, n_valid[rows])
+        n = figures.samples
+        amplitudes = order_amplitudes_rows(psi, (x, y), n, HARMONIC_ORDERS)
         inside = np.arange(out.shape[2]) < n[:, None]
         torque = np.where(inside, drive, 0.0).sum(axis=1) / n
         for j, s in enumerate(index.tolist()):
@@ -227,9 +236,10 @@ def _summarise_batch(checked, out, n_valid, touch, active, duration_s, wall_s):
             rub = touchdown_from_kernel(touch[:, s], checked[s]["clearance"], rub=True) if touch[0, s] > 0.0 else None
             results[s] = SimulationResult(
                 float(figures.rro_x[j]), float(figures.rro_y[j]), float(figures.rro[j]), harmonics_x, harmonics_y,
-                None, float(torque[j]), whole[s][0], checked[s], duration_s, wall_s, tir_x_m=float(figures.tir_x[j]),
-                tir_y_m=float(figures.tir_y[j]), tir_m=float(figures.tir[j]), status="ok" if rub is None else "rub",
-                rub=rub, laser_x=out[0, s, :k], laser_y=out[1, s, :k], spin_angle=out[2, s, :k])
+                None, float(torque[j]), int(revs[s]), checked[s], duration_s, wall_s,
+                tir_x_m=float(figures.tir_x[j]), tir_y_m=float(figures.tir_y[j]), tir_m=float(figures.tir[j]),
+                status="ok" if rub is None else "rub", rub=rub, laser_x=out[0, s, :k], laser_y=out[1, s, :k],
+                spin_angle=out[2, s, :k])
     return results
 
 
