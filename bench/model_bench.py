@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 
@@ -100,7 +101,7 @@ def cores():
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def batch_speedup(n_scenarios=256, duration_s=0.5, target=0.9):
+def batch_speedup(n_scenarios=256, duration_s=0.5, target=0.9, repeats=3):
     """One batch of ``n_scenarios`` against the same scenarios run one by one: end to end and the kernel alone.
 
     Returns the figures ``batch_speedup`` (end to end: checks, steady starts, integration, summaries),
@@ -120,24 +121,26 @@ def batch_speedup(n_scenarios=256, duration_s=0.5, target=0.9):
                  for u, f in zip(rng.uniform(0.5e-6, 3e-6, n_scenarios), rng.uniform(40.0, 100.0, n_scenarios))]
     simulate_batch(scenarios[:2], duration_s=0.01)
     simulate(scenarios[0], duration_s=0.01)
-    wall = time.perf_counter()
-    singles = [simulate(scenario, duration_s=duration_s) for scenario in scenarios]
-    single_wall = time.perf_counter() - wall
-    wall = time.perf_counter()
-    batch = simulate_batch(scenarios, duration_s=duration_s)
-    batch_wall = time.perf_counter() - wall
+    # the best of ``repeats`` of each, interleaved, so that a burst of load on a shared machine hits both alike;
+    # the kernel alone from each result's wall_s, which times the kernel call only (no set-up, no summaries)
+    single_wall = single_kernel = batch_wall = batch_kernel = math.inf
+    for _ in range(repeats):
+        wall = time.perf_counter()
+        singles = [simulate(scenario, duration_s=duration_s) for scenario in scenarios]
+        single_wall = min(single_wall, time.perf_counter() - wall)
+        single_kernel = min(single_kernel, sum(r.wall_s for r in singles))
+        wall = time.perf_counter()
+        batch = simulate_batch(scenarios, duration_s=duration_s)
+        batch_wall = min(batch_wall, time.perf_counter() - wall)
+        batch_kernel = min(batch_kernel, batch[0].wall_s)
     total = n_scenarios * duration_s
-    # the integration alone (each result's wall_s times the kernel call only), without set-up and summaries
-    single_kernel = sum(r.wall_s for r in singles)
-    batch_kernel = batch[0].wall_s
     threads, n_cores = numba.get_num_threads(), cores()
     hardware, compiled = hardware_simd_lanes(), compiled_simd_lanes()
     limit = hardware * n_cores
     end_to_end, kernel_only = single_wall / batch_wall, single_kernel / batch_kernel
     common = dict(threads=threads, cores=n_cores, block_lanes=kernel.LANES, hardware_simd_lanes_f64=hardware,
-                  compiled_simd_lanes_f64=compiled, duration_s=duration_s, n_scenarios=n_scenarios)
-    limit_name = (f"machine limit: {hardware} float64 SIMD lanes x {n_cores} cores (the compiled kernel's vectors: "
-                  f"{compiled} lanes)")
+                  compiled_simd_lanes_f64=compiled, duration_s=duration_s, n_scenarios=n_scenarios, repeats=repeats)
+    limit_name = f"{hardware} float64 SIMD lanes x {n_cores} cores; the compiled vectors: {compiled} lanes"
     return [
         _figure("batch_speedup", total / batch_wall, "scenario rotor-s/wall-s", f"{n_scenarios} single runs",
                 total / single_wall, batch_wall_s=batch_wall, single_runs_wall_s=single_wall,
