@@ -45,8 +45,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize
-from scipy import signal as sps
 
 from mb_rig_common.numbers import finite_or_none
 
@@ -180,6 +178,7 @@ def _failed(status: DampingStatus, text: str, x: np.ndarray, fs: float, mass_kg)
 
 def settling_samples(sos: np.ndarray, sample_rate: float, tolerance: float = 1e-2) -> int:
     """Samples for the transient of a filter to fall to ``tolerance`` of its start, from its slowest pole."""
+    from scipy import signal as sps
     _, poles, _ = sps.sos2zpk(sos)
     decay_per_sample = float(np.min(-np.log(np.abs(poles))))
     return int(math.ceil(math.log(1.0 / tolerance) / decay_per_sample))
@@ -191,6 +190,7 @@ def _spectrum_peaks(y: np.ndarray, fs: float, f_min: float, f_max: float, promin
     No taper: a decay that reaches the noise floor has no truncation leakage, and a taper would weigh the
     late, slowly decaying modes over the early dominant one.
     """
+    from scipy import signal as sps
     n_fft = 1 << int(math.ceil(math.log2(max(y.size, 16)) + 3))
     mag = np.abs(np.fft.rfft(y, n_fft))
     freqs = np.fft.rfftfreq(n_fft, 1.0 / fs)
@@ -272,6 +272,7 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
     -------
     DampingResult
     """
+    from scipy import signal as sps  # here, not at import: a node process that never fits starts faster
     fs = float(sample_rate)
     if not math.isfinite(fs) or fs <= 0.0:
         raise ValueError(f"sample_rate must be a finite positive number of Hz, got {sample_rate!r}")
@@ -469,6 +470,7 @@ def _fit_damped_sinusoid(seg: np.ndarray, fs: float, start: int, f_dom: float, t
     filtered noise is correlated, which widens the covariance by that factor. None when the fit does not
     converge to a decay.
     """
+    from scipy import optimize
     loud = np.nonzero(np.abs(seg) > threshold)[0]
     if loud.size == 0:
         return None

@@ -38,16 +38,18 @@ import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import optimize, stats
 
 from mb_analysis.damping import log_decrement
 from mb_analysis.runout import runout_figures
-from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings, measure_record
 from mb_sim.params import PARAMS, ParameterError, check_params, resolve_params
 from mb_sim.simulation import RotorSimulation
 from mb_sim.steady import simulate, simulate_batch
+
+if TYPE_CHECKING:  # imported where used: mb_sensors.models loads scipy.signal, which a campaign's runner never needs
+    from mb_sensors.models import InstrumentChain
 
 FS_HZ = 10_000.0
 PRE_S = 0.1
@@ -73,6 +75,8 @@ class Quantity:
 
 
 def _chain(instrument: str) -> InstrumentChain:
+    """The instrument chain of ``instrument`` at its default settings."""
+    from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
     settings = InstrumentSettings.defaults(instrument)
     settings.noise_density = np.zeros_like(settings.noise_density)
     settings.resolution = np.zeros_like(settings.resolution)
@@ -83,6 +87,7 @@ def _chain(instrument: str) -> InstrumentChain:
 
 def _measure(instrument: str, data: dict) -> tuple[np.ndarray, InstrumentChain]:
     """The record of ``data`` (truth channels at FS_HZ) through the instrument at its default rate, and the chain."""
+    from mb_sensors.models import measure_record
     chain = _chain(instrument)
     return measure_record(chain, np.vstack([data[name] for name in chain.source_channels])), chain
 
@@ -281,6 +286,7 @@ def calibrate(preset: str, overrides: dict, fit: list[str], points: list[dict], 
     other. All give the same fit to round-off. ``progress(n)`` is called with the number of model evaluations so
     far.
     """
+    from scipy import optimize, stats  # here: the runner imports this module for CalibrationError alone
     unknown = [n for n in fit if n not in PARAMS]
     if unknown or not fit:
         raise CalibrationError(f'--fit {",".join(fit)}: names of the parameter table, e.g. k,c,U '

@@ -35,7 +35,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .elements.bearing import bearing_asymmetries, bearing_plane_offsets, plane_stiffness
 from .elements.pivot import lateral_friction_scale
@@ -342,6 +341,8 @@ def critical_speeds(params, max_speed_hz=500.0, n_grid=400, pivot="sliding", spl
     -------
     list of float, or (forward, backward) lists when ``split``
     """
+    from scipy.optimize import brentq  # here: a process that only simulates does not load scipy.optimize
+
     params = check_params(dict(params))
     grid = np.linspace(1e-6, max_speed_hz, n_grid)
     tables = [modal_frequencies(params, s, pivot) for s in grid]
@@ -742,6 +743,8 @@ def max_real_part(params, speed_hz, pivot="sliding"):
 
 def _threshold(growth, grid, name, unit, fixed, mode_at):
     """First destabilising zero crossing of ``growth`` over ``grid``, refined by Brent's method."""
+    from scipy.optimize import brentq
+
     values = np.array([growth(v) for v in grid])
     crossings = []
     for i in np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]:
