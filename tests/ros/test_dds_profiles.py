@@ -16,6 +16,12 @@ def test_the_profiles_file_names_the_events_topic_and_every_process_gets_it():
     names = [w.get('profile_name') for w in ET.parse(DDS_PROFILES_FILE).getroot().iter()
              if w.tag.endswith('data_writer')]
     assert topics.EVENTS in names
+    # every participant announces itself 4 times a second: nodes starting together see each other within 0.3 s,
+    # not at the next of Fast DDS's default 3 s announcements (bench: graph_start_s, timeline seen/ vs own_start/)
+    default = [p for p in ET.parse(DDS_PROFILES_FILE).getroot() if p.tag.endswith('participant')
+               and p.get('is_default_profile') == 'true']
+    period = [e for e in default[0].iter() if e.tag.endswith('leaseAnnouncement')][0]
+    assert int(period.find('{*}sec').text) + 1e-9 * int(period.find('{*}nanosec').text) <= 0.5
     assert with_dds_profiles({})[DDS_PROFILES_VARIABLE] == str(DDS_PROFILES_FILE)
     assert with_dds_profiles({DDS_PROFILES_VARIABLE: '/mine.xml'})[DDS_PROFILES_VARIABLE] == '/mine.xml'
     assert os.environ.get(DDS_PROFILES_VARIABLE) == str(DDS_PROFILES_FILE)  # ./rig sets it for this process

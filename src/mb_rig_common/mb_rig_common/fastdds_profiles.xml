@@ -3,6 +3,20 @@
      rmw_fastrtps applies a data_writer profile named after a topic to that topic's publishers, with the ROS QoS
      (reliability, durability, history) on top. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <!-- Every participant of the rig: it announces itself every 0.25 s instead of every 3 s. A participant that
+       misses another's first announcements (both starting at once, one still importing) otherwise learns of it
+       only at its next announcement: the graph's nodes appeared to each other 0 to 3 s after they were made, in
+       steps of the 3 s period; with 0.25 s, within 0.3 s. A few hundred bytes per participant and period on the
+       loopback. -->
+  <participant profile_name="rig_participant" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
   <!-- /rig/events: a reader acknowledges a sample when the writer's heartbeat asks for it, every 3 s by default.
        The replay waits for each event's acknowledgement before it goes on (an event overtaken by later blocks
        would change results), so at 3 s a ten-point recording took a minute of waiting; 2 ms costs a few packets
