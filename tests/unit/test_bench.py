@@ -27,7 +27,22 @@ def test_model_rtf_json_has_the_contract_keys_and_ratio_is_value_over_baseline()
 
 
 def test_unknown_figure_exits_2_naming_it_and_the_valid_ones():
-    done = rig_bench('--only', 'model_rtf,nope')
-    assert done.returncode == 2
-    assert 'nope' in done.stderr and 'ros_fast_rtf' in done.stderr and 'model_rtf' in done.stderr
-    assert done.stdout == ''
+    for option in ('--only', '--skip'):
+        done = rig_bench(option, 'model_rtf,nope')
+        assert done.returncode == 2
+        assert option in done.stderr and 'nope' in done.stderr and 'ros_fast_rtf' in done.stderr
+        assert 'graph_start_s' in done.stderr and done.stdout == ''
+
+
+def test_table_shows_each_target_and_whether_it_is_met():
+    sys.path.insert(0, str(ROOT))
+    from bench.run import _table
+    figures = [{'name': 'a', 'value': 2.0, 'unit': 's', 'baseline_name': 'b', 'baseline_value': 1.0, 'ratio': 2.0,
+                'target': 'ratio <= 3', 'met': True},
+               {'name': 'c', 'value': 4.0, 'unit': 's', 'baseline_name': 'b', 'baseline_value': 1.0, 'ratio': 4.0,
+                'target': 'ratio <= 3', 'met': False},
+               {'name': 'd', 'value': 1.0, 'unit': None, 'baseline_name': None, 'baseline_value': None, 'ratio': None}]
+    lines = _table(figures).splitlines()
+    assert lines[0].split()[-1] == 'target'
+    assert lines[1].endswith('ratio <= 3: met') and lines[2].endswith('ratio <= 3: NOT met')
+    assert lines[3].split() == ['d', '1', '-', '-', '-']  # no baseline, no ratio, no target
