@@ -4,7 +4,9 @@ Every consumer of the simulation's output says how far (in simulated time) it ha
 simulation never runs more than its pacing window ahead of the slowest. Reporting after every block would cost
 thousands of messages per wall second in fast mode, so a :class:`ProgressReporter` publishes at most every
 ``min_interval_s`` of wall time, and a steady-clock timer sends the latest state when it has not been sent yet, so
-the last block of a run is always reported within ``min_interval_s``.
+the last block of a run is always reported within ``min_interval_s``. That timer is set only while a report is
+held back: a consumer that is not throttled (a block every ``min_interval_s`` or less often, as in realtime) wakes
+only for its blocks.
 
 Before its first block a consumer says it is ready: a report at time 0, repeated every ``READY_PERIOD_S`` (a
 node that starts later must hear it too) from when every input it was told to :meth:`~ProgressReporter.watch` has
@@ -46,7 +48,9 @@ class ProgressReporter:
         self._watched: list = []
         self._outputs: list = []
         self._started = False  # True from the first update()
-        node.create_timer(min_interval_s, self.flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._armed = False  # from the first update(): the timer is set to send a report held back
+        # before the first update: polls for the ready report; after: fires only when set by update()
+        self._timer = node.create_timer(min_interval_s, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def watch(self, subscription) -> None:
         """An input that must have matched a publisher before this consumer says it is ready."""
@@ -67,8 +71,19 @@ class ProgressReporter:
         """Record that inputs up to ``stamp_ns`` (simulated time) are processed; publish if it is time to."""
         self._started = True
         self._state = (int(stamp_ns), int(blocks_processed), int(dropped_samples))
-        if time.monotonic() - self._last_wall >= self._interval:
+        wait_s = self._interval - (time.monotonic() - self._last_wall)
+        if wait_s <= 0:
             self.flush()
+        elif not self._armed:  # held back: the timer sends it once the interval is over
+            self._timer.timer_period_ns = max(1000, int(wait_s * 1e9))
+            self._timer.reset()
+            self._armed = True
+
+    def _on_timer(self) -> None:
+        if self._started:
+            self._timer.cancel()  # until update() holds a report back again
+            self._armed = False
+        self.flush()
 
     def flush(self) -> None:
         """Publish the latest state now, if it has not been published (or the ready report, once due)."""
