@@ -147,10 +147,14 @@ def topic_list(argv: list[str]) -> int:
 
 
 def node_list(argv: list[str]) -> int:
-    """``ros2 node list``: the fully qualified name of every node of the graph, once discovery has settled."""
+    """``ros2 node list``: the fully qualified name of every node of the graph, once discovery has settled.
+
+    Hidden nodes (a name that starts with ``_``, e.g. rotor_sim's progress reader) are left out, as ``ros2 node
+    list`` leaves them out.
+    """
     def nodes(node) -> set[str]:
-        return {(ns.rstrip('/') + '/' + name) for name, ns in node.get_node_names_and_namespaces()} - {
-            node.get_fully_qualified_name()}
+        return {(ns.rstrip('/') + '/' + name) for name, ns in node.get_node_names_and_namespaces()
+                if not name.startswith('_')} - {node.get_fully_qualified_name()}
     return _listing(argv, 'rig node list', node_list.__doc__, 'node', nodes)
 
 
