@@ -10,15 +10,20 @@ an invalid value is refused with the reason and the node carries on.
 Two modes (parameter ``mode``):
 
 ``realtime``
-    paced by the wall clock (steady time) at ``real_time_factor``. A run that cannot keep up (more than
-    ``max_lag_s`` of wall time behind) reports a ``REALTIME_LAG`` event with the factor it achieves and a warning,
-    once per episode, and slips: the time lost is not made up later in a burst.
-In both, the run starts only once every node named in ``pace_with`` is on the graph with its subscriptions.
+    paced by the wall clock (steady time) at ``real_time_factor``: the node sleeps until the next block is due
+    and publishes it then. A run that cannot keep up (more than ``max_lag_s`` of wall time behind) reports a
+    ``REALTIME_LAG`` event with the factor it achieves and a warning, once per episode, and slips: the time lost
+    is not made up later in a burst.
 
 ``fast``
     as fast as possible without losing a sample: the node never runs more than ``pace_window_s`` of simulated
     time ahead of the slowest node named in ``pace_with``, as reported on ``/rig/progress``
-    (``mb_interfaces/Progress``).
+    (``mb_interfaces/Progress``); when it has to wait, the next report wakes it.
+In both, the run starts only once every node named in ``pace_with`` is on the graph with its subscriptions.
+
+Blocks: ``block_duration_s`` of simulated time each, by default (0) sized for the mode: short in realtime, where
+a block is also the latency of everything downstream (:data:`REALTIME_BLOCK_S`), long in fast mode, where the
+cost of a run is per message (:data:`FAST_BLOCK_S`).
 
 Simulated time only moves forward: ``~/reset`` restarts the rotor, not the clock, and sample indices stay
 continuous.
@@ -60,6 +65,16 @@ SPEED_TOLERANCE = 0.005
 CALLBACK_BUDGET_S = 0.02
 # With touchdown = rub: simulated time without contact after which a new contact is a new RUB event [s].
 RUB_QUIET_S = 1.0
+# Default simulated time per block [s] (block_duration_s = 0): realtime, where a block is the latency of every
+# consumer, and fast mode, where fewer, larger messages run faster (the campaigns' blocks).
+REALTIME_BLOCK_S = 0.05
+FAST_BLOCK_S = 0.1
+# Wall time between two looks at the state when there is nothing to do (paused, finished, waiting for the paced
+# nodes to say they are ready) [s]; a parameter change, a reset or a progress report the run waits on wakes the
+# node at once.
+IDLE_PERIOD_S = 0.05
+# Wall time between two repeats of a waiting message in the log [s].
+LOG_PERIOD_S = 5.0
 
 
 def float_array(values) -> array.array:
@@ -79,8 +94,10 @@ class RotorSimNode(Node):
         params = check_params({name: float(v) for name, v in values.items()})
         self.sim = RotorSimulation(params, start=self._param('start'))
         self.truth_rate_hz = float(self._param('truth_rate_hz'))
-        self.block_samples = self.sim.whole_step_samples(
-            max(1, int(round(self._param('block_duration_s') * self.truth_rate_hz))), self.truth_rate_hz)
+        block_s = self._param('block_duration_s')
+        if not (isinstance(block_s, (int, float)) and math.isfinite(block_s) and block_s >= 0):
+            raise ParameterError(f'block_duration_s = {block_s!r}: must be a number >= 0 [s] (0: by mode, '
+                                 f'{REALTIME_BLOCK_S:g} s in realtime, {FAST_BLOCK_S:g} s in fast mode)')
         self.sim.advance(0, self.truth_rate_hz)  # refuses a truth rate that the step does not divide
 
         self.time_offset_s = 0.0  # simulated time at the last reset: published time = offset + model time
@@ -97,20 +114,30 @@ class RotorSimNode(Node):
         self.touchdown_reported = False
         self.last_rub_s = None  # touchdown = rub: simulated time of the last block with contact [s]
         self.ramp_target_hz = None  # speed_hz target while a speed ramp is under way [Hz]
+        self.awaiting_progress = False  # fast mode: the next block waits for a progress report
+        self._log_marks: dict[str, float] = {}  # message key -> wall time it was last logged [s]
 
         self.truth_pub = self.create_publisher(SampleBlock, topics.TRUTH, BLOCK_QOS)
         self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
         self.state_pub = self.create_publisher(RotorState, topics.STATE, STATE_QOS)
         self.event_pub = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS)
-        self.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
+        # /rig/progress on a hidden helper node of this process, spun only while the reports matter (fast mode, and
+        # until the paced nodes are ready): in realtime they would wake the node hundreds of times a second for
+        # nothing. Its reader keeps the latest reports meanwhile (PROGRESS_QOS history).
+        self.progress_node = rclpy.create_node(
+            f'_{self.get_name()}_progress', namespace=self.get_namespace(), context=self.context,
+            use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        self.progress_node.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
+        self.listening = False  # progress_node is spun by this node's executor
         self.create_service(FireHammer, '~/fire_hammer', self._on_fire_hammer)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.faults = FaultSchedule(self.sim.params)
         self.create_service(InjectFault, '~/inject_fault', self._on_inject_fault)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        # The node owns simulated time, so it paces itself on the steady clock whatever use_sim_time says.
+        # The node owns simulated time, so it paces itself on the steady clock whatever use_sim_time says. One
+        # timer, set after each tick to when the next is due (see _schedule), rather than a fast periodic poll.
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.timer = self.create_timer(0.001, self._tick, clock=self.steady)
+        self.timer = self.create_timer(IDLE_PERIOD_S, self._tick, clock=self.steady)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self._health_mark = (time.monotonic(), 0.0)  # (wall, simulated) time of the last health report [s]
         self.health = Health(self, 'rotor simulation', self._health_status)
         self._publish_clock()
@@ -130,7 +157,9 @@ class RotorSimNode(Node):
             ('truth_rate_hz', 20000.0, 'sample rate of /rig/truth, twice the instruments\' 10 kHz (their DAQ '
              'filter anti-aliases); a whole number of half steps dt / 2 per sample, 2/(h dt); at an odd h each '
              'block holds an even number of samples, to end on a whole step [Hz]'),
-            ('block_duration_s', 0.01, 'simulated time per published block [s]'),
+            ('block_duration_s', 0.0, f'simulated time per published block [s]; 0: by mode, {REALTIME_BLOCK_S:g} s '
+             f'in realtime (a block is the latency of every consumer), {FAST_BLOCK_S:g} s in fast mode (the cost '
+             f'of a run is per message)'),
             ('state_rate_hz', 50.0, 'rate of /rig/state [Hz]'),
             ('start', 'rest', f'initial condition and reset state: one of {STARTS}'),
             ('running', True, 'advance the simulation (false pauses it)'),
@@ -162,8 +191,9 @@ class RotorSimNode(Node):
             elif p.name in ('real_time_factor', 'state_rate_hz', 'pace_window_s', 'max_lag_s') and not (
                     isinstance(p.value, (int, float)) and math.isfinite(p.value) and p.value > 0):
                 return SetParametersResult(successful=False, reason=f'{p.name} = {p.value!r}: must be a number > 0')
-            elif p.name == 'run_until_s' and not (isinstance(p.value, (int, float)) and p.value >= 0):
-                return SetParametersResult(successful=False, reason=f'run_until_s = {p.value!r}: must be >= 0')
+            elif p.name in ('run_until_s', 'block_duration_s') and not (
+                    isinstance(p.value, (int, float)) and math.isfinite(p.value) and p.value >= 0):
+                return SetParametersResult(successful=False, reason=f'{p.name} = {p.value!r}: must be >= 0')
         if 'dt' in physical and self.blocks_published:
             return SetParametersResult(successful=False, reason='dt cannot change once the run has begun')
         ramp = next((p.value for p in parameters if p.name == 'speed_ramp_hz_per_s'),
@@ -192,6 +222,7 @@ class RotorSimNode(Node):
                 self.finished_reported = False
             if p.name == 'pace_with':
                 self.paced_ready = False
+        self._schedule(0.0)  # look at the new values as soon as they are set
         return SetParametersResult(successful=True)
 
     # --- services -----------------------------------------------------------------------------------------------
@@ -251,6 +282,7 @@ class RotorSimNode(Node):
         self._event(RigEvent.RESET, f"rotor restarted from '{self._param('start')}' at {self.time_offset_s:.6f} s",
                     self.time_offset_s, 's')
         response.success, response.message = True, f'reset at {self.time_offset_s:.6f} s'
+        self._schedule(0.0)  # a touchdown had stopped the run
         return response
 
     # --- stepping -----------------------------------------------------------------------------------------------
@@ -258,8 +290,50 @@ class RotorSimNode(Node):
     def sim_time(self) -> float:
         return self.time_offset_s + self.sim.t
 
+    @property
+    def block_samples(self) -> int:
+        """Truth samples per block: ``block_duration_s``, or by mode when it is 0."""
+        block_s = self._param('block_duration_s') or (
+            FAST_BLOCK_S if self._param('mode') == 'fast' else REALTIME_BLOCK_S)
+        return self.sim.whole_step_samples(max(1, int(round(block_s * self.truth_rate_hz))), self.truth_rate_hz)
+
+    def _log_due(self, key: str) -> bool:
+        """True at most once per LOG_PERIOD_S for ``key``.
+
+        The logger's own throttle inspects the caller's frame on every call, even a throttled one: too dear for a
+        loop that asks hundreds of times a second.
+        """
+        now = time.monotonic()
+        if now - self._log_marks.get(key, -math.inf) < LOG_PERIOD_S:
+            return False
+        self._log_marks[key] = now
+        return True
+
     def _on_progress(self, msg: Progress) -> None:
         self.progress[msg.node] = stamp_s(msg.header.stamp)
+        if self.awaiting_progress:  # fast mode, held by the pacing window: this report may let the run go on
+            self.awaiting_progress = False
+            self._tick()
+
+    def _listen_to_progress(self, wanted: bool) -> None:
+        """Spin the progress reader with this node (``wanted``) or leave its reports waiting in its history."""
+        executor = self.executor
+        if executor is None or wanted == self.listening:
+            return
+        if wanted:
+            executor.add_node(self.progress_node)
+        else:
+            executor.remove_node(self.progress_node)
+        self.listening = wanted
+
+    def destroy_node(self):
+        self.progress_node.destroy_node()
+        return super().destroy_node()
+
+    def _schedule(self, delay_s: float) -> None:
+        """Let the timer fire once ``delay_s`` of wall time from now (then _tick sets it again)."""
+        self.timer.timer_period_ns = max(1000, int(delay_s * 1e9))
+        self.timer.reset()
 
     def _paced_nodes(self) -> list[str]:
         return [n for n in self._param('pace_with') if n]
@@ -274,11 +348,12 @@ class RotorSimNode(Node):
             return True
         silent = [n for n in self._paced_nodes() if n not in self.progress]
         if silent:
-            self.get_logger().info(f'waiting for the ready report of {", ".join(silent)} on /rig/progress',
-                                   throttle_duration_sec=5.0)
+            if self._log_due('ready'):
+                self.get_logger().info(f'waiting for the ready report of {", ".join(silent)} on /rig/progress')
             return False
         if self.truth_pub.get_subscription_count() < self.count_subscribers(topics.TRUTH):
-            self.get_logger().info('waiting for every subscriber of /rig/truth to match', throttle_duration_sec=5.0)
+            if self._log_due('match'):
+                self.get_logger().info('waiting for every subscriber of /rig/truth to match')
             return False
         self.paced_ready = True
         return True
@@ -299,8 +374,26 @@ class RotorSimNode(Node):
         return self.running_since_sim + (now - self.running_since_wall) * self._param('real_time_factor')
 
     def _tick(self) -> None:
+        """Publish the blocks that are due, then set the timer to when the next one is."""
+        delay_s = IDLE_PERIOD_S
+        try:
+            delay_s = self._run_due_blocks()
+        finally:
+            self._schedule(delay_s)
+
+    def _run_due_blocks(self) -> float:
+        """Step and publish the blocks that are due (for at most CALLBACK_BUDGET_S).
+
+        Returns the wall time until the next one is due [s]: 0 when the budget ran out first; in realtime, the time
+        until the wall clock reaches the end of the next block; IDLE_PERIOD_S when nothing will be due before
+        something else happens (paused, finished, touchdown, or in fast mode a progress report, which wakes the node
+        itself).
+        """
+        self.awaiting_progress = False
+        realtime = self._param('mode') == 'realtime'
+        self._listen_to_progress(not realtime or bool(self._paced_nodes()) and not self.paced_ready)
         if not self._param('running') or self.sim.touchdown is not None:
-            return
+            return IDLE_PERIOD_S
         if self.blocks_published == 0 and self.sim_time == 0.0:
             self.running_since_sim = 0.0
         budget_end = time.monotonic() + CALLBACK_BUDGET_S
@@ -310,7 +403,7 @@ class RotorSimNode(Node):
                 if not self.finished_reported:
                     self.finished_reported = True
                     self._event(RigEvent.RUN_FINISHED, f'reached run_until_s = {until:g} s', self.sim_time, 's')
-                return
+                return IDLE_PERIOD_S
             n = self.block_samples
             if until > 0:
                 n = min(n, max(1, int(round((until - self.sim_time) * self.truth_rate_hz))))
@@ -318,19 +411,28 @@ class RotorSimNode(Node):
             if math.isfinite(transition):  # a block ends where a fault begins, ends or reaches its full size
                 n = min(n, max(1, int(round((transition - self.sim_time) * self.truth_rate_hz))))
             n = self.sim.whole_step_samples(n, self.truth_rate_hz)  # a block ends on a whole step
-            if self.sim_time + n / self.truth_rate_hz > self._allowed_until() + 1e-12:
-                if self._param('mode') == 'fast' and self.paced_ready:
-                    slowest = min(self._paced_nodes(), key=lambda name: self.progress.get(name, 0.0))
-                    self.get_logger().info(f'at {self.sim_time:.3f} s, waiting for {slowest} (at '
-                                           f'{self.progress.get(slowest, 0.0):.3f} s)', throttle_duration_sec=5.0)
-                return
+            allowed = self._allowed_until()
+            if allowed == -math.inf:  # the paced nodes are not all ready yet
+                return IDLE_PERIOD_S
+            early_s = self.sim_time + n / self.truth_rate_hz - allowed  # simulated time the block is early by
+            if early_s > 1e-12:
+                if realtime:
+                    return early_s / self._param('real_time_factor')
+                if self.paced_ready:
+                    self.awaiting_progress = True
+                    if self._log_due('slowest'):
+                        slowest = min(self._paced_nodes(), key=lambda name: self.progress.get(name, 0.0))
+                        self.get_logger().info(f'at {self.sim_time:.3f} s, waiting for {slowest} (at '
+                                               f'{self.progress.get(slowest, 0.0):.3f} s)')
+                return IDLE_PERIOD_S
             if self.blocks_published == 0:
                 self._event(RigEvent.RUN_STARTED, f"run started in {self._param('mode')} mode", 0.0, 's')
             self._step(n)
             if self.sim.touchdown is not None:
-                return
-        if self._param('mode') == 'realtime':
+                return IDLE_PERIOD_S
+        if realtime:
             self._check_lag()
+        return 0.0
 
     def _health_status(self) -> Status:
         """The node's health for /diagnostics.
