@@ -19,7 +19,6 @@ or all of them in one process (one truth subscription shared by all the instrume
 
 from __future__ import annotations
 
-import array
 import functools
 import sys
 from dataclasses import replace
@@ -34,6 +33,7 @@ from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from mb_rig_common import topics
+from mb_rig_common.arrays import float64_array
 from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS
@@ -361,7 +361,7 @@ class InstrumentNode(Node):
                                                             / self.settings.sample_rate_hz))
             msg.first_index = first
             msg.samples_per_channel = data.shape[1]
-            msg.data = array.array("d", np.ascontiguousarray(data).tobytes())
+            msg.data = float64_array(data)
             self.publisher.publish(msg)
             self.samples_published += data.shape[1]
 
@@ -379,7 +379,7 @@ class InstrumentNode(Node):
             msg.sample_rate_hz = self.chain.settings.sample_rate_hz
             msg.channel_names = [c.name for c in self.spec.channels]
             msg.units = [c.unit for c in self.spec.channels]
-            msg.resolution = array.array("d", self.chain.settings.resolution.tobytes())
+            msg.resolution = float64_array(self.chain.settings.resolution)
             self._template, self._template_chain = msg, self.chain
         return self._template
 

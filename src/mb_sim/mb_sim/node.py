@@ -30,7 +30,6 @@ continuous.
 """
 from __future__ import annotations
 
-import array
 import math
 import sys
 import time
@@ -48,6 +47,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
 from mb_rig_common import topics
+from mb_rig_common.arrays import float64_array
 from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STATE_QOS
 from mb_rig_common.ros_params import declare_plain, declare_table
@@ -75,12 +75,6 @@ FAST_BLOCK_S = 0.1
 IDLE_PERIOD_S = 0.05
 # Wall time between two repeats of a waiting message in the log [s].
 LOG_PERIOD_S = 5.0
-
-
-def float_array(values) -> array.array:
-    out = array.array('d')
-    out.frombytes(memoryview(values.astype('float64', copy=False).tobytes()))
-    return out
 
 
 class RotorSimNode(Node):
@@ -522,8 +516,8 @@ class RotorSimNode(Node):
         msg.channel_names = [name for name, _ in TRUTH_CHANNELS]
         msg.units = [unit for _, unit in TRUTH_CHANNELS]
         msg.samples_per_channel = block.n
-        msg.data = float_array(block.as_array().ravel())
-        msg.resolution = float_array(np.zeros(len(TRUTH_CHANNELS)))  # exact: not quantised
+        msg.data = float64_array(block.as_array())
+        msg.resolution = float64_array(np.zeros(len(TRUTH_CHANNELS)))  # exact: not quantised
         self.truth_pub.publish(msg)
         self.next_index += block.n
         self.blocks_published += 1
