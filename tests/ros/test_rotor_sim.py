@@ -66,6 +66,8 @@ def test_clock_advances_and_truth_is_continuous_in_realtime(ros):
     ros.spin_until(lambda: len(truth) >= 60, 60, '60 truth blocks')
     assert truth[0].first_index == 0
     samples(truth, 'laser_x')  # asserts continuity
+    from mb_sim.node import REALTIME_BLOCK_S  # the default block in realtime (block_duration_s = 0)
+    assert {b.samples_per_channel for b in truth} == {round(REALTIME_BLOCK_S * truth[0].sample_rate_hz)}
     times = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
     assert len(times) > 10 and all(b > a for a, b in zip(times, times[1:]))
     assert times[-1] >= 0.5

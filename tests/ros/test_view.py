@@ -213,7 +213,8 @@ def test_topic_tools_on_a_running_rig(ros):
     out, err = laser.communicate(timeout=120)
     assert laser.returncode == 0, err
     summary = yaml_doc(out)
-    assert summary['sensor'] == 'laser_displacement' and summary['samples_per_channel'] == 100
+    assert summary['sensor'] == 'laser_displacement'
+    assert summary['samples_per_channel'] == blocks[-1].samples_per_channel  # 10 kHz: the truth's blocks
     assert summary['channels']['x']['unit'] == 'm'
     assert summary['channels']['x']['min'] <= summary['channels']['x']['mean'] <= summary['channels']['x']['max']
     assert len(out.splitlines()) < 40  # a summary, not the samples
