@@ -12,7 +12,9 @@ domain, each figure beside a baseline measured in the same run.
   commanded ``real_time_factor``.
 - ``ros_realtime_dropped_samples``: as in fast mode, over the realtime run.
 - ``ros_realtime_cpu_percent``: CPU time of the rotor_sim and instruments processes over the realtime span
-  (``/proc/<pid>/stat`` utime + stime), 100 % = one core.
+  (``/proc/<pid>/stat`` utime + stime), 100 % = one core; baseline the same message pattern (blocks of rotor_sim's
+  realtime size, the same messages per block, the same process layout) on bare rclpy nodes that do no work
+  (:mod:`bench.bare_ros`), measured after it: the floor of what ROS itself costs for those messages.
 - ``replay_rtf``: a fast run recorded by the recorder, replayed as ``./rig analyze`` replays (its own process,
   lock-stepped on the analysis nodes and a consumer of every block), nothing lost; baseline the same file read
   with the rig's MCAP reader alone.
@@ -22,6 +24,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -186,14 +189,37 @@ def _cpu_seconds(pids) -> float:
     return total / os.sysconf('SC_CLK_TCK')
 
 
-def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0) -> list[dict]:
+def bare_pattern_cpu_percent(ros, block_s: float, wall_s: float) -> float:
+    """CPU [% of one core] of the bare ``sim`` + ``instruments`` processes of :mod:`bench.bare_ros` over ``wall_s``."""
+    from mb_campaigns.graph import stop_all
+    from mb_rig_common.qos import with_dds_profiles
+    procs = {role: subprocess.Popen([sys.executable, '-m', 'bench.bare_ros', role, f'{block_s:g}'], cwd=ROOT,
+                                    env=with_dds_profiles(ros.env), stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.STDOUT)
+             for role in ('sink', 'instruments', 'sim')}
+    try:
+        node = ros.node
+        ros.spin_until(lambda: node.count_subscribers('/bare/truth') >= 1 and node.count_publishers('/bare/truth') >= 1
+                       and node.count_subscribers('/bare/progress') >= 1, 60, 'the bare nodes on the graph')
+        pids = [procs['sim'].pid, procs['instruments'].pid]
+        start, cpu_start = time.monotonic(), _cpu_seconds(pids)
+        ros.spin_until(lambda: time.monotonic() - start >= wall_s, wall_s + 30, f'{wall_s:g} s of the bare pattern')
+        return 100.0 * (_cpu_seconds(pids) - cpu_start) / (time.monotonic() - start)
+    finally:
+        stop_all(list(procs.values()))
+
+
+def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0, baseline_s: float = 20.0) -> list[dict]:
     """``ros_realtime_rtf``, ``ros_realtime_dropped_samples`` and ``ros_realtime_cpu_percent``.
 
     ``ros_realtime_rtf``, ``ros_realtime_dropped_samples`` and ``ros_realtime_cpu_percent`` over ``wall_s`` of steady
-    time, measured from the first ``/clock`` after the first instrument block.
+    time, measured from the first ``/clock`` after the first instrument block; the CPU's baseline (the bare message
+    pattern, :func:`bare_pattern_cpu_percent`) over ``baseline_s`` after it.
     """
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
+
+    from mb_sim.node import REALTIME_BLOCK_S
     ros = _harness()
     try:
         clocks: list[tuple[float, float]] = []
@@ -216,16 +242,23 @@ def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0) -> lis
         ros.spin_until(lambda: consumer.reached(last[1] - 0.05), 30, 'the instrument blocks up to the last /clock')
     finally:
         ros.close()
+    _log(f'ros_realtime: the bare message pattern for {baseline_s:g} s')
+    ros = _harness()
+    try:
+        bare = bare_pattern_cpu_percent(ros, REALTIME_BLOCK_S, baseline_s)
+    finally:
+        ros.close()
     rtf = (last[1] - first[1]) / (last[0] - first[0])
-    note = (f'{wall_s:g} s wall, wang2005 spinning, realtime mode, six instruments at default rates in one process'
-            f' and a consumer of every instrument block')
+    note = (f'{wall_s:g} s wall, wang2005 spinning, realtime mode in blocks of {REALTIME_BLOCK_S:g} s, six '
+            f'instruments at default rates in one process and a consumer of every instrument block')
     return [_figure('ros_realtime_rtf', rtf, 'rotor-s/wall-s', 'commanded real_time_factor', real_time_factor,
                     note=note),
             _figure('ros_realtime_dropped_samples', consumer.dropped_samples, 'samples', note=note,
                     blocks_received=sum(consumer.blocks.values()), missing_by_topic=consumer.missing),
-            _figure('ros_realtime_cpu_percent', 100.0 * cpu / cpu_wall, '% of one core', note=note + '; '
-                    'rotor_sim + instruments processes, utime + stime', cpu_s=cpu, wall_s=cpu_wall,
-                    cores=os.cpu_count())]
+            _figure('ros_realtime_cpu_percent', 100.0 * cpu / cpu_wall, '% of one core',
+                    f'the same messages on bare rclpy nodes doing no work ({REALTIME_BLOCK_S:g} s blocks, '
+                    f'{baseline_s:g} s)', bare, note=note + '; rotor_sim + instruments processes, utime + stime',
+                    cpu_s=cpu, wall_s=cpu_wall, cores=os.cpu_count(), block_s=REALTIME_BLOCK_S)]
 
 
 def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
