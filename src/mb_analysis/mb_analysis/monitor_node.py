@@ -28,7 +28,7 @@ from mb_analysis.vibration_monitor import MonitorSettings, MonitorSettingsError,
 from mb_rig_common import topics
 from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
-from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS
+from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS, QUIET_PUBLISHER, QUIET_SUBSCRIPTION
 from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_s, stamp_s
@@ -95,12 +95,13 @@ class VibrationMonitorNode(Node):
         self.lost = 0
         self.blocks = 0
         self.alarms_raised = 0
-        self.events = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS)
+        self.events = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS, event_callbacks=QUIET_PUBLISHER)
         self.progress = ProgressReporter(self)
-        self.create_subscription(RigEvent, topics.EVENTS, self._on_event, EVENT_QOS)
+        self.create_subscription(RigEvent, topics.EVENTS, self._on_event, EVENT_QOS, event_callbacks=QUIET_SUBSCRIPTION)
         for stream in (self.accel, self.tach):
             self.progress.watch(self.create_subscription(
-                SampleBlock, stream.topic, lambda msg, s=stream: self._on_block(s, msg), BLOCK_QOS))
+                SampleBlock, stream.topic, lambda msg, s=stream: self._on_block(s, msg), BLOCK_QOS,
+                event_callbacks=QUIET_SUBSCRIPTION))
         self.create_service(Trigger, "~/relearn", self._on_relearn)
         self.health = Health(self, "vibration monitor", self._health_status)
 

@@ -52,7 +52,7 @@ from mb_rig_common.keyphasor import shaft_angle_from_keyphasor
 from mb_rig_common.numbers import finite_or_zero as finite
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS as INPUT_QOS
-from mb_rig_common.qos import EVENT_QOS, RESULT_QOS
+from mb_rig_common.qos import EVENT_QOS, QUIET_PUBLISHER, QUIET_SUBSCRIPTION, RESULT_QOS
 from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_s as set_stamp
@@ -197,13 +197,15 @@ class AnalysisNode(Node):
         self.required: set[str] = set()
         self.blocks_processed = 0
         self.results_published = 0
-        self.result_pub = self.create_publisher(self.result_type, self.result_topic, RESULT_QOS)
+        self.result_pub = self.create_publisher(self.result_type, self.result_topic, RESULT_QOS,
+                                                 event_callbacks=QUIET_PUBLISHER)
         self.progress = ProgressReporter(self)
         self.last_result = None
         self.health = Health(self, 'analysis', self._health_status)
         # before any block subscription: an executor takes ready callbacks in the order their subscriptions were
         # made, so an event and a block that are both waiting are handled event first, as they were published
-        self.create_subscription(RigEvent, topics.EVENTS, self._event_callback, EVENT_QOS)
+        self.create_subscription(RigEvent, topics.EVENTS, self._event_callback, EVENT_QOS,
+                                 event_callbacks=QUIET_SUBSCRIPTION)
         self.optional_subscriptions: dict[str, object] = {}
 
     # --- parameters -------------------------------------------------------------------------------------------
@@ -256,7 +258,7 @@ class AnalysisNode(Node):
                    alternatives=()) -> None:
         self.streams[key] = InputStream(topic, channels, keep_s, alternatives)
         subscription = self.create_subscription(SampleBlock, topic, lambda msg, k=key: self._block_callback(k, msg),
-                                                INPUT_QOS)
+                                                INPUT_QOS, event_callbacks=QUIET_SUBSCRIPTION)
         if required:
             self.required.add(key)
             self.progress.watch(subscription)

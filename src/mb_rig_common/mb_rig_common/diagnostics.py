@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from rclpy.clock import Clock, ClockType
 
 from mb_rig_common import topics
-from mb_rig_common.qos import DIAGNOSTICS_QOS
+from mb_rig_common.qos import DIAGNOSTICS_QOS, QUIET_PUBLISHER
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3  # diagnostic_msgs/DiagnosticStatus levels
 LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
@@ -73,7 +73,8 @@ class Health:
         self._node, self._status = node, status
         self.name = f'{node.get_name()}: {what}'
         self.hardware_id = hardware_id or node.get_name()
-        self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, DIAGNOSTICS_QOS)
+        self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, DIAGNOSTICS_QOS,
+                                          event_callbacks=QUIET_PUBLISHER)
         self._last_level = OK
         self.reports = 0
         node.create_timer(period_s, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -19,7 +19,7 @@ import time
 
 from rclpy.clock import Clock, ClockType
 
-from mb_rig_common.qos import PROGRESS_QOS
+from mb_rig_common.qos import PROGRESS_QOS, QUIET_PUBLISHER
 from mb_rig_common.stamps import set_stamp_ns
 from mb_rig_common.topics import PROGRESS as PROGRESS_TOPIC
 
@@ -41,7 +41,7 @@ class ProgressReporter:
         from mb_interfaces.msg import Progress
         self._msg_type = Progress
         self._node = node
-        self._pub = node.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS)
+        self._pub = node.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS, event_callbacks=QUIET_PUBLISHER)
         self._interval = min_interval_s
         self._last_wall = 0.0
         self._state = None  # (stamp_ns, blocks, dropped) not yet published

@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 # Sample blocks (/rig/truth, /sensors/*), on both ends: reliable, and transient-local with a history deeper than
@@ -25,6 +26,14 @@ RESULT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryP
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # /diagnostics: as diagnostic_updater publishes it (reliable, volatile, a short history).
 DIAGNOSTICS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
+
+# The event_callbacks of the rig's own publishers and subscriptions: none. By default rclpy gives every endpoint two
+# QoS event handlers (incompatible QoS, incompatible type: a log line when a peer asks for what the endpoint does not
+# offer), each a waitable that a single-threaded executor walks through on every wake-up: the 84 of the six
+# instruments' process made one executor iteration 340 us instead of 180 us. The rig's endpoints use the profiles
+# above; a peer that asks for an incompatible QoS still says so in its own log.
+QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
+QUIET_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 # What the ROS QoS cannot say: Fast DDS writer timing per topic (the file's comments say why). Every process of the
 # rig is started with it (mb_campaigns.graph.launch, ./rig); a profiles file of the user's own comes first.

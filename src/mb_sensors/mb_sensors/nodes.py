@@ -36,7 +36,7 @@ from mb_rig_common import topics
 from mb_rig_common.arrays import float64_array
 from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
-from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS
+from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS, QUIET_PUBLISHER, QUIET_SUBSCRIPTION
 from mb_rig_common.ros_params import descriptor
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_ns, set_stamp_s, stamp_ns
@@ -93,14 +93,16 @@ class InstrumentNode(Node):
         self._reference: tuple[int, int, float] = (0, 0, 1.0)  # (stamp, first index, rate) of the last truth block
         self._truth_end_ns: int | None = None  # sim time up to which the truth has been measured
         self._drain_at_ns: int | None = None  # end of the run announced by RUN_FINISHED, not yet reached
-        self.publisher = self.create_publisher(SampleBlock, topics.sensor(instrument), BLOCK_QOS)
+        self.publisher = self.create_publisher(SampleBlock, topics.sensor(instrument), BLOCK_QOS,
+                                               event_callbacks=QUIET_PUBLISHER)
         self.progress = ProgressReporter(self)
         self.progress.watch_output(self.publisher)
         if subscribe:
-            self.progress.watch(self.create_subscription(SampleBlock, topics.TRUTH, self.on_truth, BLOCK_QOS))
-        self.create_subscription(RigEvent, topics.EVENTS, self.on_event, EVENT_QOS)
+            self.progress.watch(self.create_subscription(SampleBlock, topics.TRUTH, self.on_truth, BLOCK_QOS,
+                                                         event_callbacks=QUIET_SUBSCRIPTION))
+        self.create_subscription(RigEvent, topics.EVENTS, self.on_event, EVENT_QOS, event_callbacks=QUIET_SUBSCRIPTION)
         self.faults = InstrumentFaults([c.name for c in self.spec.channels], self.settings.sample_rate_hz)
-        self.event_pub = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS)
+        self.event_pub = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS, event_callbacks=QUIET_PUBLISHER)
         self.create_service(InjectFault, '~/inject_fault', self._on_inject_fault)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.samples_published = 0
@@ -401,7 +403,8 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
             def fan_out(truth: SampleBlock) -> None:
                 for node in nodes:
                     node.on_truth(truth)
-            shared = nodes[0].create_subscription(SampleBlock, topics.TRUTH, fan_out, BLOCK_QOS)
+            shared = nodes[0].create_subscription(SampleBlock, topics.TRUTH, fan_out, BLOCK_QOS,
+                                                  event_callbacks=QUIET_SUBSCRIPTION)
             for node in nodes:
                 node.progress.watch(shared)
 

@@ -49,7 +49,15 @@ from std_srvs.srv import Trigger
 from mb_rig_common import topics
 from mb_rig_common.arrays import float64_array
 from mb_rig_common.diagnostics import Health, Status
-from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, EVENT_QOS, PROGRESS_QOS, STATE_QOS
+from mb_rig_common.qos import (
+    BLOCK_QOS,
+    CLOCK_QOS,
+    EVENT_QOS,
+    PROGRESS_QOS,
+    QUIET_PUBLISHER,
+    QUIET_SUBSCRIPTION,
+    STATE_QOS,
+)
 from mb_rig_common.ros_params import declare_plain, declare_table
 from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import stamp_s, to_time_msg
@@ -111,17 +119,19 @@ class RotorSimNode(Node):
         self.awaiting_progress = False  # fast mode: the next block waits for a progress report
         self._log_marks: dict[str, float] = {}  # message key -> wall time it was last logged [s]
 
-        self.truth_pub = self.create_publisher(SampleBlock, topics.TRUTH, BLOCK_QOS)
-        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
-        self.state_pub = self.create_publisher(RotorState, topics.STATE, STATE_QOS)
-        self.event_pub = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS)
+        quiet = {'event_callbacks': QUIET_PUBLISHER}
+        self.truth_pub = self.create_publisher(SampleBlock, topics.TRUTH, BLOCK_QOS, **quiet)
+        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS, **quiet)
+        self.state_pub = self.create_publisher(RotorState, topics.STATE, STATE_QOS, **quiet)
+        self.event_pub = self.create_publisher(RigEvent, topics.EVENTS, EVENT_QOS, **quiet)
         # /rig/progress on a hidden helper node of this process, spun only while the reports matter (fast mode, and
         # until the paced nodes are ready): in realtime they would wake the node hundreds of times a second for
         # nothing. Its reader keeps the latest reports meanwhile (PROGRESS_QOS history).
         self.progress_node = rclpy.create_node(
             f'_{self.get_name()}_progress', namespace=self.get_namespace(), context=self.context,
             use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
-        self.progress_node.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
+        self.progress_node.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS,
+                                               event_callbacks=QUIET_SUBSCRIPTION)
         self.listening = False  # progress_node is spun by this node's executor
         self.create_service(FireHammer, '~/fire_hammer', self._on_fire_hammer)
         self.create_service(Trigger, '~/reset', self._on_reset)
