@@ -3,8 +3,8 @@
 The baseline of ``ros_realtime_cpu_percent``. Per block of ``block_s`` (a steady timer, as rotor_sim sleeps
 until each block is due):
 
-- ``sim``: a truth-sized ``SampleBlock`` (every truth channel of ``mb_sim.state.TRUTH_CHANNELS`` at 10 kHz), a
-  ``/clock`` and a ``RotorState``, on the rig's topics' QoS;
+- ``sim``: a truth-sized ``SampleBlock`` (every truth channel of ``mb_sim.state.TRUTH_CHANNELS`` at rotor_sim's
+  20 kHz), a ``/clock`` and a ``RotorState``, on the rig's topics' QoS;
 - ``instruments``: one process holding a node per instrument of ``mb_sensors.models.INSTRUMENTS``, each with
   ``use_sim_time`` (so each hears ``/clock``), one truth subscription handed to all of them; per truth block each
   node publishes a block of zeros shaped as its instrument's output (its channels at its rate) and a
@@ -19,7 +19,7 @@ from __future__ import annotations
 import array
 import sys
 
-TRUTH_RATE_HZ = 10_000.0
+TRUTH_RATE_HZ = 20_000.0  # rotor_sim's default truth_rate_hz
 ROLES = ('sim', 'instruments', 'sink')
 
 
