@@ -214,7 +214,8 @@ def test_topic_tools_on_a_running_rig(ros):
     assert laser.returncode == 0, err
     summary = yaml_doc(out)
     assert summary['sensor'] == 'laser_displacement'
-    assert summary['samples_per_channel'] == blocks[-1].samples_per_channel  # 10 kHz: the truth's blocks
+    # a block of the 10 kHz laser: one of those received (the first is shorter by the DAQ filter's delay)
+    assert summary['samples_per_channel'] in {b.samples_per_channel for b in blocks}
     assert summary['channels']['x']['unit'] == 'm'
     assert summary['channels']['x']['min'] <= summary['channels']['x']['mean'] <= summary['channels']['x']['max']
     assert len(out.splitlines()) < 40  # a summary, not the samples

@@ -419,6 +419,14 @@ class RotorSimNode(Node):
             if allowed == -math.inf:  # the paced nodes are not all ready yet
                 return IDLE_PERIOD_S
             early_s = self.sim_time + n / self.truth_rate_hz - allowed  # simulated time the block is early by
+            if early_s > 1e-12 and not realtime:
+                # fast mode: a shorter block up to what the pacing allows, when that is at least half a block; the
+                # slowest node's progress lags the truth by its filter's latency, so a whole block could wait for
+                # ever on a pace window no longer than the block
+                fits = int(math.floor((allowed - self.sim_time) * self.truth_rate_hz + 1e-9))
+                room = self.sim.whole_step_samples(fits, self.truth_rate_hz) if fits > 0 else 0
+                if room <= fits and 2 * room >= self.block_samples and room < n:
+                    n, early_s = room, 0.0
             if early_s > 1e-12:
                 if realtime:
                     return early_s / self._param('real_time_factor')
