@@ -259,8 +259,9 @@ def test_analyze_replays_a_recording_in_blocks_of_0_1_s(tmp_path):
     (point,) = runner.run()
     assert point.result is not None and point.result['status'] == 0
     (recording,) = runner.sessions[0]['recordings']
-    first = next(m for m in read_recording(recording) if m.topic == '/sensors/accelerometer')
-    block = deserialize_message(first.data, SampleBlock)
+    # the second block: the first is shorter by the DAQ filter's delay
+    second = [m for m in read_recording(recording) if m.topic == '/sensors/accelerometer'][1]
+    block = deserialize_message(second.data, SampleBlock)
     assert block.samples_per_channel / block.sample_rate_hz == pytest.approx(0.1)
     replayed = analyze_recording(Path(recording), say=lambda text: None, env=env)
     assert replayed['replay_equals_live'] == {'damping': True, 'runout': None, 'friction': None}
