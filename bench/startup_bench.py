@@ -25,23 +25,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench.ros_bench import ANALYSIS_NODES, _figure, _log
+
 ROOT = Path(__file__).resolve().parent.parent
 RIG = ROOT / 'rig'
 IMPORTS = ('import rclpy, numpy, scipy.optimize, scipy.signal, matplotlib; matplotlib.use("Agg"); '
            'import matplotlib.pyplot; '
            'import mb_rig_common, mb_sim, mb_sensors, mb_analysis, mb_recording, mb_campaigns')
-ANALYSIS_NODES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
 GRAPH_TARGET, DEMO_TARGET = 3.0, 15.0
-
-
-def _figure(name, value, unit, baseline_name=None, baseline_value=None, **extra) -> dict:
-    ratio = value / baseline_value if baseline_value else None
-    return {'name': name, 'value': value, 'unit': unit, 'baseline_name': baseline_name,
-            'baseline_value': baseline_value, 'ratio': ratio, **extra}
-
-
-def _log(text: str) -> None:
-    print(f'bench: {text}', file=sys.stderr, flush=True)
 
 
 _process_start: list[float] = []
