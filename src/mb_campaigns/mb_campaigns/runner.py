@@ -170,7 +170,7 @@ class GraphDriver:
         self.executor.add_node(self.node)
         self.events, self.progress, self.results = [], {}, {'damping': [], 'runout': [], 'friction': []}
         self.node.create_subscription(RigEvent, topics.EVENTS, self.events.append, EVENT_QOS)
-        self.node.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
+        self.progress_sub = self.node.create_subscription(Progress, topics.PROGRESS, self._on_progress, PROGRESS_QOS)
         # results: a reader as deep and as latched as the events' (a late joiner gets every result of the run)
         for key, cls in (('damping', DampingEstimate), ('runout', RunoutHarmonics), ('friction', FrictionCurve)):
             self.node.create_subscription(cls, topics.RESULTS[key], self.results[key].append, EVENT_QOS)
@@ -313,6 +313,10 @@ class RigSession(GraphDriver):
     def wait_for_graph(self, consumers, timeout: float = 90.0) -> None:
         """Until rotor_sim and ``consumers`` are on the graph and the recorder, if one runs, hears every topic."""
         self.wait_for_nodes(tuple(consumers) + ('rotor_sim',), timeout)
+        # every consumer's progress reaches the runner too (one reporter each): the reports are volatile, and a run
+        # of a few blocks can be over before a reader matched late hears any of them
+        self.spin_until(lambda: self.progress_sub.get_publisher_count() >= len(consumers), timeout,
+                        'the progress reports of every consumer')
         if 'recorder' in consumers:
             # the recorder finds topics as they appear: every one of the run must be in the file from its start
             self.wait_for_subscriptions(topics.RECORDER, [topics.sensor(n) for n in INSTRUMENTS]
