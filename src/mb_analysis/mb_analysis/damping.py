@@ -203,7 +203,7 @@ def _spectrum_peaks(y: np.ndarray, fs: float, f_min: float, f_max: float, promin
     return freqs, mag, idx
 
 
-def _interpolated_peak(y: np.ndarray, i: int, half_width: int) -> tuple[float, float]:
+def interpolated_peak(y: np.ndarray, i: int, half_width: int) -> tuple[float, float]:
     """Sub-sample offset and value of the extremum near sample i: least-squares parabola over i +/- half_width.
 
     A window of about a twelfth of a cycle averages the noise over several samples; its small bias against a
@@ -379,7 +379,7 @@ def log_decrement(signal, sample_rate: float, mass_kg: float | None = None, *, t
         if b - a < 0.3 * half_period:
             continue
         i = a + int(np.argmax(np.abs(seg[a:b])))
-        p, value = _interpolated_peak(seg, i, half_width)
+        p, value = interpolated_peak(seg, i, half_width)
         if abs(value) < threshold:
             break
         times.append((start + i + p) / fs)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mb_analysis.damping import interpolated_peak
 from mb_recording.bench_data import (
     BenchDataError,
     Manifest,
@@ -120,18 +121,15 @@ def tachometer_channels(stream: Stream) -> tuple[float, dict[str, np.ndarray]]:
 def hammer_blow(stream: Stream) -> dict:
     """Start [s, file time], peak [N], impulse [N s] and equivalent half-sine duration [s] of the blow.
 
-    The peak is the vertex of the parabola through the largest sample and its neighbours: a blow a few samples
-    long has its crest between samples (a 1 ms half-sine at 5 kHz: the largest sample is down to 95 % of the
-    crest, the vertex within 0.4 %).
+    The peak is the vertex of the parabola through the largest sample and its neighbours
+    (:func:`mb_analysis.damping.interpolated_peak`): a blow a few samples long has its crest between samples (a
+    1 ms half-sine at 5 kHz: the largest sample is down to 95 % of the crest, the vertex within 0.4 %).
     """
     force = stream.channels['force']
     i_peak = int(np.argmax(force))
     peak = float(force[i_peak])
-    if 0 < i_peak < force.size - 1 and peak > 0.0:
-        before, after = float(force[i_peak - 1]), float(force[i_peak + 1])
-        curvature = before - 2.0 * peak + after
-        if curvature < 0.0:
-            peak -= 0.125 * (after - before) ** 2 / curvature
+    if peak > 0.0:
+        peak = interpolated_peak(force, i_peak, 1)[1]
     if peak <= 0.0:
         raise BenchDataError('no hammer blow: the force is never positive', stream.entry.path,
                              stream.entry.columns['force'])
