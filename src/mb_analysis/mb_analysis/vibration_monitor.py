@@ -461,6 +461,12 @@ def _vector_check(vector: np.ndarray, baseline: dict, settings: MonitorSettings)
                  f"(amplitude x{ratio:.3f}, phase {turn:+.1f} deg from the baseline)")
 
 
+def _unsteady_window(name: str, unsteady: float, settings: MonitorSettings, what: str) -> Check:
+    """No verdict of ``name`` (``what`` it judges) on a window over which the 1X moved by ``unsteady``."""
+    return Check(name, CheckStatus.NO_DATA, float(unsteady), settings.balance_limit, "-",
+                 f"the 1X moved by {100 * unsteady:.0f} % within the window: no {what}")
+
+
 def _balance_check(vector: np.ndarray, baseline: dict, settings: MonitorSettings, unsteady: float = 0.0) -> Check:
     """The X/Y 1X amplitude ratio over the baseline's (a dead Y axis reads 1e3 times, a dead X axis 0).
 
@@ -472,8 +478,7 @@ def _balance_check(vector: np.ndarray, baseline: dict, settings: MonitorSettings
     if reference is None or not reference > 0:
         return Check("balance", CheckStatus.NO_DATA, text="the baseline's 1X is too small on an axis for a balance")
     if unsteady > settings.balance_limit:
-        return Check("balance", CheckStatus.NO_DATA, float(unsteady), settings.balance_limit, "-",
-                     f"the 1X moved by {100 * unsteady:.0f} % within the window: no balance")
+        return _unsteady_window("balance", unsteady, settings, "balance")
     ratio = float(min(amplitude[0] / amplitude[1] / reference, 1e3)) if amplitude[1] > 0 else 1e3
     limit = balance_limit(baseline, settings)
     alarm = ratio > limit or ratio < 1.0 / limit
@@ -493,8 +498,7 @@ def _orbit_check(vector: np.ndarray, baseline: dict, settings: MonitorSettings, 
     if reference is None or not np.all(np.abs(vector) > 0):
         return Check("orbit", CheckStatus.NO_DATA, text="the 1X is too small on an axis for an orbit phase")
     if unsteady > settings.balance_limit:
-        return Check("orbit", CheckStatus.NO_DATA, float(unsteady), settings.balance_limit, "-",
-                     f"the 1X moved by {100 * unsteady:.0f} % within the window: no orbit phase")
+        return _unsteady_window("orbit", unsteady, settings, "orbit phase")
     turn = math.degrees(float(np.angle(vector[1] / vector[0] * np.exp(-1j * reference))))
     limit = orbit_limit(baseline, settings)
     return Check("orbit", CheckStatus.ALARM if abs(turn) > limit else CheckStatus.OK, abs(turn), limit, "deg",
