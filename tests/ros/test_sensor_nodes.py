@@ -7,6 +7,7 @@ from numpy.testing import assert_allclose
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mb_rig_common.qos import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
 from mb_sensors.models import INSTRUMENTS, daq_decimation_taps
@@ -16,6 +17,11 @@ TRUTH_RATE = 20_000.0  # rotor_sim's default: twice the 10 kHz instruments' rate
 BLOCK = 200  # 10 ms
 TRUTH_NS = 50_000  # one truth sample
 TRUTH_NAMES = [name for name, _ in TRUTH_CHANNELS]
+# The test's readers of the instruments' blocks: transient-local as the rig's own readers are (BLOCK_QOS), so that a
+# writer which matches this reader only after its first blocks (discovery is not symmetric) still delivers them,
+# and deep enough for every block of a test.
+OUTPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WHIRL_HZ = 60.5
 AMPLITUDE_M = 30e-6  # 0-pk
 
@@ -48,7 +54,7 @@ def truth_block(first_index: int) -> SampleBlock:
 def start_and_connect(ros, executable, output_topic):
     """Start the node, subscribe its outputs, and wait until it hears the truth publisher and we hear it."""
     truth = ros.node.create_publisher(SampleBlock, "/rig/truth", TRUTH_QOS)
-    blocks = ros.subscribe(SampleBlock, output_topic)
+    blocks = ros.subscribe(SampleBlock, output_topic, OUTPUT_QOS)
     progress = ros.subscribe(Progress, "/rig/progress")
     proc = ros.start("mb_sensors", "instruments", params={"use_sim_time": True})
     subscriptions = [s for s in ros.node.subscriptions if s.topic_name in (output_topic, "/rig/progress")]
@@ -57,12 +63,20 @@ def start_and_connect(ros, executable, output_topic):
     return proc, truth, blocks, progress
 
 
-def publish_lockstep(ros, truth, progress, first_indices, node_name):
-    """Publish the blocks, never more than 50 ahead of what the node reports processed."""
+def publish_lockstep(ros, truth, progress, first_indices, node_name, outputs):
+    """Publish the blocks, never more than 50 ahead of what the node reports processed nor of the node's output
+    blocks this test has received (one per truth block, less the DAQ filter's delay).
+
+    The test is a consumer of the node's output, and the rig's pacing rule holds for every consumer: the output's
+    writer keeps the last 200 blocks (BLOCK_QOS), and a block lost in transport is sent again only after the writer's
+    next heartbeat (every 3 s) and the reader's answer. A node paced on its own progress alone can run more than 200
+    blocks ahead of a reader stalled on one such block, and the block is then gone for good.
+    """
     def processed():
         return max((p.blocks_processed for p in progress if p.node == node_name), default=0)
     for k, first_index in enumerate(first_indices):
-        ros.spin_until(lambda: k - processed() < 50, 30, f"progress from {node_name}")
+        ros.spin_until(lambda: k - processed() < 50 and k - len(outputs) < 50, 30,
+                       f"progress from {node_name} and its output")
         truth.publish(truth_block(first_index))
     ros.spin_until(lambda: processed() >= len(first_indices), 30, f"progress of all blocks from {node_name}")
 
@@ -94,7 +108,7 @@ def test_laser_measures_the_whirl(ros):
     ratio = round(TRUTH_RATE / rate)
     # the samples whose DAQ filter window has arrived
     known = (n_blocks * BLOCK - 1 - (daq_decimation_taps(ratio).size - 1) // 2) // ratio + 1
-    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(n_blocks)], "/laser_displacement")
+    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(n_blocks)], "/laser_displacement", blocks)
     ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= known, 30, "all laser samples")
 
     first = blocks[0]
@@ -130,7 +144,7 @@ def test_gap_and_reset_reach_the_output(ros):
     proc, truth, blocks, progress = start_and_connect(ros, "load_cell", "/sensors/load_cell")
     # 20 blocks, 7 blocks missing, 10 more, then the simulation restarts at 0 for 6 blocks
     indices = [k * BLOCK for k in range(20)] + [k * BLOCK for k in range(27, 37)] + [k * BLOCK for k in range(6)]
-    publish_lockstep(ros, truth, progress, indices, "/load_cell")
+    publish_lockstep(ros, truth, progress, indices, "/load_cell", blocks)
     ratio = round(TRUTH_RATE / 1000.0)
     delay = (daq_decimation_taps(ratio).size - 1) // 2  # the filter's latency in truth samples
     after_reset = (6 * BLOCK - 1 - delay) // ratio + 1
@@ -156,7 +170,7 @@ def test_instrument_health_warns_of_a_gap(ros):
     arrays = ros.subscribe(DiagnosticArray, "/diagnostics")
     proc, truth, blocks, progress = start_and_connect(ros, "load_cell", "/sensors/load_cell")
     indices = [k * BLOCK for k in range(5)] + [k * BLOCK for k in range(8, 12)]  # 3 blocks lost
-    publish_lockstep(ros, truth, progress, indices, "/load_cell")
+    publish_lockstep(ros, truth, progress, indices, "/load_cell", blocks)
 
     def latest():
         mine = [s for a in arrays for s in a.status if s.name == "load_cell: instrument"]
@@ -176,12 +190,13 @@ def test_parameter_change_is_validated(ros):
             name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
         return ros.call(client, request).results[0]
 
-    publish_lockstep(ros, truth, progress, [0], "/laser_displacement")  # the node now knows the truth rate
+    publish_lockstep(ros, truth, progress, [0], "/laser_displacement", blocks)  # the node now knows the truth rate
     refused = set_double("sample_rate_hz", 3000.0)
     assert not refused.successful and "sample_rate_hz" in refused.reason and "integer" in refused.reason
     assert not set_double("noise_density", -1e-6).successful  # below the declared range
     assert set_double("sample_rate_hz", 2000.0).successful
-    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(1, 5)], "/laser_displacement")
+    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(1, 5)], "/laser_displacement",
+                     blocks)
     ros.spin_until(lambda: len(blocks) >= 3, 30, "blocks at the new rate")
     new_rate = [b for b in blocks if b.sample_rate_hz == 2000.0]
     # still tied to the truth index: the new chain began at truth index BLOCK
@@ -192,7 +207,7 @@ def test_parameter_change_is_validated(ros):
 def test_all_instruments_in_one_process(ros):
     topics = ["accelerometer", "laser_displacement", "torque_meter", "load_cell", "tachometer", "hammer_force"]
     truth = ros.node.create_publisher(SampleBlock, "/rig/truth", TRUTH_QOS)
-    received = {name: ros.subscribe(SampleBlock, f"/sensors/{name}") for name in topics}
+    received = {name: ros.subscribe(SampleBlock, f"/sensors/{name}", OUTPUT_QOS) for name in topics}
     progress = ros.subscribe(Progress, "/rig/progress")
     ros.start("mb_sensors", "instruments", params={"use_sim_time": True})
     ros.spin_until(lambda: truth.get_subscription_count() >= 1
