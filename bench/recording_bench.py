@@ -1,22 +1,25 @@
 """Recorder figures for ``./rig bench``.
 
-Recorder figures for ``./rig bench``: sustained recording rate with nothing lost, beside the rate of writing the same
-bytes with mcap's writer directly, in the same run (``replay_rtf`` is in ``ros_bench``).
+Recorder figures for ``./rig bench``: sustained recording rate of the recorder process with nothing lost, beside the
+rate of writing the same bytes with mcap's writer directly, in the same run (``replay_rtf`` is in ``ros_bench``).
 """
 from __future__ import annotations
 
 import array
-import os
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 
-def _figure(name, value, unit, baseline_name=None, baseline_value=None) -> dict:
+def _figure(name, value, unit, baseline_name=None, baseline_value=None, note=None) -> dict:
     ratio = value / baseline_value if baseline_value else None
     return {"name": name, "value": value, "unit": unit, "baseline_name": baseline_name,
-            "baseline_value": baseline_value, "ratio": ratio}
+            "baseline_value": baseline_value, "ratio": ratio, **({"note": note} if note else {})}
+
+
+def _harness():
+    from bench.ros_bench import _harness as harness  # a RosHarness on a private, localhost-only domain
+    return harness()
 
 
 def _blocks(count: int, samples: int = 100):
@@ -54,74 +57,71 @@ def _direct_write_rate(blocks, folder: Path) -> tuple[float, float]:
     return len(blocks) / wall, total / wall / 1e6
 
 
-def recorder_figures(count: int = 5000, window_blocks: int = 200) -> list[dict]:
+def recorder_figures(count: int = 20000, window_blocks: int = 800, samples: int = 100,
+                     timeout_s: float = 120.0) -> list[dict]:
     """``recorder_msgs_per_s`` and ``recorder_mb_per_s``.
 
-    ``recorder_msgs_per_s`` and ``recorder_mb_per_s``: SampleBlocks published as fast as the recorder's
-    ``/rig/progress`` lets a publisher run ahead by ``window_blocks``; the figure counts only when none is lost.
+    The recorder as a campaign runs it (``ros2 run mb_recording recorder``, its own process) on a private domain;
+    a source here publishes ``count`` serialized SampleBlocks of ``samples`` x 2 channels as fast as the
+    recorder's ``/rig/progress`` lets it run ahead by ``window_blocks``. The recorder reports at most every 20 ms
+    (``ProgressReporter``), so the window caps the rate at ``window_blocks`` per 20 ms: 800 (under the recorder's
+    reader depth of 1000, ``RELIABLE_DEPTH``, and the source's writer depth) leaves the recorder the limit.
+    Rate: from the first block published to the recorder's report of the last; the figure counts only when the
+    closed bag holds every block, with no gap. Baseline: the same bytes through mcap's writer alone, in this process.
     """
-    import rclpy
     from mb_interfaces.msg import Progress, SampleBlock
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    from mb_recording.recorder import Recorder
+    from mb_recording.cdr import read_sample_block_span
+    from mb_recording.reader import read_recording
+    from mb_recording.recorder import RELIABLE_DEPTH
+    from mb_rig_common.stamps import stamp_ns
 
-    blocks = _blocks(count)
+    blocks = _blocks(count, samples)
     folder = Path(tempfile.mkdtemp(prefix="mb_rig_bench_"))
     base_msgs, base_mb = _direct_write_rate(blocks, folder)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    context = Context()
-    rclpy.init(context=context, domain_id=200 + os.getpid() % 30)
+    ros = _harness()
     try:
-        recorder = Recorder(context=context, parameter_overrides=[
-            Parameter("output", value=str(folder / "bag")), Parameter("topics", value=["/bench/block"])])
-        source = rclpy.create_node("bench_source", context=context)
-        publisher = source.create_publisher(SampleBlock, "/bench/block",
-                                            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        reports = ros.subscribe(Progress, "/rig/progress")
+        if window_blocks >= RELIABLE_DEPTH:
+            raise ValueError(f"window_blocks={window_blocks}: below the recorder's reader depth {RELIABLE_DEPTH}")
+        publisher = ros.node.create_publisher(SampleBlock, "/bench/block", QoSProfile(
+            depth=RELIABLE_DEPTH, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
+        recorder = ros.start("mb_recording", "recorder", params={"output": str(folder / "bag"),
+                                                                  "topics": "[/bench/block]"})
+        ros.spin_until(lambda: publisher.get_subscription_count() >= 1, 60, "the recorder's subscription")
         reached = [0]
-        source.create_subscription(Progress, "/rig/progress",
-                                   lambda m: reached.__setitem__(0, m.header.stamp.sec * 10**9
-                                                                 + m.header.stamp.nanosec),
-                                   QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        recorder_executor = SingleThreadedExecutor(context=context)
-        recorder_executor.add_node(recorder)
-        source_executor = SingleThreadedExecutor(context=context)
-        source_executor.add_node(source)
-        done = threading.Event()
-        spinner = threading.Thread(target=lambda: [recorder_executor.spin_once(0.05) for _ in iter(done.is_set, True)])
-        spinner.start()
-        deadline = time.monotonic() + 20
-        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
-            source_executor.spin_once(timeout_sec=0.01)
-        window_ns = window_blocks * 100 * 100_000
+
+        def heard() -> int:
+            while reports:
+                report = reports.pop()
+                if report.node == "/recorder":
+                    reached[0] = max(reached[0], stamp_ns(report.header.stamp))
+            return reached[0]
+        window_ns = window_blocks * samples * 100_000
         start = time.perf_counter()
         for data, end_ns in blocks:
-            while end_ns - reached[0] > window_ns:
-                source_executor.spin_once(timeout_sec=0.001)
+            while end_ns - heard() > window_ns:
+                ros.executor.spin_once(timeout_sec=0.001)
             publisher.publish(data)
         final = blocks[-1][1]
-        while reached[0] < final and time.monotonic() < deadline + 60:
-            source_executor.spin_once(timeout_sec=0.001)
+        ros.spin_until(lambda: heard() >= final, timeout_s, "the recorder to write the last block")
         wall = time.perf_counter() - start
-        written = recorder.blocks_processed
-        lost = count - written + recorder.dropped_samples()
-        done.set()
-        spinner.join()
-        recorder.finish()
-        recorder_executor.shutdown()
-        source_executor.shutdown()
-        recorder.destroy_node()
-        source.destroy_node()
+        status = ros.stop(recorder, timeout=30.0)  # SIGINT: the recorder closes the bag
     finally:
-        context.try_shutdown()
+        ros.close()
+    spans = [read_sample_block_span(m.data) for m in read_recording(folder / "bag") if m.topic == "/bench/block"]
+    indices = [span.first_index for span in spans]
+    lost = count - len(spans) + sum(1 for a, b in zip(indices, indices[1:]) if b != a + samples)
+    if status != 0:
+        raise RuntimeError(f"the recorder exited {status}")
     total_mb = sum(len(d) for d, _ in blocks) / 1e6
     msgs = count / wall if lost == 0 else 0.0
     mb = total_mb / wall if lost == 0 else 0.0
-    return [_figure("recorder_msgs_per_s", msgs, "msg/s", "mcap_writer_direct_msgs_per_s", base_msgs),
-            _figure("recorder_mb_per_s", mb, "MB/s", "mcap_writer_direct_mb_per_s", base_mb)]
+    note = (f"{count} blocks of {samples} samples x 2 channels ({len(blocks[0][0])} bytes), published here, "
+            f"recorded by the recorder's own process; value 0 if a block is lost")
+    return [_figure("recorder_msgs_per_s", msgs, "msg/s", "mcap_writer_direct_msgs_per_s", base_msgs, note),
+            _figure("recorder_mb_per_s", mb, "MB/s", "mcap_writer_direct_mb_per_s", base_mb, note)]
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ from mb_interfaces.msg import SampleBlock
 from numpy.testing import assert_array_equal
 from rclpy.serialization import deserialize_message, serialize_message
 
-from mb_recording.cdr import read_sample_block
+from mb_recording.cdr import read_sample_block, read_sample_block_span
+from mb_rig_common.stamps import block_end_ns
 
 
 @pytest.mark.parametrize('frame_id,sensor', [('', 'x'), ('stator', 'laser_displacement'), ('abc', '')])
@@ -27,6 +28,29 @@ def test_sample_block_round_trip(frame_id, sensor):
     assert (view.channel_names, view.units, view.samples_per_channel) == (['x', 'y'], ['m', 'm'], 5)
     assert_array_equal(view.data, values)
     assert_array_equal(view.resolution, [5e-7, 5e-7])
+
+
+def test_block_span_reads_what_rclpy_serialises_whatever_the_strings_alignment():
+    """Every string length 0-8 (each shifts the alignment of what follows) and 0-3 channels."""
+    rng = np.random.default_rng(5)
+    for k in range(60):
+        lengths = rng.integers(0, 9, size=3)
+        channels = int(rng.integers(0, 4))
+        samples = int(rng.integers(0, 50))
+        msg = SampleBlock(sensor='s' * lengths[1], location='l' * lengths[2], sample_rate_hz=float(rng.uniform(1, 2e4)),
+                          first_index=int(rng.integers(0, 2**62)),
+                          channel_names=['c' * int(n) for n in rng.integers(0, 9, size=channels)],
+                          units=['u' * int(n) for n in rng.integers(0, 9, size=channels)], samples_per_channel=samples)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9))
+        msg.header.frame_id = 'f' * lengths[0]
+        msg.data = array.array('d', rng.normal(size=channels * samples).tobytes())
+        span = read_sample_block_span(serialize_message(msg))
+        assert (span.header.stamp.sec, span.header.stamp.nanosec) == (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        assert (span.sample_rate_hz, span.first_index, span.samples_per_channel) == (
+            msg.sample_rate_hz, msg.first_index, samples), k
+        assert block_end_ns(span) == block_end_ns(msg)
+    with pytest.raises(ValueError):
+        read_sample_block_span(serialize_message(msg)[:20])
 
 
 def test_truncated_payload_is_refused():

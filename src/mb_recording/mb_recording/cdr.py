@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 _STAMP = struct.Struct('<iI')
+_UINT32 = struct.Struct('<I')
+_RATE_INDEX = struct.Struct('<dQ')
 
 
 @dataclass
@@ -91,6 +93,59 @@ def leading_stamp_ns(payload: bytes) -> int | None:
         return None
     sec, nanosec = _STAMP.unpack_from(payload, 4)
     return sec * 1_000_000_000 + nanosec
+
+
+@dataclass
+class SampleBlockSpan:
+    """Where a SampleBlock lies in its stream: what :func:`mb_rig_common.stamps.block_end_ns` and a gap count need."""
+
+    header: Header
+    sample_rate_hz: float
+    first_index: int
+    samples_per_channel: int
+
+
+def read_sample_block_span(payload: bytes) -> SampleBlockSpan:
+    """The stamp, rate, first index and length of a SampleBlock's CDR bytes, its strings and samples skipped.
+
+    What a recorder or a replay needs of every block, at a third of the cost of :func:`read_sample_block`;
+    ValueError if malformed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mb_rig_common.stamps import block_end_ns
+    >>> data = write_sample_block(10**9, 'stator', 'laser', 'bush', 1e4, 500, ['x'], ['m'], np.zeros((1, 100)), [0.0])
+    >>> span = read_sample_block_span(data)
+    >>> span.first_index, span.samples_per_channel, block_end_ns(span)
+    (500, 100, 1010000000)
+    """
+    if len(payload) < 4 or payload[1] != 1:  # big-endian, or not CDR: the whole reader says which
+        view = read_sample_block(payload)
+        return SampleBlockSpan(view.header, view.sample_rate_hz, view.first_index, view.samples_per_channel)
+    # little-endian, as rclpy writes it: the fields up to samples_per_channel on precompiled structs (offsets
+    # count from byte 4, the end of the encapsulation header)
+    try:
+        sec, nanosec = _STAMP.unpack_from(payload, 4)
+        pos = 12
+        for _ in range(3):  # frame_id, sensor, location: a uint32 length, the bytes
+            pos += (-(pos - 4)) % 4
+            pos += 4 + _UINT32.unpack_from(payload, pos)[0]
+        pos += (-(pos - 4)) % 8
+        rate, first_index = _RATE_INDEX.unpack_from(payload, pos)
+        pos += 16
+        for _ in range(2):  # channel_names, units: a uint32 count, the strings
+            pos += (-(pos - 4)) % 4
+            count = _UINT32.unpack_from(payload, pos)[0]
+            pos += 4
+            for _ in range(count):
+                pos += (-(pos - 4)) % 4
+                pos += 4 + _UINT32.unpack_from(payload, pos)[0]
+        pos += (-(pos - 4)) % 4
+        samples = _UINT32.unpack_from(payload, pos)[0]
+    except struct.error as error:
+        raise ValueError(f'malformed SampleBlock: {error}') from None
+    return SampleBlockSpan(Header(Stamp(sec, nanosec), ''), rate, first_index, samples)
 
 
 def read_sample_block(payload: bytes) -> SampleBlockView:

@@ -23,20 +23,22 @@ import rclpy
 import rclpy.executors
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
-from mb_rig_common.stamps import block_end_ns
+from mb_rig_common.stamps import block_end_ns, stamp_ns
 
-from .cdr import leading_stamp_ns
+from .cdr import leading_stamp_ns, read_sample_block_span
 from .ros_support import SAMPLE_BLOCK_TYPE, matching_qos, message_class, to_bag_qos
 from .schema import InterfaceNotFoundError, message_definition
 from .writer import COMPRESSIONS, McapRecordingWriter
 
 #: History depth of reliable subscriptions: room for bursts between executor turns.
 RELIABLE_DEPTH = 1000
+#: Messages written from one subscription per executor wake-up at most. An executor turn costs several times the
+#: writing of a message, so a burst is taken in one turn; the bound gives the other topics and ~/stop their turn.
+TAKEN_PER_TURN = 64
 
 
 def default_output(now: datetime.datetime | None = None) -> Path:
@@ -121,7 +123,6 @@ class Recorder(Node):
         self.subscriptions_by_topic: dict[str, object] = {}
         self.header_topics: set[str] = set()
         self.block_topics: dict[str, _BlockTopic] = {}
-        self.block_class = None
         self.blocks_processed = 0
         self.failed: OSError | None = None
         self.finished = False
@@ -176,39 +177,60 @@ class Recorder(Node):
         if header_first(definition):
             self.header_topics.add(topic)
         if type_name == SAMPLE_BLOCK_TYPE:
-            self.block_class = msg_class
             self.block_topics[topic] = _BlockTopic()
         self.subscriptions_by_topic[topic] = self.create_subscription(
-            msg_class, topic, lambda data, topic=topic: self.on_message(topic, data), qos, raw=True)
+            msg_class, topic, lambda data, topic=topic: self.on_messages(topic, data), qos, raw=True)
         if type_name == SAMPLE_BLOCK_TYPE:
             self.reporter.watch(self.subscriptions_by_topic[topic])
         self.get_logger().info(f"recording {topic} ({type_name}, {qos.reliability.name.lower()})")
 
     # -- recording -------------------------------------------------------------------------------------------------
 
-    def on_message(self, topic: str, data: bytes) -> None:
-        """Write one raw message; account SampleBlocks for the progress report."""
+    def on_messages(self, topic: str, data: bytes) -> None:
+        """Write the message the executor took and what else has arrived on its topic (``TAKEN_PER_TURN``).
+
+        The messages of one turn share its log time (the node's clock when the turn began) and one progress report.
+        """
         if self.finished:
             return
         log_ns = self.get_clock().now().nanoseconds
-        stamp_ns = leading_stamp_ns(data) if topic in self.header_topics else None
-        publish_ns = log_ns if stamp_ns is None else stamp_ns
+        subscription = self.subscriptions_by_topic[topic]
+        written = self.on_message(topic, data, log_ns)
+        handle, msg_type = subscription.handle, subscription.msg_type
+        with handle:  # held as the executor holds it to take a message
+            for _ in range(TAKEN_PER_TURN - 1):
+                if not written:
+                    break
+                taken = handle.take_message(msg_type, True)
+                if taken is None:
+                    break
+                written = self.on_message(topic, taken[0], log_ns)
+        if topic in self.block_topics:
+            self.publish_progress()
+
+    def on_message(self, topic: str, data: bytes, log_ns: int) -> bool:
+        """Write one raw message and account a SampleBlock for the progress report; False when writing failed."""
+        block_topic = self.block_topics.get(topic)
+        if block_topic is not None:
+            block = read_sample_block_span(data)
+            publish_ns = stamp_ns(block.header.stamp)
+        else:
+            header_stamp = leading_stamp_ns(data) if topic in self.header_topics else None
+            publish_ns = log_ns if header_stamp is None else header_stamp
         try:
             self.writer.write(topic, data, log_ns, publish_ns)
         except OSError as error:
             self.failed = error
             self.get_logger().error(str(error))
             self.finish()
-            return
-        block_topic = self.block_topics.get(topic)
+            return False
         if block_topic is not None:
-            block = deserialize_message(data, self.block_class)
             if block_topic.next_index is not None and block.first_index > block_topic.next_index:
                 block_topic.dropped += block.first_index - block_topic.next_index
             block_topic.next_index = block.first_index + block.samples_per_channel
             block_topic.end_ns = max(block_topic.end_ns, block_end_ns(block))
             self.blocks_processed += 1
-            self.publish_progress()
+        return True
 
     def progress_stamp_ns(self) -> int:
         """Sim time up to which every SampleBlock topic seen so far is written (0 before the first block)."""

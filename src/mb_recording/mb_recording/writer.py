@@ -69,8 +69,12 @@ class _FileStats:
 
     def add(self, topic: str, log_time_ns: int, size: int) -> None:
         self.message_count += 1
-        self.start_ns = log_time_ns if self.start_ns is None else min(self.start_ns, log_time_ns)
-        self.end_ns = log_time_ns if self.end_ns is None else max(self.end_ns, log_time_ns)
+        if self.start_ns is None:
+            self.start_ns = self.end_ns = log_time_ns
+        elif log_time_ns < self.start_ns:
+            self.start_ns = log_time_ns
+        elif log_time_ns > self.end_ns:
+            self.end_ns = log_time_ns
         self.bytes_written += size
         self.messages_per_topic[topic] = self.messages_per_topic.get(topic, 0) + 1
 
@@ -204,8 +208,12 @@ class McapRecordingWriter:
             current = self.files[-1]
         channel_id = self._channel_ids[topic]
         size = len(data) + _MESSAGE_OVERHEAD
-        self._guard(lambda: self._writer.add_message(channel_id, int(log_time_ns), data, int(publish_time_ns),
-                                                     sequence=entry.message_count))
+        try:  # as _guard, without a closure per message
+            self._writer.add_message(channel_id, int(log_time_ns), data, int(publish_time_ns),
+                                     sequence=entry.message_count)
+        except OSError as error:
+            self._broken = _write_error(self.path, error)
+            raise self._broken from error
         entry.message_count += 1
         current.add(topic, int(log_time_ns), size)
         self._chunk_bytes += size
