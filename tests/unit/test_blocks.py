@@ -89,3 +89,29 @@ def test_reset_and_summary():
     asm.reset()
     asm.add(make_block(0, 5))
     assert asm.summary()["dropped_samples"] == 0 and asm.samples == 5
+
+
+@pytest.mark.parametrize("max_samples", [None, 1, 700, 5000])
+def test_long_streams_of_random_blocks_hold_what_a_plain_concatenation_holds(max_samples):
+    """Blocks of 1-600 samples with gaps and repeats, read between blocks: what is held is, sample for sample, the
+    tail of the whole stream concatenated (NaN in the gaps), whatever compaction or growth of storage happened."""
+    rng = np.random.default_rng(11)
+    asm = BlockAssembler(max_samples=max_samples)
+    expected, first = [], 0
+    for k in range(250):
+        n = int(rng.integers(1, 600))
+        jump = int(rng.choice([0, 0, 0, 7, -3])) if k else 0
+        first = max(first + jump, 0) if k else 0
+        asm.add(make_block(first, n))
+        start = len(expected)
+        if first > start:
+            expected += [np.nan] * (first - start)
+        values = list(first + np.arange(n, dtype=float))
+        expected += values[len(expected) - first:] if first < len(expected) else values
+        first += n
+        whole = np.asarray(expected)
+        held = whole if max_samples is None else whole[-max_samples:]
+        assert asm.samples == held.size and asm.start_index == whole.size - held.size
+        assert_array_equal(asm.channel("x"), held)
+        lo = int(rng.integers(0, held.size))
+        assert_array_equal(asm.segment(lo, held.size)["y"], 1000.0 + held[lo:])

@@ -60,8 +60,11 @@ class BlockAssembler:
 
     def reset(self) -> None:
         """Forget all samples and counts (the instrument's stream restarted)."""
-        self._chunks: list[np.ndarray] = []
-        self._joined: np.ndarray | None = None
+        # the samples held are _buffer[:, _lo:_hi]; a block is copied in once, and the buffer is compacted (or
+        # doubled) only when a block does not fit behind them, so adding a block costs its own samples, not the
+        # window's (with max_samples the window slides by moving _lo)
+        self._buffer: np.ndarray | None = None
+        self._lo = self._hi = 0
         self._held = 0
         self.start_index: int | None = None
         self.next_index: int | None = None
@@ -119,22 +122,34 @@ class BlockAssembler:
         return lost
 
     def _append(self, rows: np.ndarray) -> None:
-        self._chunks.append(rows)
-        self._joined = None
-        self._held += rows.shape[1]
+        n = rows.shape[1]
+        if self._buffer is None or self._hi + n > self._buffer.shape[1]:
+            held = self._buffer[:, self._lo:self._hi] if self._buffer is not None else rows[:, :0]
+            needed = held.shape[1] + n
+            capacity = self._buffer.shape[1] if self._buffer is not None else 0
+            if 2 * needed > capacity:  # room for at least as much again after the compaction
+                capacity = max(2 * needed, 1024)
+                if self.max_samples is not None:
+                    capacity = min(capacity, max(2 * (self.max_samples + n), 1024))
+                buffer = np.empty((rows.shape[0], capacity))
+            else:
+                buffer = self._buffer
+            buffer[:, :held.shape[1]] = held  # overlapping in place: numpy copies through a temporary
+            self._buffer, self._lo, self._hi = buffer, 0, held.shape[1]
+        self._buffer[:, self._hi:self._hi + n] = rows
+        self._hi += n
+        self._held += n
         if self.max_samples is not None and self._held > self.max_samples:
-            kept = self._join()[:, -self.max_samples:]
-            self.start_index += self._held - self.max_samples
-            self._chunks = [kept]
-            self._joined = kept
+            drop = self._held - self.max_samples
+            self._lo += drop
+            self.start_index += drop
             self._held = self.max_samples
 
     def _join(self) -> np.ndarray:
-        if self._joined is None:
-            width = len(self.channels or ())
-            self._joined = np.concatenate(self._chunks, axis=1) if self._chunks else np.zeros((width, 0))
-            self._chunks = [self._joined] if self._chunks else []
-        return self._joined
+        """The samples held, (channels, samples): a view of the buffer, valid until the next block."""
+        if self._buffer is None:
+            return np.zeros((len(self.channels or ()), 0))
+        return self._buffer[:, self._lo:self._hi]
 
     @property
     def samples(self) -> int:
@@ -148,9 +163,24 @@ class BlockAssembler:
         return self._join()[self.channels.index(name)].copy()
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """All channels as ``{name: samples}``."""
+        """All channels as ``{name: samples}`` (copies)."""
+        return self.segment(0, self._held)
+
+    def segment(self, start: int, stop: int) -> dict[str, np.ndarray]:
+        """Samples ``start`` to ``stop`` (positions among those held, as in a slice) of every channel (copies).
+
+        Only the segment is copied: a window of a long record costs its own length.
+
+        Examples
+        --------
+        >>> asm = BlockAssembler()
+        >>> asm.add({"first_index": 0, "samples_per_channel": 3, "channel_names": ["x"], "data": [1.0, 2.0, 3.0]})
+        0
+        >>> asm.segment(1, 3)
+        {'x': array([2., 3.])}
+        """
         joined = self._join()
-        return {name: joined[i].copy() for i, name in enumerate(self.channels or ())}
+        return {name: joined[i, start:stop].copy() for i, name in enumerate(self.channels or ())}
 
     def times(self) -> np.ndarray:
         """Time of each held sample since the stream's index 0 [s] (needs the blocks' sample rate)."""

@@ -175,9 +175,7 @@ class InputStream:
         first = self.assembler.start_index
         lo = min(max(self.index_at(t_start), first), self.assembler.next_index)
         hi = min(max(self.index_at(t_end), lo), self.assembler.next_index)
-        arrays = self.assembler.arrays()
-        times = self.time_of(np.arange(lo, hi))
-        return times, {c: a[lo - first:hi - first] for c, a in arrays.items()}
+        return self.time_of(np.arange(lo, hi)), self.assembler.segment(lo - first, hi - first)
 
 
 class AnalysisNode(Node):

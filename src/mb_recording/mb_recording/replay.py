@@ -25,13 +25,13 @@ import yaml
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
-from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from mb_rig_common import topics
 from mb_rig_common.qos import CLOCK_QOS, PROGRESS_QOS
 from mb_rig_common.stamps import block_end_ns, set_stamp_ns, stamp_ns
 
+from .cdr import read_sample_block_span
 from .reader import RecordingDamage, RecordingReader, read_recording
 from .ros_support import SAMPLE_BLOCK_TYPE, from_bag_qos, message_class
 from .schema import QosProfile
@@ -136,7 +136,6 @@ class Replay(Node):
         self.publishers_by_topic: dict[str, object] = {}
         # the SampleBlock topics the recording's summary says hold blocks (empty for a file without a summary)
         self.block_topics: set[str] = set()
-        self.block_class = None
         self.stopping = False
         self.reader: RecordingReader = read_recording(self.recording)
         self.clock_class = message_class("rosgraph_msgs/msg/Clock")
@@ -188,8 +187,6 @@ class Replay(Node):
     def _publisher(self, topic: str, schema_name: str, channel_metadata: dict[str, str]):
         if topic not in self.publishers_by_topic:
             msg_class = message_class(schema_name)
-            if schema_name == SAMPLE_BLOCK_TYPE:
-                self.block_class = msg_class
             qos = from_bag_qos(_recorded_qos(channel_metadata), PUBLISH_DEPTH)
             if schema_name == SAMPLE_BLOCK_TYPE:
                 # offered transient-local whatever was recorded: it matches volatile readers and the rig's own
@@ -267,7 +264,7 @@ class Replay(Node):
             # waits for a block it holds itself.
             frontier_ns = self.frontier_ns(last_block_end)
             if message.schema_name == SAMPLE_BLOCK_TYPE:
-                block = deserialize_message(message.data, self.block_class)
+                block = read_sample_block_span(message.data)
             if self.rate > 0:
                 due = wall_start + (message.log_time - first_log) * 1e-9 / self.rate
                 while not self.stopping and time.monotonic() < due:  # short sleeps: SIGINT stops at once
