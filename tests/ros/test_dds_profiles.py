@@ -22,13 +22,6 @@ def test_the_profiles_file_names_the_events_topic_and_every_process_gets_it():
                and p.get('is_default_profile') == 'true']
     period = [e for e in default[0].iter() if e.tag.endswith('leaseAnnouncement')][0]
     assert int(period.find('{*}sec').text) + 1e-9 * int(period.find('{*}nanosec').text) <= 0.5
-    # every other writer (the blocks) repairs a sample lost in transport within a tenth of a second, not at the
-    # default 3 s heartbeat: a reliable block stream would stall that long, and a writer keeping its last N samples
-    # could have let the sample go by then
-    writers = [w for w in ET.parse(DDS_PROFILES_FILE).getroot() if w.tag.endswith('data_writer')
-               and w.get('is_default_profile') == 'true']
-    beat = [e for e in writers[0].iter() if e.tag.endswith('heartbeatPeriod')][0]
-    assert int(beat.find('{*}sec').text) + 1e-9 * int(beat.find('{*}nanosec').text) <= 0.1
     assert with_dds_profiles({})[DDS_PROFILES_VARIABLE] == str(DDS_PROFILES_FILE)
     assert with_dds_profiles({DDS_PROFILES_VARIABLE: '/mine.xml'})[DDS_PROFILES_VARIABLE] == '/mine.xml'
     assert os.environ.get(DDS_PROFILES_VARIABLE) == str(DDS_PROFILES_FILE)  # ./rig sets it for this process

@@ -17,15 +17,6 @@
       </builtin>
     </rtps>
   </participant>
-  <!-- Every other writer of the rig (the blocks above all): a sample lost on its way (a burst that fills a reader's
-       shared-memory port) is sent again when the reader answers the writer's heartbeat, every 3 s by default; a
-       reliable stream then stalls for up to 3 s, and a writer that keeps only its last N samples may have dropped
-       it by then. 20 ms: a heartbeat goes out only while a sample is unacknowledged. -->
-  <data_writer profile_name="rig_writer" is_default_profile="true">
-    <times>
-      <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
-    </times>
-  </data_writer>
   <!-- /rig/events: a reader acknowledges a sample when the writer's heartbeat asks for it, every 3 s by default.
        The replay waits for each event's acknowledgement before it goes on (an event overtaken by later blocks
        would change results), so at 3 s a ten-point recording took a minute of waiting; 2 ms costs a few packets
