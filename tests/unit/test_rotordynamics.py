@@ -46,6 +46,19 @@ def test_bode_curve_passes_through_the_simulated_points_within_1_percent():
         unbalance_response(params, [22.0]).rro_pkpk_m[0]
 
 
+def test_bode_curve_solved_for_all_speeds_at_once_is_the_steady_response_at_each():
+    # the curve solves every speed in one batch (linear.steady_response_batch): each point must be the one-speed
+    # steady_response at its own speed (pivot friction on, so each speed has its own fixed point), to 1e-9
+    from mb_sim.linear import steady_response
+    params = resolve_params()
+    speeds_hz = [5.0, 21.0, 23.5, 60.5, 140.0]
+    bode = unbalance_response(params, speeds_hz, z_body=0.0)
+    for i, speed in enumerate(speeds_hz):
+        q = steady_response({**params, "speed_hz": speed}).amplitudes[1]
+        np.testing.assert_allclose([bode.amplitude_x_0pk_m[i], bode.amplitude_y_0pk_m[i]],
+                                   [abs(q[0]), abs(q[1])], rtol=1e-9)
+
+
 @pytest.mark.parametrize("zeta", [0.02, 0.05])
 def test_amplification_factor_of_one_degree_of_freedom_is_one_over_two_zeta(zeta):
     # symmetric bearings and the unbalance in the CM plane, mu = 0: the CM translates as m X'' + 2c X' + 2k X =

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from .linear import modal, steady_response
+from .linear import modal, steady_response, steady_response_batch
 from .params import ParameterError, check_params
 
 __all__ = ["API_AF_CRITICALLY_DAMPED", "CriticalSpeedMargin", "HalfPower", "ModeShape", "UnbalanceResponse",
@@ -165,9 +165,13 @@ def unbalance_response(params, speeds_hz, z_body=None, friction=True) -> Unbalan
     x = np.zeros(speeds.size, dtype=complex)
     y = np.zeros(speeds.size, dtype=complex)
     status = []
+    try:  # every speed at once (the same responses to round-off); one by one when a speed has none
+        responses = steady_response_batch([{**params, "speed_hz": float(speed)} for speed in speeds])
+    except ParameterError:
+        responses = [None] * speeds.size
     for i, speed in enumerate(speeds):
         try:
-            response = steady_response({**params, "speed_hz": float(speed)})
+            response = responses[i] or steady_response({**params, "speed_hz": float(speed)})
         except ParameterError as error:
             status.append(f"no periodic solution: {error}")
             continue
