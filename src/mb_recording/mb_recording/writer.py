@@ -208,12 +208,8 @@ class McapRecordingWriter:
             current = self.files[-1]
         channel_id = self._channel_ids[topic]
         size = len(data) + _MESSAGE_OVERHEAD
-        try:  # as _guard, without a closure per message
-            self._writer.add_message(channel_id, int(log_time_ns), data, int(publish_time_ns),
-                                     sequence=entry.message_count)
-        except OSError as error:
-            self._broken = _write_error(self.path, error)
-            raise self._broken from error
+        self._guard(self._writer.add_message, channel_id, int(log_time_ns), data, int(publish_time_ns),
+                    sequence=entry.message_count)  # the arguments passed: no closure per message
         entry.message_count += 1
         current.add(topic, int(log_time_ns), size)
         self._chunk_bytes += size
@@ -302,10 +298,10 @@ class McapRecordingWriter:
 
     # -- internals -------------------------------------------------------------------------------------------------
 
-    def _guard(self, action) -> None:
-        """Run a write action; turn an OSError into one naming the file, and refuse further writes."""
+    def _guard(self, action, *args, **kwargs) -> None:
+        """Run ``action(*args, **kwargs)``; turn an OSError into one naming the file, and refuse further writes."""
         try:
-            action()
+            action(*args, **kwargs)
         except OSError as error:
             self._broken = _write_error(self.path, error)
             raise self._broken from error
