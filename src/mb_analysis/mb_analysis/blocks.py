@@ -65,7 +65,6 @@ class BlockAssembler:
         # window's (with max_samples the window slides by moving _lo)
         self._buffer: np.ndarray | None = None
         self._lo = self._hi = 0
-        self._held = 0
         self.start_index: int | None = None
         self.next_index: int | None = None
         self.gap_count = 0
@@ -138,12 +137,10 @@ class BlockAssembler:
             self._buffer, self._lo, self._hi = buffer, 0, held.shape[1]
         self._buffer[:, self._hi:self._hi + n] = rows
         self._hi += n
-        self._held += n
-        if self.max_samples is not None and self._held > self.max_samples:
-            drop = self._held - self.max_samples
+        if self.max_samples is not None and self.samples > self.max_samples:
+            drop = self.samples - self.max_samples
             self._lo += drop
             self.start_index += drop
-            self._held = self.max_samples
 
     def _join(self) -> np.ndarray:
         """The samples held, (channels, samples): a view of the buffer, valid until the next block."""
@@ -154,7 +151,7 @@ class BlockAssembler:
     @property
     def samples(self) -> int:
         """Samples held per channel (gap fill included)."""
-        return self._held
+        return self._hi - self._lo
 
     def channel(self, name: str) -> np.ndarray:
         """Contiguous samples of one channel (a copy)."""
@@ -164,7 +161,7 @@ class BlockAssembler:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """All channels as ``{name: samples}`` (copies)."""
-        return self.segment(0, self._held)
+        return self.segment(0, self.samples)
 
     def segment(self, start: int, stop: int) -> dict[str, np.ndarray]:
         """Samples ``start`` to ``stop`` (positions among those held, as in a slice) of every channel (copies).
@@ -186,7 +183,8 @@ class BlockAssembler:
         """Time of each held sample since the stream's index 0 [s] (needs the blocks' sample rate)."""
         if not self.sample_rate_hz:
             raise ValueError("times() needs sample_rate_hz, which no block gave")
-        return (self.start_index + np.arange(self._held)) / self.sample_rate_hz if self._held else np.zeros(0)
+        held = self.samples
+        return (self.start_index + np.arange(held)) / self.sample_rate_hz if held else np.zeros(0)
 
     def summary(self) -> dict:
         """JSON-safe counters."""
