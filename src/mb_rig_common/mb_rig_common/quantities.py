@@ -246,13 +246,13 @@ def runout(x, y, theta) -> Runout:
 
 
 def _rows(theta, lengths):
-    """Rows of angles as floats, the record lengths as ints, and the mask of the samples within each record."""
+    """Rows of angles as floats and the record lengths as ints, checked against each other."""
     theta = np.asarray(theta, dtype=float)
     lengths = np.asarray(lengths, dtype=np.int64)
     if theta.ndim != 2 or lengths.shape != theta.shape[:1] or np.any((lengths < 0) | (lengths > theta.shape[1])):
         raise ValueError(f"records as rows: theta of shape (m, L) and m lengths from 0 to L, got {theta.shape} and "
                          f"{lengths.shape}")
-    return theta, lengths, np.arange(theta.shape[1]) < lengths[:, None]
+    return theta, lengths
 
 
 def whole_revolutions_rows(theta, lengths) -> tuple[np.ndarray, np.ndarray]:
@@ -263,7 +263,7 @@ def whole_revolutions_rows(theta, lengths) -> tuple[np.ndarray, np.ndarray]:
     revs, n : ndarray of int (m,)
         As ``whole_revolutions`` gives them row by row.
     """
-    theta, lengths, _ = _rows(theta, lengths)
+    theta, lengths = _rows(theta, lengths)
     return _whole_revolutions_rows(theta, lengths)[:2]
 
 
@@ -301,7 +301,7 @@ def runout_rows(x, y, theta, lengths) -> Runout:
     ValueError
         A record covers less than one whole revolution.
     """
-    theta, lengths, _ = _rows(theta, lengths)
+    theta, lengths = _rows(theta, lengths)
     xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     revs, n, turned = _whole_revolutions_rows(theta, lengths)
     if np.any(revs < 1):
@@ -354,7 +354,7 @@ def order_amplitudes_rows(theta, signals, lengths, orders) -> np.ndarray:
         one array, the small normal equations record by record with the operations of ``order_fit``: the
         amplitudes equal ``order_fit``'s bit for bit.
     """
-    theta, lengths, _ = _rows(theta, lengths)
+    theta, lengths = _rows(theta, lengths)
     orders = tuple(int(k) for k in orders)
     signals = [np.asarray(signal, dtype=float) for signal in signals]
     basis = np.empty((theta.shape[0], 1 + 2 * len(orders), theta.shape[1]))

@@ -170,11 +170,13 @@ def unbalance_response(params, speeds_hz, z_body=None, friction=True) -> Unbalan
     except ParameterError:
         responses = [None] * speeds.size
     for i, speed in enumerate(speeds):
-        try:
-            response = responses[i] or steady_response({**params, "speed_hz": float(speed)})
-        except ParameterError as error:
-            status.append(f"no periodic solution: {error}")
-            continue
+        response = responses[i]
+        if response is None:
+            try:
+                response = steady_response({**params, "speed_hz": float(speed)})
+            except ParameterError as error:
+                status.append(f"no periodic solution: {error}")
+                continue
         q = response.amplitudes.get(1)
         if q is None:
             status.append("ok")
