@@ -10,16 +10,7 @@ import tempfile
 import time
 from pathlib import Path
 
-
-def _figure(name, value, unit, baseline_name=None, baseline_value=None, note=None) -> dict:
-    ratio = value / baseline_value if baseline_value else None
-    return {"name": name, "value": value, "unit": unit, "baseline_name": baseline_name,
-            "baseline_value": baseline_value, "ratio": ratio, **({"note": note} if note else {})}
-
-
-def _harness():
-    from bench.ros_bench import _harness as harness  # a RosHarness on a private, localhost-only domain
-    return harness()
+from bench.ros_bench import _figure, _harness  # _harness: a RosHarness on a private, localhost-only domain
 
 
 def _blocks(count: int, samples: int = 100):
@@ -120,8 +111,8 @@ def recorder_figures(count: int = 20000, window_blocks: int = 800, samples: int 
     mb = total_mb / wall if lost == 0 else 0.0
     note = (f"{count} blocks of {samples} samples x 2 channels ({len(blocks[0][0])} bytes), published here, "
             f"recorded by the recorder's own process; value 0 if a block is lost")
-    return [_figure("recorder_msgs_per_s", msgs, "msg/s", "mcap_writer_direct_msgs_per_s", base_msgs, note),
-            _figure("recorder_mb_per_s", mb, "MB/s", "mcap_writer_direct_mb_per_s", base_mb, note)]
+    return [_figure("recorder_msgs_per_s", msgs, "msg/s", "mcap_writer_direct_msgs_per_s", base_msgs, note=note),
+            _figure("recorder_mb_per_s", mb, "MB/s", "mcap_writer_direct_mb_per_s", base_mb, note=note)]
 
 
 if __name__ == "__main__":
