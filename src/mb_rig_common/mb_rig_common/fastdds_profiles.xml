@@ -26,4 +26,24 @@
       <heartbeatPeriod><sec>0</sec><nanosec>2000000</nanosec></heartbeatPeriod>
     </times>
   </data_writer>
+  <!-- /analysis/*: a result is published once per record, the last one of a run just before the recorder is told to
+       stop. A sample lost on the way (a reader's shared-memory queue full while it writes a burst) is sent again
+       only when the writer's heartbeat reveals the gap, as no later sample follows. At the default 3 s that comes
+       after the recorder's drain (mb_recording.recorder.DRAIN_QUIET_S, 0.2 s) has closed the file, and the
+       recording lacks a result the live run had. 20 ms, on topics of a few messages per second. -->
+  <data_writer profile_name="/analysis/damping">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
+  <data_writer profile_name="/analysis/runout">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
+  <data_writer profile_name="/analysis/friction">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>
