@@ -198,7 +198,10 @@ def test_analyze_replays_to_the_live_results(name, campaign):
     the last blocks of a point (another topic) used to end its record early and lose the first RRO."""
     doc = campaign(name)
     replayed = rig_json('analyze', doc['recordings'][0], '--no-report')  # (the report: test_analysis_report)
-    assert replayed['replay_equals_live'] == HELD[name]
+    # on a failure: the records of each side (a result missing from the recording, or one made differently)
+    assert replayed['replay_equals_live'] == HELD[name], {side: {k: (v.get('records'), v.get('all') or v.get('zeta'))
+                                                                 for k, v in replayed[side].items() if k != 'points'}
+                                                          for side in ('results', 'live')}
     assert replayed['dropped_samples'] == 0
     if name == 'impulse':
         live = doc['results']['damping']['cases'][0]
