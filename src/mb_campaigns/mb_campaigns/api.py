@@ -20,11 +20,12 @@ from pathlib import Path
 
 from mb_campaigns.procedures import find_procedure, points, procedure_name
 from mb_campaigns.replay_analysis import analyze_recording
-from mb_campaigns.runner import CampaignInterrupted, CampaignRunner, available_campaigns, load_campaign
+from mb_campaigns.runner import CampaignFailure, CampaignInterrupted, CampaignRunner, available_campaigns, load_campaign
 from mb_rig_common.numbers import json_safe
 
-__all__ = ["analysis_folder", "analyze_recording", "available_campaigns", "campaign_cost", "new_run_dir",
-           "run_campaign", "summary_rows", "write_analysis_report", "write_calibration"]
+__all__ = ["ReportWriter", "analysis_folder", "analyze_recording", "available_campaigns", "campaign_cost",
+           "new_run_dir", "run_campaign", "summary_rows", "write_analysis_report", "write_calibration",
+           "write_report"]
 
 
 def new_run_dir(out: Path, name: str) -> Path:
@@ -75,7 +76,8 @@ def campaign_cost(name: str, preset: str | None, overrides: dict, quick: bool) -
 
 
 def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool, env: dict | None = None,
-                 say=_stderr, on_point=None, stop_requested=None, view_topics: bool = False) -> tuple[dict, Path]:
+                 say=_stderr, on_point=None, stop_requested=None, view_topics: bool = False,
+                 reports=None) -> tuple[dict, Path]:
     """Run campaign ``name`` and write its run folder.
 
     Parameters
@@ -101,6 +103,9 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
     view_topics : bool
         Also write each recording's instrument samples unpacked as the live view serves them (``/view/*``, one
         JSON message per sample) into ``<recording>_view.mcap`` beside it, listed under ``view_recordings``.
+    reports : ReportWriter, optional
+        Writes the report (and the runs index) while the caller goes on, e.g. with the next campaign; its
+        ``wait()`` says when every report is written. Default: written before this returns.
 
     Returns
     -------
@@ -133,6 +138,11 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
             doc['interrupted'] = interrupted.reason
             (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
             interrupted.doc, interrupted.run_dir = doc, run_dir
+        if reports is not None:  # the previous campaign's report, and its index, before this index
+            try:
+                reports.wait()
+            except CampaignFailure as error:
+                say(str(error))
         _rebuild_index(out, say)
         raise
     finally:
@@ -147,14 +157,85 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
             write_view_file(recording, view)
             doc['view_recordings'].append(str(view))
     (run_dir / 'results.json').write_text(json.dumps(doc, indent=1))
+    if not report_available():
+        doc['report'] = None
+    (reports or ReportWriter(say, background=False)).submit(run_dir, out)
+    return doc, run_dir
+
+
+def report_available() -> bool:
+    """Whether the report package (matplotlib) is installed."""
     try:
+        import mb_campaigns.report  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def write_report(run_dir: Path, out: Path, say=_stderr) -> None:
+    """``report.html`` of a run folder (when the report package is installed), then ``out/index.html``."""
+    if report_available():
         from mb_campaigns.report import build_report
         say('writing the report')
         build_report(run_dir)
-    except ImportError:
-        doc['report'] = None
-    _rebuild_index(out, say)
-    return doc, run_dir
+    _rebuild_index(Path(out), say)
+
+
+class ReportWriter:
+    """Writes campaign reports, one at a time; with ``background``, in a child process while the caller goes on.
+
+    A report is CPU work in matplotlib (2-6 s a campaign) that needs nothing of the graph: ``./rig demo`` draws one
+    campaign's figures while the next campaign's graph starts and runs. The child is forked once the campaign's
+    graph has stopped, so it has every module loaded and nothing of ROS running; it writes what
+    :func:`write_report` writes and exits. Where ``os.fork`` is missing, or without ``background``, the report is
+    written in this process before :meth:`submit` returns.
+    """
+
+    def __init__(self, say=_stderr, background: bool = True):
+        import os
+        self.say, self.background = say, background and hasattr(os, 'fork')
+        self.pending: tuple[int, Path] | None = None  # (pid, run folder) of the report being written
+
+    def submit(self, run_dir: Path, out: Path) -> None:
+        """Write the report of ``run_dir``, after the one being written (a failure of that one is raised here)."""
+        import os
+        self.wait()
+        if not self.background:
+            write_report(run_dir, out, self.say)
+            return
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:  # the child: the report, then out without the parent's clean-up (its graph, its files)
+            import signal
+            # a Ctrl-C is the parent's to handle (it stops its graph, then waits for this report of a finished
+            # campaign); a SIGTERM sent to this process ends it
+            for signum in (signal.SIGINT, signal.SIGHUP):
+                signal.signal(signum, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            status = 1
+            try:
+                write_report(run_dir, out, self.say)
+                status = 0
+            except BaseException:  # noqa: BLE001 - said on stderr; the parent reports the exit status
+                import traceback
+                traceback.print_exc()
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(status)
+        self.pending = (pid, run_dir)
+
+    def wait(self) -> None:
+        """Until the report being written is done; a CampaignFailure naming the run folder if it failed."""
+        import os
+        if self.pending is None:
+            return
+        (pid, run_dir), self.pending = self.pending, None
+        _, status = os.waitpid(pid, 0)
+        code = os.waitstatus_to_exitcode(status)
+        if code != 0:
+            raise CampaignFailure(f'the report of {run_dir} was not written (exit {code}); its traceback is above')
 
 
 def analysis_folder(recording: Path) -> Path:

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from mb_campaigns.api import (
+    ReportWriter,
     analyze_recording,
     available_campaigns,
     run_campaign,
@@ -152,6 +153,8 @@ def execute(names: list[str], args) -> int:
     from mb_sim.params import ParameterError
     docs = []
     started = time.monotonic()
+    # more than one campaign: each report is drawn while the next campaign runs
+    reports = ReportWriter(say, background=len(names) > 1)
     try:
         with StopOnSignal() as stop:
             overrides = campaign_overrides(args)
@@ -159,12 +162,14 @@ def execute(names: list[str], args) -> int:
                 f'{os.environ["ROS_DOMAIN_ID"]})')
             for name in names:
                 doc, run_dir = run_campaign(name, args.preset, overrides, args.out, args.quick, say=say,
-                                            stop_requested=stop.requested, view_topics=args.view_topics)
+                                            stop_requested=stop.requested, view_topics=args.view_topics,
+                                            reports=reports)
                 docs.append(doc)
                 if not args.json:
                     print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",
                                 summary_rows(doc))
                     print(f"  report: {doc['report']}")
+            reports.wait()
     except (ParameterError, CampaignError, CalibrationError) as error:
         print(f'rig: {error}', file=sys.stderr)
         return 2
@@ -177,6 +182,11 @@ def execute(names: list[str], args) -> int:
     except CampaignFailure as error:
         print(f'rig: campaign failed: {error}', file=sys.stderr)
         return 1
+    finally:
+        try:  # the reports of the campaigns done are whole, however the run ended
+            reports.wait()
+        except CampaignFailure as error:
+            print(f'rig: {error}', file=sys.stderr)
     if args.json:
         print(json.dumps(docs[0] if len(docs) == 1 else {'campaigns': docs}))
     else:

@@ -1,0 +1,56 @@
+"""mb_campaigns.api.ReportWriter: ``./rig demo`` writes each campaign's report in a forked child while the next
+campaign runs; a report that fails is an error of the run, naming its folder, not a silent gap."""
+import time
+
+import pytest
+
+from mb_campaigns import api
+from mb_campaigns.runner import CampaignFailure
+
+
+def fake_report(gate=None):
+    """A stand-in for write_report: report.html in the run folder, once ``gate`` exists (when given)."""
+    def write(run_dir, out, say):
+        deadline = time.monotonic() + 60.0
+        while gate is not None and not gate.exists():
+            if time.monotonic() > deadline:
+                raise TimeoutError('the test never opened the gate')
+            time.sleep(0.01)
+        (run_dir / 'report.html').write_text(f'report of {run_dir.name}')
+    return write
+
+
+def test_a_background_report_is_written_while_the_caller_goes_on(tmp_path, monkeypatch):
+    gate = tmp_path / 'gate'
+    monkeypatch.setattr(api, 'write_report', fake_report(gate))
+    runs = [tmp_path / 'a', tmp_path / 'b']
+    for run in runs:
+        run.mkdir()
+    writer = api.ReportWriter(say=lambda text: None)
+    writer.submit(runs[0], tmp_path)
+    # submit returned while the report still waits for the gate: it is not written in this process
+    assert writer.pending is not None and not (runs[0] / 'report.html').exists()
+    gate.touch()
+    writer.submit(runs[1], tmp_path)  # after the first one is done
+    assert (runs[0] / 'report.html').read_text() == 'report of a'
+    writer.wait()
+    assert (runs[1] / 'report.html').read_text() == 'report of b'
+    assert writer.pending is None
+
+
+def test_a_failed_background_report_is_raised_with_its_run_folder(tmp_path, monkeypatch, capfd):
+    def broken(run_dir, out, say):
+        raise ValueError('no figure today')
+    monkeypatch.setattr(api, 'write_report', broken)
+    writer = api.ReportWriter(say=lambda text: None)
+    writer.submit(tmp_path, tmp_path)
+    with pytest.raises(CampaignFailure, match=f'the report of {tmp_path} was not written'):
+        writer.wait()
+    assert 'ValueError: no figure today' in capfd.readouterr().err  # the child's traceback
+
+
+def test_without_background_the_report_is_written_before_submit_returns(tmp_path, monkeypatch):
+    monkeypatch.setattr(api, 'write_report', fake_report())
+    writer = api.ReportWriter(say=lambda text: None, background=False)
+    writer.submit(tmp_path, tmp_path)
+    assert writer.pending is None and (tmp_path / 'report.html').exists()
