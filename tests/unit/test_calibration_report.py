@@ -10,6 +10,7 @@ from scipy import stats
 
 from mb_campaigns.api import write_calibration
 from mb_campaigns.report import figures as report_figures
+from mb_campaigns.report import page as report_page
 from mb_campaigns.report.calibration import CONFIDENCE, confidence_ellipse, ellipses
 from mb_sim.params import resolve_params
 
@@ -64,6 +65,7 @@ def test_calibration_report_ellipses_match_the_covariance(tmp_path, monkeypatch)
         path.write_bytes(b'\x89PNG\r\n\x1a\n')
         return path
     monkeypatch.setattr(report_figures, '_save', fake_save)
+    monkeypatch.setattr(report_page, 'PARALLEL_FIGURES', False)  # the spy sees every draw in this process
     doc = write_calibration(calibration_doc(), tmp_path / 'runs', say=lambda text: None)
     folder = tmp_path / 'runs' / doc['report'].split('/')[-2]
     html = (folder / 'report.html').read_text()

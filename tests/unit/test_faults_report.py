@@ -69,6 +69,7 @@ def test_faults_report_trend_figure_and_the_replayed_alarms(tmp_path):
     # 1X vector check (X moved by 0.03 m/s^2, over the 0.01 of 10 % of the baseline) and the axis balance fire
     page = Page(run_folder(tmp_path, [(ONSET + 0.5, "1X"), (ONSET + 0.5, "balance")]))
     faults_procedure.report(page)
+    page.draw_figures()
     html = "\n".join(page.parts)
     assert [p.name for p in page.figures] == ["faults_monitor_trend.png"]
     assert page.figures[0].read_bytes().startswith(b"\x89PNG")
@@ -82,4 +83,5 @@ def test_faults_report_says_when_the_replay_differs_from_the_live_monitor(tmp_pa
     monkeypatch.setattr(faults_procedure.figures, "monitor_trend_figure", lambda *args, **kwargs: None)  # not drawn
     page = Page(run_folder(tmp_path, [(ONSET + 0.5, "1X"), (2.5, "spikes")]))
     faults_procedure.report(page)
+    page.draw_figures()
     assert any("differs from the live monitor" in n and "spikes" in n and "balance" in n for n in page.notes)

@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose
 
 from mb_campaigns.report import build_report, reported_values
 from mb_campaigns.report import figures as report_figures
+from mb_campaigns.report import page as report_page
 from mb_recording.writer import McapRecordingWriter
 from mb_sim.params import PARAMS, default_params
 
@@ -151,6 +152,7 @@ def test_impulse_report_figures_tables_and_peaks_from_the_window(impulse_run, mo
         return original(result, path, **kwargs)
 
     monkeypatch.setattr(report_figures, "decay_figure", spy)
+    monkeypatch.setattr(report_page, "PARALLEL_FIGURES", False)  # the spy sees every draw in this process
     path = build_report(impulse_run)
     html = path.read_text()
     names = figure_names(html)
@@ -409,3 +411,31 @@ def test_bias_magnet_and_umf_reports_have_their_own_sections(tmp_path):
     assert '<h2 id="umf-4x4">' in html and "umf_orders.png" in names
     assert_pngs(tmp_path / "umf", names)
     assert re.search(r"<td>2X</td><td class=\"num\">1.1</td><td class=\"num\">1</td><td class=\"num\">10</td>", html)
+
+
+def test_draw_all_draws_in_two_processes_in_order_with_each_failure(tmp_path):
+    import os
+
+    from mb_campaigns.report.page import draw_all
+    parent = os.getpid()
+
+    def draw(path):
+        path.write_text(str(os.getpid()))
+
+    def broken(path):
+        raise ValueError(f'no {path.stem}')
+    jobs = [(tmp_path / f'f{i}.png', broken if i in (2, 3) else draw) for i in range(6)]
+    errors = draw_all(jobs)
+    assert errors == [None, None, 'ValueError: no f2', 'ValueError: no f3', None, None]
+    writers = {int((tmp_path / f'f{i}.png').read_text()) for i in (0, 1, 4, 5)}
+    # every other figure in a child, where the machine has a second core
+    assert parent in writers and len(writers) == (2 if (os.cpu_count() or 1) >= 2 else 1)
+
+    # a child that dies: its figures are drawn here, none lost
+    def dies_in_the_child(path):
+        if os.getpid() != parent:
+            os._exit(3)
+        draw(path)
+    errors = draw_all([(tmp_path / f'g{i}.png', dies_in_the_child) for i in range(3)])
+    assert errors == [None] * 3
+    assert {(tmp_path / f'g{i}.png').read_text() for i in range(3)} == {str(parent)}

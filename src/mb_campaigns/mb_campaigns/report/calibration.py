@@ -193,6 +193,7 @@ def build_calibration_report(folder) -> Path:
     _campbell_section(page)
     rotordynamics.margins_section(page)
     rotordynamics.mode_shapes_section(page)
+    page.draw_figures()
     sections = page.parts[body:]
     fit = ", ".join(doc.get("fit") or [])
     summary = page.table_markup(["item", "value"], [

@@ -161,6 +161,7 @@ def build_report(run_dir) -> Path:
         _timeline_section(page)
     else:
         page.note("results.json names no recording; no figures from recorded signals")
+    page.draw_figures()
     sections = page.parts[body_start:]
 
     summary = page.table_markup(["item", "value"], [

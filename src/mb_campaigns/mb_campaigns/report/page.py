@@ -142,7 +142,8 @@ class Page:
     params : dict
         Every parameter for the model: the run's values over the defaults.
     parts, notes, figures, tables : list
-        HTML parts in page order, the notes, the figure files and the table CSVs written.
+        HTML parts in page order, the notes, the figure files and the table CSVs written (the figures and their
+        parts once :meth:`draw_figures` has drawn them).
     """
 
     def __init__(self, run_dir: Path):
@@ -153,6 +154,7 @@ class Page:
         self.parts: list[str] = []
         self.notes: list[str] = []
         self.figures: list[Path] = []
+        self._pending: list[tuple] = []  # (index in parts, path, caption, draw) of the figures not drawn yet
         self.loaded: dict[str, Recording] = {}
         self.data = self._load_results()
         self.params = self._model_params()
@@ -208,16 +210,27 @@ class Page:
         self.parts.append(f'<p class="note">{esc(text)}</p>')
 
     def figure(self, name: str, caption: str, draw) -> None:
-        """Draw a figure with ``draw(path)``; a failure becomes a note, not an exception."""
-        path = self.figure_dir / f"{name}.png"
-        try:
-            draw(path)
-        except Exception as error:  # noqa: BLE001 - a figure that cannot be drawn must not lose the report
-            self.note(f"figure {name} not drawn: {type(error).__name__}: {error}")
-            return
-        self.figures.append(path)
-        self.parts.append(f'<figure><img src="figures/{esc(path.name)}" alt="{esc(caption)}">'
-                          f"<figcaption>{esc(caption)}</figcaption></figure>")
+        """A figure drawn with ``draw(path)`` at :meth:`draw_figures`, in its place among the parts.
+
+        ``draw`` must do nothing but draw (it may run in another process); a failure becomes a note, not an
+        exception.
+        """
+        self._pending.append((len(self.parts), self.figure_dir / f"{name}.png", caption, draw))
+        self.parts.append("")  # the figure, or the note of its failure, once drawn
+
+    def draw_figures(self) -> None:
+        """Draw the figures added so far (:func:`draw_all`: two processes on a machine of two cores or more)."""
+        pending, self._pending = self._pending, []
+        errors = draw_all([(path, draw) for _, path, _, draw in pending])
+        for (index, path, caption, _), error in zip(pending, errors):
+            if error is None:
+                self.figures.append(path)
+                self.parts[index] = (f'<figure><img src="figures/{esc(path.name)}" alt="{esc(caption)}">'
+                                     f"<figcaption>{esc(caption)}</figcaption></figure>")
+            else:
+                text = f"figure {path.stem} not drawn: {error}"
+                self.notes.append(text)
+                self.parts[index] = f'<p class="note">{esc(text)}</p>'
 
     # --- results.json -----------------------------------------------------------------------------------------
     def _load_results(self) -> dict:
@@ -298,3 +311,57 @@ class Page:
         """The critical speeds of the linearised model [rpm] (none when it could not be evaluated)."""
         result = self.campbell
         return [] if isinstance(result, ValueError) else [60.0 * s for s in result.critical_speeds_hz]
+
+
+#: Whether :func:`draw_all` may draw in a forked child (False: every figure in this process, e.g. for a test that
+#: watches the draws).
+PARALLEL_FIGURES = True
+
+
+def _draw_one(path: Path, draw) -> str | None:
+    """``draw(path)``; None, or what went wrong."""
+    try:
+        draw(path)
+    except Exception as error:  # noqa: BLE001 - a figure that cannot be drawn must not lose the report
+        return f"{type(error).__name__}: {error}"
+    return None
+
+
+def draw_all(jobs: list[tuple[Path, object]]) -> list[str | None]:
+    """Run each ``draw(path)`` of ``jobs``; for each, None or what went wrong.
+
+    A figure is CPU work in matplotlib (0.1-0.8 s) and a report draws 5 to 20: where the machine has a second core
+    and ``os.fork``, every other figure is drawn in a forked child, which has the data already and reports back
+    its failures through a pipe. If the child dies, its figures are drawn here.
+    """
+    import os
+
+    if not PARALLEL_FIGURES or len(jobs) < 2 or not hasattr(os, "fork") or (os.cpu_count() or 1) < 2:
+        return [_draw_one(path, draw) for path, draw in jobs]
+    theirs, mine = jobs[1::2], jobs[0::2]
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: its figures, the failures on the pipe, and out without the parent's clean-up
+        status = 1
+        try:
+            os.close(read_end)
+            errors = [_draw_one(path, draw) for path, draw in theirs]
+            with os.fdopen(write_end, "w") as pipe:
+                json.dump(errors, pipe)
+            status = 0
+        finally:
+            os._exit(status)
+    os.close(write_end)
+    my_errors = [_draw_one(path, draw) for path, draw in mine]
+    with os.fdopen(read_end) as pipe:
+        said = pipe.read()
+    _, status = os.waitpid(pid, 0)
+    try:
+        their_errors = json.loads(said) if os.waitstatus_to_exitcode(status) == 0 else None
+    except ValueError:
+        their_errors = None
+    if not isinstance(their_errors, list) or len(their_errors) != len(theirs):
+        their_errors = [_draw_one(path, draw) for path, draw in theirs]
+    out = [None] * len(jobs)
+    out[0::2], out[1::2] = my_errors, their_errors
+    return out
