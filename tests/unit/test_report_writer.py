@@ -54,3 +54,17 @@ def test_without_background_the_report_is_written_before_submit_returns(tmp_path
     writer = api.ReportWriter(say=lambda text: None, background=False)
     writer.submit(tmp_path, tmp_path)
     assert writer.pending is None and (tmp_path / 'report.html').exists()
+
+
+def test_a_forked_child_ignores_ctrl_c_when_told_and_its_status_says_how_it_ended():
+    import os
+    import signal
+
+    from mb_campaigns import forked
+
+    def interrupted():
+        os.kill(os.getpid(), signal.SIGINT)  # as a Ctrl-C reaches the whole process group
+
+    assert forked.wait(forked.start(interrupted, keep_interrupts=False)) == 0  # the report goes on
+    assert forked.wait(forked.start(interrupted)) == 1  # KeyboardInterrupt: an error of the work
+    assert forked.wait(forked.start(lambda: os.kill(os.getpid(), signal.SIGTERM), keep_interrupts=False)) == 143

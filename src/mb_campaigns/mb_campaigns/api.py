@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from mb_campaigns import forked
 from mb_campaigns.procedures import find_procedure, points, procedure_name
 from mb_campaigns.replay_analysis import analyze_recording
 from mb_campaigns.runner import CampaignFailure, CampaignInterrupted, CampaignRunner, available_campaigns, load_campaign
@@ -185,55 +186,31 @@ class ReportWriter:
     """Writes campaign reports, one at a time; with ``background``, in a child process while the caller goes on.
 
     A report is CPU work in matplotlib (2-6 s a campaign) that needs nothing of the graph: ``./rig demo`` draws one
-    campaign's figures while the next campaign's graph starts and runs. The child is forked once the campaign's
-    graph has stopped, so it has every module loaded and nothing of ROS running; it writes what
-    :func:`write_report` writes and exits. Where ``os.fork`` is missing, or without ``background``, the report is
-    written in this process before :meth:`submit` returns.
+    campaign's figures while the next campaign's graph starts and runs. The child (:mod:`mb_campaigns.forked`) is
+    forked once the campaign's graph has stopped; it writes what :func:`write_report` writes and exits, and a
+    Ctrl-C leaves it to finish. Where ``os.fork`` is missing, or without ``background``, the report is written in
+    this process before :meth:`submit` returns.
     """
 
     def __init__(self, say=_stderr, background: bool = True):
-        import os
-        self.say, self.background = say, background and hasattr(os, 'fork')
+        self.say, self.background = say, background and forked.AVAILABLE
         self.pending: tuple[int, Path] | None = None  # (pid, run folder) of the report being written
 
     def submit(self, run_dir: Path, out: Path) -> None:
         """Write the report of ``run_dir``, after the one being written (a failure of that one is raised here)."""
-        import os
         self.wait()
-        if not self.background:
+        if self.background:
+            self.pending = (forked.start(lambda: write_report(run_dir, out, self.say), keep_interrupts=False),
+                            run_dir)
+        else:
             write_report(run_dir, out, self.say)
-            return
-        sys.stdout.flush()
-        sys.stderr.flush()
-        pid = os.fork()
-        if pid == 0:  # the child: the report, then out without the parent's clean-up (its graph, its files)
-            import signal
-            # a Ctrl-C is the parent's to handle (it stops its graph, then waits for this report of a finished
-            # campaign); a SIGTERM sent to this process ends it
-            for signum in (signal.SIGINT, signal.SIGHUP):
-                signal.signal(signum, signal.SIG_IGN)
-            signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            status = 1
-            try:
-                write_report(run_dir, out, self.say)
-                status = 0
-            except BaseException:  # noqa: BLE001 - said on stderr; the parent reports the exit status
-                import traceback
-                traceback.print_exc()
-            finally:
-                sys.stdout.flush()
-                sys.stderr.flush()
-                os._exit(status)
-        self.pending = (pid, run_dir)
 
     def wait(self) -> None:
         """Until the report being written is done; a CampaignFailure naming the run folder if it failed."""
-        import os
         if self.pending is None:
             return
         (pid, run_dir), self.pending = self.pending, None
-        _, status = os.waitpid(pid, 0)
-        code = os.waitstatus_to_exitcode(status)
+        code = forked.wait(pid)
         if code != 0:
             raise CampaignFailure(f'the report of {run_dir} was not written (exit {code}); its traceback is above')
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mb_campaigns import forked
 from mb_campaigns.report.records import Recording, Stream, load_recording
 from mb_campaigns.report.values import number_or_none
 from mb_rig_common import topics
@@ -331,35 +332,26 @@ def draw_all(jobs: list[tuple[Path, object]]) -> list[str | None]:
     """Run each ``draw(path)`` of ``jobs``; for each, None or what went wrong.
 
     A figure is CPU work in matplotlib (0.1-0.8 s) and a report draws 5 to 20: where the machine has a second core
-    and ``os.fork``, every other figure is drawn in a forked child, which has the data already and reports back
-    its failures through a pipe. If the child dies, its figures are drawn here.
+    and ``os.fork``, every other figure is drawn in a forked child (:mod:`mb_campaigns.forked`), which has the data
+    already and writes its failures to a file. If the child dies, its figures are drawn here.
     """
     import os
+    import tempfile
 
-    if not PARALLEL_FIGURES or len(jobs) < 2 or not hasattr(os, "fork") or (os.cpu_count() or 1) < 2:
+    if not PARALLEL_FIGURES or len(jobs) < 2 or not forked.AVAILABLE or (os.cpu_count() or 1) < 2:
         return [_draw_one(path, draw) for path, draw in jobs]
     theirs, mine = jobs[1::2], jobs[0::2]
-    read_end, write_end = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: its figures, the failures on the pipe, and out without the parent's clean-up
-        status = 1
+    with tempfile.TemporaryDirectory(prefix="rig_figures_") as folder:
+        said = Path(folder) / "errors.json"
+        pid = forked.start(lambda: said.write_text(json.dumps([_draw_one(path, draw) for path, draw in theirs])))
         try:
-            os.close(read_end)
-            errors = [_draw_one(path, draw) for path, draw in theirs]
-            with os.fdopen(write_end, "w") as pipe:
-                json.dump(errors, pipe)
-            status = 0
-        finally:
-            os._exit(status)
-    os.close(write_end)
-    my_errors = [_draw_one(path, draw) for path, draw in mine]
-    with os.fdopen(read_end) as pipe:
-        said = pipe.read()
-    _, status = os.waitpid(pid, 0)
-    try:
-        their_errors = json.loads(said) if os.waitstatus_to_exitcode(status) == 0 else None
-    except ValueError:
-        their_errors = None
+            my_errors = [_draw_one(path, draw) for path, draw in mine]
+        finally:  # the child is waited for however this ends
+            code = forked.wait(pid)
+        try:
+            their_errors = json.loads(said.read_text()) if code == 0 else None
+        except (OSError, ValueError):
+            their_errors = None
     if not isinstance(their_errors, list) or len(their_errors) != len(theirs):
         their_errors = [_draw_one(path, draw) for path, draw in theirs]
     out = [None] * len(jobs)

@@ -1,0 +1,48 @@
+"""Work in a forked child: the campaign reports while the next campaign runs, and every other figure of a report.
+
+A fork has every module and all the data already loaded, so the child starts at once; it must only compute and
+write files (no ROS), and it leaves through ``os._exit``, without the parent's clean-up. Only where ``os.fork``
+exists (:data:`AVAILABLE`).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import traceback
+
+AVAILABLE = hasattr(os, 'fork')
+
+
+def start(work, keep_interrupts: bool = True) -> int:
+    """Run ``work()`` in a forked child; its pid (for :func:`wait`).
+
+    The child exits 0 when ``work`` returns, 1 when it raises (its traceback on stderr). With ``keep_interrupts``
+    False it ignores SIGINT and SIGHUP (a Ctrl-C is the parent's to handle; the child finishes) and ends on SIGTERM.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid:
+        return pid
+    status = 1
+    try:
+        if not keep_interrupts:
+            for signum in (signal.SIGINT, signal.SIGHUP):
+                signal.signal(signum, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        work()
+        status = 0
+    except BaseException:  # noqa: BLE001 - said on stderr; the parent reads the exit status
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+
+
+def wait(pid: int) -> int:
+    """Until the child ``pid`` has ended; its exit status (128 + N when signal N ended it, as a shell says)."""
+    _, status = os.waitpid(pid, 0)
+    code = os.waitstatus_to_exitcode(status)
+    return 128 - code if code < 0 else code
