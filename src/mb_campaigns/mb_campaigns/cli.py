@@ -202,7 +202,7 @@ def analyze_command(argv: list[str]) -> int:
     parser.add_argument('recording', type=Path, help='an .mcap file or a recording folder')
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout and nothing else')
     parser.add_argument('--logs', type=Path, help='keep the nodes\' logs in this folder')
-    parser.add_argument('--no-report', action='store_true', help='no report (its figures take about 2 s each); '
+    parser.add_argument('--no-report', action='store_true', help='no report (its figures take a few seconds); '
                         '"report" is null')
     parser.add_argument('--domain', type=int, help='ROS domain id (default ROS_DOMAIN_ID if set, else a random one)')
     args = parser.parse_args(argv)
