@@ -428,8 +428,9 @@ def test_draw_all_draws_in_two_processes_in_order_with_each_failure(tmp_path):
     errors = draw_all(jobs)
     assert errors == [None, None, 'ValueError: no f2', 'ValueError: no f3', None, None]
     writers = {int((tmp_path / f'f{i}.png').read_text()) for i in (0, 1, 4, 5)}
-    # every other figure in a child, where the machine has a second core
-    assert parent in writers and len(writers) == (2 if (os.cpu_count() or 1) >= 2 else 1)
+    # every other figure in a child, where the machine has a second core (and no other thread runs here)
+    from mb_campaigns import forked
+    assert parent in writers and len(writers) == (2 if (os.cpu_count() or 1) >= 2 and forked.available() else 1)
 
     # a child that dies: its figures are drawn here, none lost
     def dies_in_the_child(path):
@@ -439,3 +440,21 @@ def test_draw_all_draws_in_two_processes_in_order_with_each_failure(tmp_path):
     errors = draw_all([(tmp_path / f'g{i}.png', dies_in_the_child) for i in range(3)])
     assert errors == [None] * 3
     assert {(tmp_path / f'g{i}.png').read_text() for i in range(3)} == {str(parent)}
+
+
+def test_draw_all_draws_here_while_another_thread_runs(tmp_path):
+    # a fork beside a running thread (the action server's executor) could copy a lock held by it: no fork then
+    import os
+    import threading
+
+    from mb_campaigns.report.page import draw_all
+    release = threading.Event()
+    thread = threading.Thread(target=release.wait, args=(60.0,))
+    thread.start()
+    try:
+        errors = draw_all([(tmp_path / f'f{i}.png', lambda p: p.write_text(str(os.getpid()))) for i in range(4)])
+    finally:
+        release.set()
+        thread.join()
+    assert errors == [None] * 4
+    assert {(tmp_path / f'f{i}.png').read_text() for i in range(4)} == {str(os.getpid())}

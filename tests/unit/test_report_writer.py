@@ -68,3 +68,18 @@ def test_a_forked_child_ignores_ctrl_c_when_told_and_its_status_says_how_it_ende
     assert forked.wait(forked.start(interrupted, keep_interrupts=False)) == 0  # the report goes on
     assert forked.wait(forked.start(interrupted)) == 1  # KeyboardInterrupt: an error of the work
     assert forked.wait(forked.start(lambda: os.kill(os.getpid(), signal.SIGTERM), keep_interrupts=False)) == 143
+
+
+def test_beside_another_thread_the_report_is_written_before_submit_returns(tmp_path, monkeypatch):
+    import threading
+    monkeypatch.setattr(api, 'write_report', fake_report())
+    release = threading.Event()
+    thread = threading.Thread(target=release.wait, args=(60.0,))
+    thread.start()
+    try:
+        writer = api.ReportWriter(say=lambda text: None)
+        writer.submit(tmp_path, tmp_path)
+        assert writer.pending is None and (tmp_path / 'report.html').exists()
+    finally:
+        release.set()
+        thread.join()

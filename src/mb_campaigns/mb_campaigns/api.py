@@ -188,18 +188,18 @@ class ReportWriter:
     A report is CPU work in matplotlib (2-6 s a campaign) that needs nothing of the graph: ``./rig demo`` draws one
     campaign's figures while the next campaign's graph starts and runs. The child (:mod:`mb_campaigns.forked`) is
     forked once the campaign's graph has stopped; it writes what :func:`write_report` writes and exits, and a
-    Ctrl-C leaves it to finish. Where ``os.fork`` is missing, or without ``background``, the report is written in
-    this process before :meth:`submit` returns.
+    Ctrl-C leaves it to finish. Without ``background``, or where a fork is not safe (:func:`mb_campaigns.forked.
+    available`), the report is written in this process before :meth:`submit` returns.
     """
 
     def __init__(self, say=_stderr, background: bool = True):
-        self.say, self.background = say, background and forked.AVAILABLE
+        self.say, self.background = say, background
         self.pending: tuple[int, Path] | None = None  # (pid, run folder) of the report being written
 
     def submit(self, run_dir: Path, out: Path) -> None:
         """Write the report of ``run_dir``, after the one being written (a failure of that one is raised here)."""
         self.wait()
-        if self.background:
+        if self.background and forked.available():
             self.pending = (forked.start(lambda: write_report(run_dir, out, self.say), keep_interrupts=False),
                             run_dir)
         else:

@@ -2,16 +2,21 @@
 
 A fork has every module and all the data already loaded, so the child starts at once; it must only compute and
 write files (no ROS), and it leaves through ``os._exit``, without the parent's clean-up. Only where ``os.fork``
-exists (:data:`AVAILABLE`).
+exists and this process runs no other Python thread (:func:`available`): a thread holding a lock at the fork (an
+executor's, in the action server) would leave the child waiting for it for ever.
 """
 from __future__ import annotations
 
 import os
 import signal
 import sys
+import threading
 import traceback
 
-AVAILABLE = hasattr(os, 'fork')
+
+def available() -> bool:
+    """Whether work may go to a forked child here: ``os.fork`` exists and no other Python thread runs."""
+    return hasattr(os, 'fork') and threading.active_count() == 1
 
 
 def start(work, keep_interrupts: bool = True) -> int:

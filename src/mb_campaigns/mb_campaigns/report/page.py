@@ -332,13 +332,13 @@ def draw_all(jobs: list[tuple[Path, object]]) -> list[str | None]:
     """Run each ``draw(path)`` of ``jobs``; for each, None or what went wrong.
 
     A figure is CPU work in matplotlib (0.1-0.8 s) and a report draws 5 to 20: where the machine has a second core
-    and ``os.fork``, every other figure is drawn in a forked child (:mod:`mb_campaigns.forked`), which has the data
-    already and writes its failures to a file. If the child dies, its figures are drawn here.
+    and a fork is safe (:func:`mb_campaigns.forked.available`), every other figure is drawn in a forked child, which
+    has the data already and writes its failures to a file. If the child dies, its figures are drawn here.
     """
     import os
     import tempfile
 
-    if not PARALLEL_FIGURES or len(jobs) < 2 or not forked.AVAILABLE or (os.cpu_count() or 1) < 2:
+    if not PARALLEL_FIGURES or len(jobs) < 2 or not forked.available() or (os.cpu_count() or 1) < 2:
         return [_draw_one(path, draw) for path, draw in jobs]
     theirs, mine = jobs[1::2], jobs[0::2]
     with tempfile.TemporaryDirectory(prefix="rig_figures_") as folder:
