@@ -62,6 +62,22 @@ def launch(package: str, name: str, *args: str, params: dict | None = None, para
                             start_new_session=True, cwd=cwd, preexec_fn=_end_with_parent)
 
 
+def _kill(proc: subprocess.Popen) -> None:
+    """SIGKILL to the process's group, or to the process alone when it leads none; then reap it.
+
+    A process of :func:`launch` leads its group (a node and its children); one started otherwise (a bench's) does
+    not, and ``killpg`` on its pid finds no group.
+    """
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        try:
+            proc.kill()
+        except ProcessLookupError:
+            pass
+    proc.wait()
+
+
 def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
     """SIGINT, as Ctrl-C would; SIGKILL to the process group if it does not end in time. Returns the exit status."""
     if proc.poll() is None:
@@ -69,8 +85,7 @@ def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
             proc.send_signal(signal.SIGINT)
             proc.wait(timeout)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+            _kill(proc)
         except ProcessLookupError:
             pass
     return proc.returncode
@@ -90,6 +105,5 @@ def stop_all(procs, timeout: float = 10.0) -> list[int]:
         try:
             proc.wait(max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+            _kill(proc)
     return [proc.returncode for proc in procs]
