@@ -4,8 +4,16 @@ import time
 
 import pytest
 
-from mb_campaigns import api
+from mb_campaigns import api, forked
 from mb_campaigns.runner import CampaignFailure
+
+
+@pytest.fixture
+def fork_allowed(monkeypatch):
+    """The fork as in ``./rig demo``'s process, which runs no other thread. The suite's process may hold a thread
+    an earlier test left, and ``forked.available`` then refuses (its own test below); these children only write a
+    file."""
+    monkeypatch.setattr(forked, 'available', lambda: True)
 
 
 def fake_report(gate=None):
@@ -20,7 +28,7 @@ def fake_report(gate=None):
     return write
 
 
-def test_a_background_report_is_written_while_the_caller_goes_on(tmp_path, monkeypatch):
+def test_a_background_report_is_written_while_the_caller_goes_on(tmp_path, monkeypatch, fork_allowed):
     gate = tmp_path / 'gate'
     monkeypatch.setattr(api, 'write_report', fake_report(gate))
     runs = [tmp_path / 'a', tmp_path / 'b']
@@ -38,7 +46,7 @@ def test_a_background_report_is_written_while_the_caller_goes_on(tmp_path, monke
     assert writer.pending is None
 
 
-def test_a_failed_background_report_is_raised_with_its_run_folder(tmp_path, monkeypatch, capfd):
+def test_a_failed_background_report_is_raised_with_its_run_folder(tmp_path, monkeypatch, capfd, fork_allowed):
     def broken(run_dir, out, say):
         raise ValueError('no figure today')
     monkeypatch.setattr(api, 'write_report', broken)
@@ -73,7 +81,7 @@ def test_a_forked_child_ignores_ctrl_c_when_told_and_its_status_says_how_it_ende
 def test_beside_another_thread_the_report_is_written_before_submit_returns(tmp_path, monkeypatch):
     import threading
     monkeypatch.setattr(api, 'write_report', fake_report())
-    release = threading.Event()
+    release = threading.Event()  # with forked.available as it is: a thread runs, so no fork
     thread = threading.Thread(target=release.wait, args=(60.0,))
     thread.start()
     try:
