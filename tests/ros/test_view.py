@@ -225,19 +225,22 @@ def test_topic_tools_on_a_running_rig(ros):
     out, _ = nodes.communicate(timeout=120)
     assert {'/rotor_sim', '/accelerometer', '/laser_displacement'} <= set(out.splitlines())
 
-    # alone, once the others have ended: their start-up would hold the real-time rig back, then let it catch up
-    hz = rig_tool(ros, 'topic', 'hz', LASER, '--timeout', '60')
+    # alone, once the others have ended: their start-up would hold the real-time rig back, then let it catch up.
+    # The catch-up comes as a burst in hz's first second or two, so the rate is the one over its last 60 messages
+    # (3 s at 20 blocks/s), read at its 6th report: a rate over every message since its start still read 21.4
+    # against 20 at the 5th (30.6, 24.0, 22.5, 21.8, 21.4)
+    hz = rig_tool(ros, 'topic', 'hz', LASER, '--timeout', '60', '--window', '60')
     expected = blocks[-1].sample_rate_hz / blocks[-1].samples_per_channel
     rates = []
     try:
         for line in hz.stdout:
             rates += [float(r) for r in re.findall(r'^average rate: ([0-9.]+)', line)]
-            if len(rates) >= 5:
+            if len(rates) >= 6:
                 break
     finally:
         hz.send_signal(signal.SIGINT)
         assert hz.wait(30) == 0
-    assert len(rates) >= 5, hz.stderr.read()
+    assert len(rates) >= 6, hz.stderr.read()
     assert abs(rates[-1] - expected) < 0.05 * expected, (rates, expected)
 
 
