@@ -6,6 +6,7 @@ rate of writing the same bytes with mcap's writer directly, in the same run (``r
 from __future__ import annotations
 
 import array
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -68,42 +69,45 @@ def recorder_figures(count: int = 20000, window_blocks: int = 800, samples: int 
     from mb_recording.recorder import RELIABLE_DEPTH
     from mb_rig_common.stamps import stamp_ns
 
+    if window_blocks >= RELIABLE_DEPTH:
+        raise ValueError(f"window_blocks={window_blocks}: below the recorder's reader depth {RELIABLE_DEPTH}")
     blocks = _blocks(count, samples)
     folder = Path(tempfile.mkdtemp(prefix="mb_rig_bench_"))
-    base_msgs, base_mb = _direct_write_rate(blocks, folder)
-    ros = _harness()
-    try:
-        reports = ros.subscribe(Progress, "/rig/progress")
-        if window_blocks >= RELIABLE_DEPTH:
-            raise ValueError(f"window_blocks={window_blocks}: below the recorder's reader depth {RELIABLE_DEPTH}")
-        publisher = ros.node.create_publisher(SampleBlock, "/bench/block", QoSProfile(
-            depth=RELIABLE_DEPTH, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
-        recorder = ros.start("mb_recording", "recorder", params={"output": str(folder / "bag"),
-                                                                  "topics": "[/bench/block]"})
-        ros.spin_until(lambda: publisher.get_subscription_count() >= 1, 60, "the recorder's subscription")
-        reached = [0]
+    try:  # the two files (35 MB each at the default count) go with the folder
+        base_msgs, base_mb = _direct_write_rate(blocks, folder)
+        ros = _harness()
+        try:
+            reports = ros.subscribe(Progress, "/rig/progress")
+            publisher = ros.node.create_publisher(SampleBlock, "/bench/block", QoSProfile(
+                depth=RELIABLE_DEPTH, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
+            recorder = ros.start("mb_recording", "recorder", params={"output": str(folder / "bag"),
+                                                                      "topics": "[/bench/block]"})
+            ros.spin_until(lambda: publisher.get_subscription_count() >= 1, 60, "the recorder's subscription")
+            reached = [0]
 
-        def heard() -> int:
-            while reports:
-                report = reports.pop()
-                if report.node == "/recorder":
-                    reached[0] = max(reached[0], stamp_ns(report.header.stamp))
-            return reached[0]
-        window_ns = window_blocks * samples * 100_000
-        start = time.perf_counter()
-        for data, end_ns in blocks:
-            while end_ns - heard() > window_ns:
-                ros.executor.spin_once(timeout_sec=0.001)
-            publisher.publish(data)
-        final = blocks[-1][1]
-        ros.spin_until(lambda: heard() >= final, timeout_s, "the recorder to write the last block")
-        wall = time.perf_counter() - start
-        status = ros.stop(recorder, timeout=30.0)  # SIGINT: the recorder closes the bag
+            def heard() -> int:
+                while reports:
+                    report = reports.pop()
+                    if report.node == "/recorder":
+                        reached[0] = max(reached[0], stamp_ns(report.header.stamp))
+                return reached[0]
+            window_ns = window_blocks * samples * 100_000
+            start = time.perf_counter()
+            for data, end_ns in blocks:
+                while end_ns - heard() > window_ns:
+                    ros.executor.spin_once(timeout_sec=0.001)
+                publisher.publish(data)
+            final = blocks[-1][1]
+            ros.spin_until(lambda: heard() >= final, timeout_s, "the recorder to write the last block")
+            wall = time.perf_counter() - start
+            status = ros.stop(recorder, timeout=30.0)  # SIGINT: the recorder closes the bag
+        finally:
+            ros.close()
+        spans = [read_sample_block_span(m.data) for m in read_recording(folder / "bag") if m.topic == "/bench/block"]
+        indices = [span.first_index for span in spans]
+        lost = count - len(spans) + sum(1 for a, b in zip(indices, indices[1:]) if b != a + samples)
     finally:
-        ros.close()
-    spans = [read_sample_block_span(m.data) for m in read_recording(folder / "bag") if m.topic == "/bench/block"]
-    indices = [span.first_index for span in spans]
-    lost = count - len(spans) + sum(1 for a, b in zip(indices, indices[1:]) if b != a + samples)
+        shutil.rmtree(folder, ignore_errors=True)
     if status != 0:
         raise RuntimeError(f"the recorder exited {status}")
     total_mb = sum(len(d) for d, _ in blocks) / 1e6
