@@ -25,7 +25,7 @@ from scipy import stats
 
 from mb_campaigns.report import figures, rotordynamics
 from mb_campaigns.report.html import _STYLE, _campbell_section
-from mb_campaigns.report.page import Page, esc
+from mb_campaigns.report.page import Page, esc, note_markup
 from mb_campaigns.report.values import number_or_none
 
 __all__ = ["CONFIDENCE", "Ellipse", "build_calibration_report", "confidence_ellipse", "ellipses"]
@@ -204,7 +204,7 @@ def build_calibration_report(folder) -> Path:
         ["optimiser", doc.get("status")], ["set (for ./rig campaign --params-from)", doc.get("set")]], "summary")
     html = ["<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>mb-rig calibration report</title>"
             f"<style>{_STYLE}</style></head><body>", f"<h1>mb-rig calibration report: {esc(fit)}</h1>", summary,
-            "<h2>Notes</h2>" + ("".join(f'<p class="note">{esc(n)}</p>' for n in page.notes)
+            "<h2>Notes</h2>" + ("".join(note_markup(n) for n in page.notes)
                                 if page.notes else "<p>none</p>"),
             f"<p>{esc(doc.get('notes', ''))}</p>", *sections,
             "<p>The Campbell diagram, the margins and the mode shapes are those of the calibrated model: the "

@@ -23,6 +23,7 @@ from mb_campaigns.report.page import (
     Page,
     esc,
     has_window,
+    note_markup,
 )
 from mb_campaigns.report.values import number_or_none, reported_values
 
@@ -175,7 +176,7 @@ def build_report(run_dir) -> Path:
     html = [f"<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>mb-rig {esc(campaign)} report</title>"
             f"<style>{_STYLE}</style></head><body>",
             f"<h1>mb-rig campaign report: {esc(campaign)}</h1>", summary,
-            "<h2>Notes</h2>" + ("".join(f'<p class="note">{esc(n)}</p>' for n in page.notes)
+            "<h2>Notes</h2>" + ("".join(note_markup(n) for n in page.notes)
                                 if page.notes else "<p>none</p>"),
             "<h2>Reported values: rig beside the dissertation</h2>",
             "<p>The dissertation's figures disagree with each other in places (64 um at 3000 rpm in Fig. 2-13, "

@@ -41,6 +41,11 @@ def esc(value) -> str:
     return html.escape(str(value))
 
 
+def note_markup(text: str) -> str:
+    """A note of the report as HTML: in its place among the parts, and in the list of notes."""
+    return f'<p class="note">{esc(text)}</p>'
+
+
 def _plain(value) -> str:
     number = number_or_none(value)
     return f"{number:.4g}" if number is not None else str(value)
@@ -203,12 +208,12 @@ class Page:
             self.tables.append(path)
             link = f'<p class="csv"><a href="tables/{esc(path.name)}">{esc(path.name)}</a></p>'
         except OSError as error:
-            link = f'<p class="note">{esc(f"table CSV not written: {error}")}</p>'
+            link = note_markup(f"table CSV not written: {error}")
         return table(headers, rows, row_classes) + link
 
     def note(self, text: str) -> None:
         self.notes.append(text)
-        self.parts.append(f'<p class="note">{esc(text)}</p>')
+        self.parts.append(note_markup(text))
 
     def figure(self, name: str, caption: str, draw) -> None:
         """A figure drawn with ``draw(path)`` at :meth:`draw_figures`, in its place among the parts.
@@ -231,7 +236,7 @@ class Page:
             else:
                 text = f"figure {path.stem} not drawn: {error}"
                 self.notes.append(text)
-                self.parts[index] = f'<p class="note">{esc(text)}</p>'
+                self.parts[index] = note_markup(text)
 
     # --- results.json -----------------------------------------------------------------------------------------
     def _load_results(self) -> dict:
