@@ -259,3 +259,42 @@ def test_diagnostics_report_real_time_not_kept_as_warn(ros):
     warn = next(s for s in diagnostics_of(arrays, name) if s.level == b'\x01')
     values = {kv.key: kv.value for kv in warn.values}
     assert 'real time not kept' in warn.message and 0.0 < float(values['real_time_factor_achieved']) < 1e5
+
+
+def test_a_new_run_starts_as_a_node_just_started(ros):
+    """A new value of ``run`` (set atomically with the run's parameters) starts the run again from time 0: the
+    same parameters give the same truth, sample for sample, as the run before; dt, refused while a run is under
+    way, is taken with a new run; a refused value leaves the run as it was."""
+    from rcl_interfaces.srv import SetParametersAtomically
+    events = ros.subscribe(RigEvent, '/rig/events', EVENTS_QOS)
+    truth = ros.subscribe_blocks('/rig/truth')
+    start_sim(ros, pace_instruments=False, start='steady', run_until_s=0.3, block_duration_s=0.05)
+    setter = ros.node.create_client(SetParametersAtomically, '/rotor_sim/set_parameters_atomically')
+
+    def set_atomically(**values):
+        request = SetParametersAtomically.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                              for k, v in values.items()])
+        return ros.call(setter, request, 30).result
+
+    def run_to_the_end(count):
+        ros.spin_until(lambda: sum(e.type == RigEvent.RUN_FINISHED for e in events) >= count, 60, f'run {count}')
+        ros.spin_until(lambda: truth and end_time(truth[-1]) >= 0.3 - 1e-9, 60, 'the run\'s last block')
+
+    run_to_the_end(1)
+    first = list(truth)
+    refused = set_atomically(dt=5e-5)
+    assert not refused.successful and 'dt cannot change once the run has begun' in refused.reason
+    refused = set_atomically(run=1, k=-5.0)
+    assert not refused.successful and 'k' in refused.reason  # and the run stays as it was: no RUN_STARTED
+    truth.clear()
+    assert set_atomically(run=1).successful
+    run_to_the_end(2)
+    assert sum(e.type == RigEvent.RUN_STARTED for e in events) == 2
+    assert [b.first_index for b in truth] == [b.first_index for b in first] and truth[0].first_index == 0
+    assert all(a.header.stamp == b.header.stamp and bytes(a.data) == bytes(b.data) for a, b in zip(first, truth))
+    truth.clear()
+    assert set_atomically(run=2, dt=5e-5, speed_hz=50.0).successful
+    run_to_the_end(3)
+    assert truth[0].first_index == 0 and truth[0].header.stamp.sec == 0 and truth[0].header.stamp.nanosec == 0
+    speed = samples(truth, 'speed_hz')
+    assert speed[-1] == pytest.approx(50.0, rel=1e-3)

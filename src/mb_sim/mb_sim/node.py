@@ -25,8 +25,11 @@ Blocks: ``block_duration_s`` of simulated time each, by default (0) sized for th
 a block is also the latency of everything downstream (:data:`REALTIME_BLOCK_S`), long in fast mode, where the
 cost of a run is per message (:data:`FAST_BLOCK_S`).
 
-Simulated time only moves forward: ``~/reset`` restarts the rotor, not the clock, and sample indices stay
-continuous.
+Simulated time only moves forward within a run: ``~/reset`` restarts the rotor, not the clock, and sample indices
+stay continuous. A new value of the parameter ``run`` starts a new run on the running node, as if it had just been
+started with the parameters set in the same (atomic) request: simulated time, sample indices and block counts
+from 0, the model built anew, faults and the paced nodes' progress forgotten. The campaigns' warm graph runs one
+campaign after another on the same processes that way.
 """
 from __future__ import annotations
 
@@ -101,23 +104,9 @@ class RotorSimNode(Node):
             raise ParameterError(f'block_duration_s = {block_s!r}: must be a number >= 0 [s] (0: by mode, '
                                  f'{REALTIME_BLOCK_S:g} s in realtime, {FAST_BLOCK_S:g} s in fast mode)')
         self.sim.advance(0, self.truth_rate_hz)  # refuses a truth rate that the step does not divide
-
-        self.time_offset_s = 0.0  # simulated time at the last reset: published time = offset + model time
-        self.next_index = 0
-        self.blocks_published = 0
-        self.progress: dict[str, float] = {}
         self.paced_ready = False
-        self.running_since_wall = None
-        self.running_since_sim = 0.0
-        self.lagging = False  # a REALTIME_LAG episode is under way
-        self.lag_marks: list[tuple[float, float]] = []  # (wall, simulated) time of recent ticks [s]
-        self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
-        self.finished_reported = False
-        self.touchdown_reported = False
-        self.last_rub_s = None  # touchdown = rub: simulated time of the last block with contact [s]
-        self.ramp_target_hz = None  # speed_hz target while a speed ramp is under way [Hz]
-        self.awaiting_progress = False  # fast mode: the next block waits for a progress report
         self._log_marks: dict[str, float] = {}  # message key -> wall time it was last logged [s]
+        self._new_run_state()
 
         quiet = {'event_callbacks': QUIET_PUBLISHER}
         self.truth_pub = self.create_publisher(SampleBlock, topics.TRUTH, BLOCK_QOS, **quiet)
@@ -149,6 +138,48 @@ class RotorSimNode(Node):
             f"{self._param('mode')} mode, truth {self.truth_rate_hz:g} Hz in blocks of {self.block_samples}, "
             f"dt {params['dt']:g} s, speed {params['speed_hz']:g} Hz, start '{self._param('start')}'")
 
+    def _new_run_state(self) -> None:
+        """What a run starts from: time, indices and counts at 0, no progress heard, nothing reported yet."""
+        self.time_offset_s = 0.0  # simulated time at the last reset: published time = offset + model time
+        self.next_index = 0
+        self.blocks_published = 0
+        self.progress: dict[str, float] = {}
+        self.running_since_wall = None
+        self.running_since_sim = 0.0
+        self.lagging = False  # a REALTIME_LAG episode is under way
+        self.lag_marks: list[tuple[float, float]] = []  # (wall, simulated) time of recent ticks [s]
+        self.speed_reached_reported = self.sim.commanded_speed_hz == 0.0
+        self.finished_reported = False
+        self.touchdown_reported = False
+        self.last_rub_s = None  # touchdown = rub: simulated time of the last block with contact [s]
+        self.ramp_target_hz = None  # speed_hz target while a speed ramp is under way [Hz]
+        self.awaiting_progress = False  # fast mode: the next block waits for a progress report
+
+    def _start_new_run(self, parameters) -> str | None:
+        """A new run with ``parameters`` over the present values (see the module docstring); None, or why not.
+
+        The paced nodes stay ready when ``pace_with`` names the same nodes: they said so once, and their inputs are
+        still matched.
+        """
+        new = {p.name: p.value for p in parameters}
+        value = lambda name: new[name] if name in new else self._param(name)  # noqa: E731
+        try:
+            params = check_params({name: float(value(name)) for name in PARAMS})
+            sim = RotorSimulation(params, start=value('start'))
+            sim.advance(0, float(value('truth_rate_hz')))
+        except (ParameterError, TypeError, ValueError) as error:
+            return f'run = {new["run"]!r} refused: {error}'
+        same_pacing = sorted(n for n in value('pace_with') if n) == sorted(self._paced_nodes())
+        self.sim, self.truth_rate_hz = sim, float(value('truth_rate_hz'))
+        self.faults = FaultSchedule(self.sim.params)
+        self._new_run_state()
+        self.paced_ready = self.paced_ready and same_pacing
+        self._health_mark = (time.monotonic(), 0.0)
+        self.clock_pub.publish(ClockMsg(clock=to_time_msg(0.0)))
+        self.get_logger().info(f"run {new['run']}: {value('mode')} mode, preset '{value('preset')}', dt "
+                               f"{params['dt']:g} s, speed {params['speed_hz']:g} Hz, start '{value('start')}'")
+        return None
+
     # --- parameters ---------------------------------------------------------------------------------------------
     def _declare_parameters(self) -> None:
         declare_table(self, PARAMS)
@@ -172,38 +203,58 @@ class RotorSimNode(Node):
             ('pace_with', [''], 'fully qualified names of the nodes the run waits for before it starts and, in '
              'fast mode, lock-steps with on /rig/progress'),
             ('pace_window_s', 0.1, 'fast mode: how far simulated time may run ahead of the slowest paced node [s]'),
+            ('run', 0, 'run number: a new value starts a new run with the parameters set in the same request '
+             '(time and sample indices from 0, the model built anew, faults cleared) [-]'),
         ]
         declare_plain(self, node_params)
 
     def _param(self, name):
         return self.get_parameter(name).value
 
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        physical = {}
+    def _refusal(self, parameters, begun: bool) -> str | None:
+        """Why these values are refused (None: they are not), before the model sees them.
+
+        ``begun``: a run is under way, whose step, truth rate and block size cannot change.
+        """
         for p in parameters:
             if p.name in PARAMS:
                 if p.type_ not in (Parameter.Type.DOUBLE, Parameter.Type.INTEGER):
-                    reason = f'{p.name} = {p.value!r}: must be a number [{PARAMS[p.name].unit}]'
-                    return SetParametersResult(successful=False, reason=reason)
-                physical[p.name] = float(p.value)
+                    return f'{p.name} = {p.value!r}: must be a number [{PARAMS[p.name].unit}]'
+                if p.name == 'dt' and begun:
+                    return 'dt cannot change once the run has begun (a new value of run starts a new one)'
             elif p.name == 'mode' and p.value not in MODES:
-                return SetParametersResult(successful=False, reason=f'mode = {p.value!r}: one of {MODES}')
+                return f'mode = {p.value!r}: one of {MODES}'
             elif p.name == 'start' and p.value not in STARTS:
-                return SetParametersResult(successful=False, reason=f'start = {p.value!r}: one of {STARTS}')
-            elif p.name in ('truth_rate_hz', 'block_duration_s', 'dt') and self.blocks_published:
-                return SetParametersResult(successful=False, reason=f'{p.name} cannot change once the run has begun')
+                return f'start = {p.value!r}: one of {STARTS}'
+            elif p.name == 'run' and p.type_ != Parameter.Type.INTEGER:
+                return f'run = {p.value!r}: must be an integer'
+            elif p.name in ('truth_rate_hz', 'block_duration_s', 'dt') and begun:
+                return f'{p.name} cannot change once the run has begun (a new value of run starts a new one)'
             elif p.name in ('real_time_factor', 'state_rate_hz', 'pace_window_s', 'max_lag_s') and not (
                     isinstance(p.value, (int, float)) and math.isfinite(p.value) and p.value > 0):
-                return SetParametersResult(successful=False, reason=f'{p.name} = {p.value!r}: must be a number > 0')
+                return f'{p.name} = {p.value!r}: must be a number > 0'
             elif p.name in ('run_until_s', 'block_duration_s') and not (
                     isinstance(p.value, (int, float)) and math.isfinite(p.value) and p.value >= 0):
-                return SetParametersResult(successful=False, reason=f'{p.name} = {p.value!r}: must be >= 0')
-        if 'dt' in physical and self.blocks_published:
-            return SetParametersResult(successful=False, reason='dt cannot change once the run has begun')
+                return f'{p.name} = {p.value!r}: must be >= 0'
         ramp = next((p.value for p in parameters if p.name == 'speed_ramp_hz_per_s'),
                     self._param('speed_ramp_hz_per_s'))
         if not (isinstance(ramp, (int, float)) and math.isfinite(ramp) and ramp >= 0):
-            return SetParametersResult(successful=False, reason=f'speed_ramp_hz_per_s = {ramp!r}: must be >= 0')
+            return f'speed_ramp_hz_per_s = {ramp!r}: must be >= 0'
+        return None
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        new_run = any(p.name == 'run' and p.value != self._param('run') for p in parameters)
+        reason = self._refusal(parameters, begun=bool(self.blocks_published) and not new_run)
+        if reason is None and new_run:
+            reason = self._start_new_run(parameters)
+        if reason is not None:
+            return SetParametersResult(successful=False, reason=reason)
+        if new_run:
+            self._schedule(0.0)
+            return SetParametersResult(successful=True)
+        physical = {p.name: float(p.value) for p in parameters if p.name in PARAMS}
+        ramp = next((p.value for p in parameters if p.name == 'speed_ramp_hz_per_s'),
+                    self._param('speed_ramp_hz_per_s'))
         if physical:
             if 'speed_hz' in physical and ramp > 0:
                 # the ramp moves the command block by block from the present command to this target
@@ -314,7 +365,10 @@ class RotorSimNode(Node):
         return True
 
     def _on_progress(self, msg: Progress) -> None:
-        self.progress[msg.node] = stamp_s(msg.header.stamp)
+        stamp = stamp_s(msg.header.stamp)
+        if stamp > self.sim_time + 1e-9:
+            return  # beyond what this run has published: a report of the run before, still on its way
+        self.progress[msg.node] = stamp
         if self.awaiting_progress:  # fast mode, held by the pacing window: this report may let the run go on
             self.awaiting_progress = False
             self._tick()
