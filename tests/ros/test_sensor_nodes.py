@@ -231,3 +231,31 @@ def test_all_instruments_in_one_process(ros):
                    30, "every instrument's samples and progress")
     assert {name: samples(name) for name in topics} == expected
     assert_allclose(concatenated(received["load_cell"], "axial_force"), 2.58, atol=3e-3)
+
+
+def test_a_run_finished_heard_before_the_runs_first_block_drains_that_run(ros):
+    """On a warm graph the next run's RUN_STARTED and RUN_FINISHED can reach an instrument before that run's first
+    truth block (events are taken first): the end is then the next run's, kept over the index reset, and its
+    filter's tail comes out when that run's truth is measured, as it does for the first run."""
+    from mb_interfaces.msg import RigEvent
+    from rclpy.duration import Duration
+
+    from mb_rig_common.qos import EVENT_QOS
+    proc, truth, blocks, progress = start_and_connect(ros, "load_cell", "/sensors/load_cell")
+    events = ros.node.create_publisher(RigEvent, "/rig/events", EVENT_QOS)
+    ros.spin_until(lambda: events.get_subscription_count() >= 1, 60, "the instruments' event subscription")
+
+    def event(kind, value):
+        events.publish(RigEvent(type=kind, value=float(value), value_unit="s"))
+        assert events.wait_for_all_acked(Duration(seconds=30.0))
+
+    event(RigEvent.RUN_STARTED, 0.0)  # run 1: 0.1 s, its end announced after its blocks
+    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(10)], "/load_cell", blocks)
+    event(RigEvent.RUN_FINISHED, 10 * BLOCK / TRUTH_RATE)
+    ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= 100, 30, "run 1 drained")
+    event(RigEvent.RUN_STARTED, 0.0)  # run 2: 0.05 s, its end heard before any of its blocks
+    event(RigEvent.RUN_FINISHED, 5 * BLOCK / TRUTH_RATE)
+    publish_lockstep(ros, truth, progress, [k * BLOCK for k in range(5)], "/load_cell", blocks)
+    ros.spin_until(lambda: sum(b.samples_per_channel for b in blocks) >= 150, 30, "run 2 drained")
+    assert runs(blocks) == [(0, 100), (0, 50)]
+    assert proc.poll() is None

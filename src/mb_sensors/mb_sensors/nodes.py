@@ -6,7 +6,8 @@ publishes ``mb_interfaces/msg/SampleBlock`` on ``/sensors/<instrument>`` and, af
 the instant it represents; the DAQ decimation filter makes it known later than that (its latency: about 29 output
 samples). So that a run's record is complete, a ``RUN_FINISHED`` on ``/rig/events`` makes the node give out the
 samples still in its filter once the run's last truth block is measured (with the last truth sample held); a gap
-or a reset of the truth index does the same for the stream before it.
+or a reset of the truth index does the same for the stream before it. A truth index that goes back is a new run:
+the node measures it as a node just started would (a new chain, its noise drawn again from the seed; no fault).
 
 Run one instrument::
 
@@ -93,6 +94,13 @@ class InstrumentNode(Node):
         self._reference: tuple[int, int, float] = (0, 0, 1.0)  # (stamp, first index, rate) of the last truth block
         self._truth_end_ns: int | None = None  # sim time up to which the truth has been measured
         self._drain_at_ns: int | None = None  # end of the run announced by RUN_FINISHED, not yet reached
+        # Which run the truth stream and a RUN_FINISHED belong to, counted in RUN_STARTED events: on a warm graph
+        # a run's RUN_FINISHED can be taken before its first truth block (events are taken first), while the
+        # stream measured is still the run before's
+        self._runs_started = 0  # RUN_STARTED events heard
+        self._stream_run: int | None = None  # the run of the truth stream measured (None: no stream yet)
+        self._stream_attributed = False  # its RUN_STARTED has been heard
+        self._drain_run = 0  # the run of the RUN_FINISHED held in _drain_at_ns
         self.publisher = self.create_publisher(SampleBlock, topics.sensor(instrument), BLOCK_QOS,
                                                event_callbacks=QUIET_PUBLISHER)
         self.progress = ProgressReporter(self)
@@ -286,13 +294,18 @@ class InstrumentNode(Node):
                 f"truth gap: {check.missing} samples missing before index {truth.first_index}; filter restarted")
         elif check.kind == "reset":
             self.get_logger().info(f"truth index went back to {truth.first_index}: simulation reset")
-        if check.kind == "reset":
+        if check.kind == "reset" and self._drain_run <= (self._stream_run or 0):
             self._drain_at_ns = None  # a run's end announced before the reset is not this run's
+        if check.kind in ("first", "reset"):
+            self._begin_stream()
         if check.kind in ("gap", "reset") and self.chain is not None:
             # the samples still in the filter belong to the stream before the discontinuity
             self._publish(self.chain.flush(), self._reference)
-            if check.kind == "reset":
-                self.chain.reset(reseed=True)
+        if check.kind == "reset":
+            # a new run (the simulation started again): measured as by a node just started, with a new chain (its
+            # noise and calibration error drawn again from the seed) and no fault
+            self.chain, self._stream_key = None, None
+            self.faults = InstrumentFaults([c.name for c in self.spec.channels], self.settings.sample_rate_hz)
         if self._stream_key != (truth.sample_rate_hz, tuple(truth.channel_names)):
             self._configure(truth)
         if self.chain is not None and n > 0:
@@ -302,15 +315,28 @@ class InstrumentNode(Node):
         self.blocks_processed += 1
         self._publish_progress()
 
+    def _begin_stream(self) -> None:
+        """A truth stream begins: it is the run of the last RUN_STARTED heard, unless that one was already another's."""
+        previous = self._stream_run or 0
+        self._stream_attributed = self._runs_started > previous
+        self._stream_run = self._runs_started if self._stream_attributed else previous
+
     def on_event(self, event: RigEvent) -> None:
         """At RUN_FINISHED, give out the samples still in the filter once the run's last truth is measured."""
-        if event.type == RigEvent.RUN_FINISHED:
+        if event.type == RigEvent.RUN_STARTED:
+            self._runs_started += 1
+            if self._stream_run is not None and not self._stream_attributed:  # the stream began before its event
+                self._stream_run, self._stream_attributed = self._runs_started, True
+        elif event.type == RigEvent.RUN_FINISHED:
             self._drain_at_ns = round(event.value * 1e9)
+            self._drain_run = self._runs_started
             self._drain_if_due()
 
     def _drain_if_due(self) -> None:
         if self._drain_at_ns is None or self._truth_end_ns is None or self.chain is None:
             return
+        if self._drain_run > (self._stream_run or 0):
+            return  # the end of a run whose truth has not begun here yet
         half_sample_ns = 0.5e9 / self._truth_rate_hz
         if self._truth_end_ns < self._drain_at_ns - half_sample_ns:
             return  # the run's last blocks are still to come
