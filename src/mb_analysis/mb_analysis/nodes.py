@@ -238,14 +238,27 @@ class AnalysisNode(Node):
     def _validate(self, values: dict) -> None:
         """Raise AnalysisParameterError when a combination of values is not allowed."""
 
+    def _keep_s(self, values: dict) -> float:
+        """How much of each input the node holds with these values [s]."""
+        raise NotImplementedError
+
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         candidate = dict(self._values)
         try:
             candidate.update({p.name: self._checked(p.name, p.value) for p in parameters if p.name in self._values})
             self._validate(candidate)
+            keep_s = self._keep_s(candidate)
+            held = [s for s in self.streams.values() if s.assembler is not None]
+            if held and keep_s > min(s.keep_s for s in held):
+                raise AnalysisParameterError(
+                    f'{", ".join(p.name for p in parameters)}: these values hold {keep_s:g} s of each input, more '
+                    f'than the {min(s.keep_s for s in held):g} s held now; ~/clear first (a new record)')
         except AnalysisParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
         self._values = candidate
+        for stream in self.streams.values():
+            if stream.assembler is None:  # nothing held: the next record is sized for the new values
+                stream.keep_s = keep_s
         return SetParametersResult(successful=True)
 
     def value(self, name: str):
@@ -372,7 +385,7 @@ class DampingEstimator(AnalysisNode):
         self._declare('record_s', 2.0, 'record length after each impulse [s]', 0.05, 600.0)
         self._declare('pre_trigger_s', 0.1, 'record kept before each impulse, for the offset and noise [s]',
                       0.0, 10.0)
-        keep_s = self.value('record_s') + self.value('pre_trigger_s') + 1.0
+        keep_s = self._keep_s(self._values)
         self._validate(self._values)
         self._subscribe('response', self.value('input_topic'), (self.value('channel'),), keep_s)
         if self.value('force_topic'):
@@ -382,6 +395,9 @@ class DampingEstimator(AnalysisNode):
         self.get_logger().info(f"{self.value('input_topic')} channel {self.value('channel')!r}: "
                                f"{self.value('record_s'):g} s after each impulse")
 
+    def _keep_s(self, values: dict) -> float:
+        return values['record_s'] + values['pre_trigger_s'] + 1.0
+
     def _validate(self, values: dict) -> None:
         if not values['channel']:
             raise AnalysisParameterError("channel = '': must name a channel of input_topic, e.g. 'x'")
@@ -390,10 +406,6 @@ class DampingEstimator(AnalysisNode):
                                          "'velocity', 'displacement'")
         if 'response' in self.streams and values['channel'] != self.streams['response'].channels[0]:
             raise AnalysisParameterError('channel cannot change while running (restart the node)')
-        if 'response' in self.streams and values['record_s'] + values['pre_trigger_s'] + 1.0 > \
-                self.streams['response'].keep_s:
-            raise AnalysisParameterError(f"record_s + pre_trigger_s = {values['record_s'] + values['pre_trigger_s']:g}"
-                                         f" s: at most {self.streams['response'].keep_s - 1.0:g} s while running")
 
     def _clear(self) -> None:
         self.pending.clear()
@@ -528,7 +540,7 @@ class RunoutAnalyzer(AnalysisNode):
         self._declare('max_record_s', 30.0, 'longest record: one not complete by then is analysed as it is '
                       '(e.g. NO_SPEED at rest) [s]', 0.01, 3600.0)
         self._validate(self._values)
-        keep_s = self.value('max_record_s') + self.value('settle_s') + 1.0
+        keep_s = self._keep_s(self._values)
         self._subscribe('laser', self.value('input_topic'), ('x', 'y'), keep_s)
         self._subscribe('tacho', self.value('tachometer_topic'), ('angle',), keep_s, alternatives=(('keyphasor',),))
         self.record_start: float | None = None  # None: from the first data
@@ -536,14 +548,13 @@ class RunoutAnalyzer(AnalysisNode):
         self.get_logger().info(f"records of {self.value('record_revolutions')} revolutions of "
                                f"{self.value('input_topic')}, orders {list(self.value('orders'))}")
 
+    def _keep_s(self, values: dict) -> float:
+        return values['max_record_s'] + values['settle_s'] + 1.0
+
     def _validate(self, values: dict) -> None:
         orders = list(values['orders'])
         if not orders or any(int(k) != k or k < 1 for k in orders) or len(set(orders)) != len(orders):
             raise AnalysisParameterError(f'orders = {orders!r}: distinct integers >= 1')
-        if 'laser' in self.streams and values['max_record_s'] + values['settle_s'] + 1.0 > \
-                self.streams['laser'].keep_s:
-            raise AnalysisParameterError(f"max_record_s + settle_s = {values['max_record_s'] + values['settle_s']:g}"
-                                         f" s: at most {self.streams['laser'].keep_s - 1.0:g} s while running")
 
     def _clear(self) -> None:
         self.record_start = None
@@ -679,7 +690,7 @@ class FrictionAnalyzer(AnalysisNode):
         self._declare('settle_s', 0.5, 'data ignored after SPEED_REACHED [s]', 0.0, 600.0)
         self._declare('plateau_s', 1.0, 'data averaged per speed plateau [s]', 0.001, 600.0)
         self._validate(self._values)
-        keep_s = self.value('plateau_s') + self.value('settle_s') + 1.0
+        keep_s = self._keep_s(self._values)
         self._subscribe('torque', self.value('input_topic'), ('drive_torque',), keep_s)
         if self.value('tachometer_topic'):
             self._subscribe('speed', self.value('tachometer_topic'), ('speed',), keep_s, required=False)
@@ -690,11 +701,8 @@ class FrictionAnalyzer(AnalysisNode):
         self.get_logger().info(f"plateaus of {self.value('plateau_s'):g} s on {self.value('input_topic')}, "
                                f"{self.value('settle_s'):g} s after each SPEED_REACHED")
 
-    def _validate(self, values: dict) -> None:
-        if 'torque' in self.streams and values['plateau_s'] + values['settle_s'] + 1.0 > \
-                self.streams['torque'].keep_s:
-            raise AnalysisParameterError(f"plateau_s + settle_s = {values['plateau_s'] + values['settle_s']:g} s: "
-                                         f"at most {self.streams['torque'].keep_s - 1.0:g} s while running")
+    def _keep_s(self, values: dict) -> float:
+        return values['plateau_s'] + values['settle_s'] + 1.0
 
     def _clear(self) -> None:
         self.plateau = None
