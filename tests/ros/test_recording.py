@@ -18,7 +18,7 @@ from mb_recording.reader import read_recording
 from mb_recording.recorder import Recorder
 from mb_recording.replay import Replay
 from mb_recording.schema import QosProfile
-from mb_recording.writer import McapRecordingWriter
+from mb_recording.writer import McapRecordingWriter, decode_rig_config
 
 SRC = Path(__file__).resolve().parents[2] / "src" / "mb_recording"
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -299,3 +299,59 @@ def test_stop_writes_the_messages_in_flight_before_closing(ros, tmp_path):
     reader = read_recording(tmp_path / "bag")
     assert reader.damage.intact
     assert [deserialize_message(m.data, String).data for m in reader] == [f"message {i}" for i in range(300)]
+
+
+def test_close_then_a_new_output_records_the_next_bag_with_every_topic(ros, tmp_path):
+    """The warm graph's recorder: ~/close writes what is in flight and closes the bag (the reply comes once it is);
+    until a new output is set nothing is recorded; a new output inside output_root opens the next bag with the
+    topics already recorded, one outside it (or while a bag is open) is refused, naming it."""
+    from rcl_interfaces.srv import SetParametersAtomically
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+    publisher = ros.node.create_publisher(String, "/chatter", RELIABLE)
+    proc = module_process(ros, "mb_recording.recorder", {"output": str(tmp_path / "a"), "topics": "[/chatter]"})
+    ros.spin_until(lambda: publisher.get_subscription_count() > 0, 20, "the recorder's subscription")
+
+    def call(client, request):
+        ros.wait_for_service(client, 60)
+        future = client.call_async(request)
+        ros.spin_until(future.done, 30, f"a reply from {client.srv_name}")
+        return future.result()
+
+    def set_output(folder):
+        request = SetParametersAtomically.Request(parameters=[
+            Parameter("output", value=str(folder)).to_parameter_msg(),
+            Parameter("config_json", value='{"run": "b"}').to_parameter_msg()])
+        return call(ros.node.create_client(SetParametersAtomically, "/recorder/set_parameters_atomically"),
+                    request).result
+
+    close = ros.node.create_client(Trigger, "/recorder/close")
+    assert "~/close it first" in set_output(tmp_path / "b").reason  # a bag is open
+    for i in range(200):
+        publisher.publish(String(data=f"a {i}"))
+    assert call(close, Trigger.Request()).success  # right after the burst: the burst is in the bag
+    first = read_recording(tmp_path / "a")
+    assert first.damage.intact
+    assert [deserialize_message(m.data, String).data for m in first] == [f"a {i}" for i in range(200)]
+    for i in range(20):
+        publisher.publish(String(data=f"between {i}"))
+    assert publisher.wait_for_all_acked(rclpy_duration(10.0))  # the recorder has them, and writes none
+
+    refused = set_output(Path("/tmp") / f"elsewhere_{os.getpid()}")
+    assert not refused.successful and str(tmp_path) in refused.reason
+    assert set_output(tmp_path / "b").successful
+    for i in range(50):
+        publisher.publish(String(data=f"b {i}"))
+    call(ros.node.create_client(Trigger, "/recorder/stop"), Trigger.Request())
+    ros.spin_until(lambda: proc.poll() is not None, 60, "the recorder's exit after ~/stop")
+    assert proc.returncode == 0
+    second = read_recording(tmp_path / "b")
+    assert [deserialize_message(m.data, String).data for m in second] == [f"b {i}" for i in range(50)]
+    assert second.damage.intact and "/chatter" in second.channels
+    assert decode_rig_config(second.metadata["mb_rig"]) == {"run": "b"}
+    assert not (Path("/tmp") / f"elsewhere_{os.getpid()}").exists()
+
+
+def rclpy_duration(seconds: float):
+    from rclpy.duration import Duration
+    return Duration(seconds=seconds)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import rclpy
 import rclpy.executors
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -44,6 +45,17 @@ TAKEN_PER_TURN = 64
 def default_output(now: datetime.datetime | None = None) -> Path:
     """``rosbag2_YYYY_MM_DD-HH_MM_SS`` in the working directory, as ``ros2 bag record`` names a new bag."""
     return Path.cwd() / (now or datetime.datetime.now()).strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+
+
+def parse_config(text: str) -> dict:
+    """``config_json``: a JSON object, or {} for an empty text (ValueError otherwise)."""
+    try:
+        config = json.loads(text) if text else {}
+    except json.JSONDecodeError as error:
+        raise ValueError(f"config_json is not valid JSON: {error}") from error
+    if not isinstance(config, dict):
+        raise ValueError(f"config_json must be a JSON object, not {type(config).__name__}")
+    return config
 
 
 def header_first(definition: str) -> bool:
@@ -84,6 +96,12 @@ class Recorder(Node):
         Split into a new file past this much log time (0: never) [s].
     discovery_period : double
         Wall time between looks for new topics [s].
+    output_root : string
+        Read-only: the folder a new ``output`` set while running must lie in; default the first output's parent.
+
+    Services: ``~/stop`` (write what is in flight, close the bag, end the process) and ``~/close`` (write what is in
+    flight and close the bag, then record nothing until a new ``output`` is set, with its ``config_json`` in the
+    same request: the warm graph's next run). The subscriptions stay, so the next bag starts with every topic.
     """
 
     def __init__(self, **kwargs):
@@ -96,6 +114,8 @@ class Recorder(Node):
         self.declare_parameter("max_bag_size", 0)
         self.declare_parameter("max_bag_duration", 0.0)
         self.declare_parameter("discovery_period", 0.2)
+        self.declare_parameter("output_root", "", ParameterDescriptor(read_only=True, description=(
+            "folder a new output set while running must lie in (default: the first output's parent)")))
         get = self.get_parameter
         self.chosen_topics = [t for t in get("topics").value if t]
         exclude = get("exclude").value
@@ -106,24 +126,16 @@ class Recorder(Node):
         compression = get("compression").value
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression={compression!r} is not allowed: use one of {sorted(COMPRESSIONS)}")
-        config_text = get("config_json").value
-        try:
-            config = json.loads(config_text) if config_text else {}
-        except json.JSONDecodeError as error:
-            raise ValueError(f"config_json is not valid JSON: {error}") from error
-        if not isinstance(config, dict):
-            raise ValueError(f"config_json must be a JSON object, not {type(config).__name__}")
+        self.compression = compression
+        config = parse_config(get("config_json").value)
         output = Path(get("output").value) if get("output").value else default_output()
-        if output.exists() and (not output.is_dir() or any(output.iterdir())):
-            raise FileExistsError(f"output={str(output)!r} already exists and is not an empty folder")
-        self.writer = McapRecordingWriter(
-            output, compression=compression, rig_config=config, max_bag_size=int(get("max_bag_size").value),
-            max_bag_duration_ns=int(float(get("max_bag_duration").value) * 1e9))
-        self.output = output
+        self.output_root = Path(get("output_root").value or output.parent).resolve()
         self.subscriptions_by_topic: dict[str, object] = {}
-        self.header_topics: set[str] = set()
+        self.topic_entries: dict[str, tuple] = {}  # topic -> (type, bag QoS profiles, definition)
         self.block_topics: dict[str, _BlockTopic] = {}
-        self.blocks_processed = 0
+        self.closed_paths: list[Path] = []  # the files of the bags closed so far
+        self.writer: McapRecordingWriter | None = self._open_writer(output, config)
+        self.header_topics: set[str] = set()
         self.failed: OSError | None = None
         self.finished = False
         self.stop_requested = False  # by ~/stop: drain, then finish
@@ -134,6 +146,8 @@ class Recorder(Node):
         self.progress_timer = self.create_timer(0.5, self.publish_progress, clock=wall)
         from std_srvs.srv import Trigger  # std_srvs ships with common_interfaces
         self.stop_service = self.create_service(Trigger, "~/stop", self._stop_callback)
+        self.close_service = self.create_service(Trigger, "~/close", self._close_callback)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.health = Health(self, "recorder", self._health_status)
         self.discover()
         self.get_logger().info(f"recording to {output}")
@@ -172,8 +186,9 @@ class Recorder(Node):
             self._warn_once(topic, f"not recording {topic} ({type_name}): {error}")
             return
         qos = matching_qos(publishers, RELIABLE_DEPTH)
-        self.writer.add_topic(topic, type_name, [to_bag_qos(p.qos_profile) for p in publishers],
-                              definition=definition)
+        self.topic_entries[topic] = (type_name, [to_bag_qos(p.qos_profile) for p in publishers], definition)
+        if self.writer is not None:
+            self.writer.add_topic(topic, type_name, self.topic_entries[topic][1], definition=definition)
         if header_first(definition):
             self.header_topics.add(topic)
         if type_name == SAMPLE_BLOCK_TYPE:
@@ -191,8 +206,8 @@ class Recorder(Node):
 
         The messages of one turn share its log time (the node's clock when the turn began) and one progress report.
         """
-        if self.finished:
-            return
+        if self.finished or self.writer is None:
+            return  # closed (~/close): nothing is recorded until a new output is set
         log_ns = self.get_clock().now().nanoseconds
         subscription = self.subscriptions_by_topic[topic]
         written = self.on_message(topic, data, log_ns)
@@ -243,17 +258,20 @@ class Recorder(Node):
 
     def publish_progress(self) -> None:
         """Publish how far the recording has got (``mb_interfaces/msg/Progress``)."""
-        if self.blocks_processed:  # before the first block, the reporter's ready report speaks for the recorder
+        # before the first block, the reporter's ready report speaks for the recorder; between bags, nothing does
+        if self.blocks_processed and self.writer is not None:
             self.reporter.update(self.progress_stamp_ns(), self.blocks_processed, self.dropped_samples())
 
     def finish(self) -> list[Path]:
         """Stop recording and close the bag cleanly (summary, metadata records, ``metadata.yaml``)."""
         if self.finished:
-            return self.writer.paths
+            return self.writer.paths if self.writer is not None else self.closed_paths
         self.finished = True
         for subscription in self.subscriptions_by_topic.values():
             self.destroy_subscription(subscription)
         self.subscriptions_by_topic.clear()
+        if self.writer is None:
+            return self.closed_paths
         try:
             paths = self.writer.close()
         except OSError as error:
@@ -263,21 +281,101 @@ class Recorder(Node):
         self.get_logger().info(f"recording closed: {', '.join(map(str, paths))}")
         return paths
 
+    # -- one bag after another (the warm graph) ---------------------------------------------------------------
+
+    def _open_writer(self, output: Path, config: dict) -> McapRecordingWriter:
+        """A new bag at ``output`` (an empty or new folder) with every topic recorded so far; progress from 0."""
+        if output.exists() and (not output.is_dir() or any(output.iterdir())):
+            raise FileExistsError(f"output={str(output)!r} already exists and is not an empty folder")
+        get = self.get_parameter
+        writer = McapRecordingWriter(
+            output, compression=self.compression, rig_config=config, max_bag_size=int(get("max_bag_size").value),
+            max_bag_duration_ns=int(float(get("max_bag_duration").value) * 1e9))
+        for topic, (type_name, profiles, definition) in self.topic_entries.items():
+            writer.add_topic(topic, type_name, profiles, definition=definition)
+        for topic in self.block_topics:
+            self.block_topics[topic] = _BlockTopic(dropped=self.block_topics[topic].dropped)
+        self.blocks_processed = 0
+        self.output = output
+        return writer
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        """A new ``output`` (with ``config_json``) opens the next bag once the last one is closed (``~/close``)."""
+        new = {p.name: p.value for p in parameters}
+        if "output" not in new and "config_json" not in new:
+            return SetParametersResult(successful=True)
+        if self.finished:
+            return SetParametersResult(successful=False, reason="output: the recording has finished")
+        if self.writer is not None:
+            return SetParametersResult(successful=False, reason=(
+                f"output and config_json change only between bags: {self.writer.path} is open; ~/close it first"))
+        try:
+            config = parse_config(new.get("config_json", self.get_parameter("config_json").value))
+            output = Path(str(new.get("output") or "")).resolve()
+            if not str(new.get("output") or "") or not output.is_relative_to(self.output_root):
+                raise ValueError(f"output={new.get('output')!r}: must be a folder inside {self.output_root}")
+            self.writer = self._open_writer(output, config)
+        except (OSError, ValueError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self.get_logger().info(f"recording to {output}")
+        return SetParametersResult(successful=True)
+
+    def drain_now(self, quiet_s: float, max_s: float) -> None:
+        """Write what arrives on every topic until nothing has for ``quiet_s`` (at most ``max_s``) of wall time.
+
+        Taken straight from the subscriptions, inside a service callback: the executor is busy with it.
+        """
+        deadline = time.monotonic() + max_s
+        quiet_since = time.monotonic()
+        while self.writer is not None and time.monotonic() < deadline:
+            log_ns = self.get_clock().now().nanoseconds
+            taken_any = False
+            for topic, subscription in list(self.subscriptions_by_topic.items()):
+                with subscription.handle:
+                    while (taken := subscription.handle.take_message(subscription.msg_type, True)) is not None:
+                        taken_any = True
+                        if not self.on_message(topic, taken[0], log_ns):
+                            return
+            if taken_any:
+                quiet_since = time.monotonic()
+            elif time.monotonic() - quiet_since >= quiet_s:
+                return
+            time.sleep(0.005)
+
+    def _close_callback(self, request, response):
+        """``~/close``: what is in flight written, the bag closed; the reply comes once it is."""
+        if self.writer is None or self.finished:
+            response.success, response.message = False, "no bag is open"
+            return response
+        self.drain_now(DRAIN_QUIET_S, DRAIN_MAX_S)
+        writer, self.writer = self.writer, None
+        if self.failed is None:
+            try:
+                self.closed_paths = writer.close()
+            except OSError as error:
+                self.failed = error
+        response.success = self.failed is None
+        response.message = str(self.failed) if self.failed else "closed: " + ", ".join(map(str, self.closed_paths))
+        self.get_logger().info(f"recording {response.message}")
+        return response
+
     def _health_status(self) -> Status:
         """The recorder's health for /diagnostics.
 
         Messages, bytes, the file being written and how many the bag split into; a write error is an ERROR, a gap
         in a recorded SampleBlock stream a WARN.
         """
-        files = self.writer.files
+        writer = self.writer
+        files = writer.files if writer is not None else []
         values = {"messages": sum(f.message_count for f in files), "bytes": sum(f.bytes_written for f in files),
-                  "file": str(self.writer.path), "files": len(files), "topics": len(self.writer.topics),
+                  "file": str(writer.path) if writer is not None else "", "files": len(files),
+                  "topics": len(self.topic_entries),
                   "dropped_samples": self.dropped_samples()}
         if self.failed is not None:
             return Status.error(f"recording failed: {self.failed}", **values)
         if values["dropped_samples"]:
             return Status.warn(f"{values['dropped_samples']} samples missing in the recorded blocks", **values)
-        return Status.ok("closed" if self.finished else "recording", **values)
+        return Status.ok("closed" if self.finished or writer is None else "recording", **values)
 
     def _stop_callback(self, request, response):
         # a message already on its way (a result the caller has just received, on another topic than this request)
@@ -285,12 +383,13 @@ class Recorder(Node):
         # (its exit status says whether the bag was written cleanly)
         self.stop_requested = True
         response.success = self.failed is None
-        response.message = str(self.failed) if self.failed else f"closing {self.writer.path} after what is in flight"
+        response.message = str(self.failed) if self.failed else (
+            f"closing {self.writer.path} after what is in flight" if self.writer is not None else "stopping")
         return response
 
     @property
     def messages_written(self) -> int:
-        return sum(f.message_count for f in self.writer.files)
+        return sum(f.message_count for f in self.writer.files) if self.writer is not None else 0
 
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self._warned:
