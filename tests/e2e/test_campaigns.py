@@ -353,3 +353,47 @@ def test_view_topics_written_beside_the_recording_on_request(tmp_path):
     assert {'/view/laser_displacement', '/view/accelerometer', '/view/tachometer'} <= set(counts)
     span_s = doc['windows'][-1]['t_end_s']
     assert counts['/view/laser_displacement'] == pytest.approx(200.0 * span_s, rel=0.05)  # 200 Hz of 10 kHz
+
+
+def recorded(recording):
+    """What a recording holds of a run, whatever its blocks' sizes: each instrument's samples by channel, and the
+    events and analysis results in order (stamp, type or status, description or summary value)."""
+    import numpy as np
+    from mb_interfaces.msg import RigEvent, RunoutHarmonics, SampleBlock
+    from rclpy.serialization import deserialize_message
+
+    from mb_recording.reader import read_recording
+    blocks, events, results = {}, [], []
+    for m in read_recording(recording):
+        if m.topic.startswith('/sensors/'):
+            blocks.setdefault(m.topic, []).append(deserialize_message(m.data, SampleBlock))
+        elif m.topic == '/rig/events':
+            e = deserialize_message(m.data, RigEvent)
+            events.append((e.header.stamp.sec, e.header.stamp.nanosec, e.type, e.description))
+        elif m.topic == '/analysis/runout':
+            r = deserialize_message(m.data, RunoutHarmonics)
+            results.append((r.header.stamp.sec, r.header.stamp.nanosec, r.status, r.rro_pkpk_m))
+    samples_by_topic = {}
+    for topic, msgs in blocks.items():
+        msgs.sort(key=lambda b: b.first_index)
+        samples_by_topic[topic] = (msgs[0].first_index, np.concatenate(
+            [np.frombuffer(b.data, dtype=np.float64).reshape(-1, b.samples_per_channel) for b in msgs], axis=1))
+    return samples_by_topic, events, results
+
+
+def test_a_campaign_on_the_warm_graph_gives_what_a_graph_of_its_own_gives(campaign, tmp_path):
+    """The demo runs its campaigns on one graph (each run starts on the processes of the run before): its runout,
+    after the impulse campaign's two runs on another preset, is the runout campaign run on a graph of its own,
+    number for number, and so is its recording: every instrument's samples, the events and the results."""
+    import numpy as np
+    warm = campaign('runout')  # from the demo, the third run on its graph
+    cold = rig_json('campaign', 'runout', '--quick', '--out', str(tmp_path))
+    assert warm['results'] == cold['results']
+    assert warm['windows'] == cold['windows'] and warm['dropped_samples'] == cold['dropped_samples'] == 0
+    warm_samples, warm_events, warm_results = recorded(warm['recording'])
+    cold_samples, cold_events, cold_results = recorded(cold['recording'])
+    assert sorted(warm_samples) == sorted(cold_samples) and len(warm_samples) == 6
+    for topic, (first, data) in cold_samples.items():
+        assert warm_samples[topic][0] == first == 0, topic
+        np.testing.assert_array_equal(warm_samples[topic][1], data, err_msg=topic)
+    assert warm_events == cold_events and warm_results == cold_results and len(cold_results) >= 1

@@ -78,7 +78,7 @@ def campaign_cost(name: str, preset: str | None, overrides: dict, quick: bool) -
 
 def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quick: bool, env: dict | None = None,
                  say=_stderr, on_point=None, stop_requested=None, view_topics: bool = False,
-                 reports=None) -> tuple[dict, Path]:
+                 reports=None, graph=None) -> tuple[dict, Path]:
     """Run campaign ``name`` and write its run folder.
 
     Parameters
@@ -107,6 +107,9 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
     reports : ReportWriter, optional
         Writes the report (and the runs index) while the caller goes on, e.g. with the next campaign; its
         ``wait()`` says when every report is written. Default: written before this returns.
+    graph : mb_campaigns.runner.WarmGraph, optional
+        The graph to run on, kept up for the caller's next campaign (its ``output_root`` holds ``out``). Default:
+        one for this campaign's runs, stopped when it ends.
 
     Returns
     -------
@@ -129,7 +132,7 @@ def run_campaign(name: str, preset: str | None, overrides: dict, out: Path, quic
     say(f"campaign {campaign['name']} on {preset}: {run_dir}")
     started = time.monotonic()
     runner = CampaignRunner(campaign, run_dir, preset, overrides, quick=quick, env=env, say=say, on_point=on_point,
-                            stop_requested=stop_requested)
+                            stop_requested=stop_requested, graph=graph)
     try:
         runner.run()
     except CampaignInterrupted as interrupted:

@@ -6,6 +6,7 @@ contract) and ``report.html``. Exit status: 0 success, 2 bad input, 1 failure.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import signal
@@ -21,7 +22,7 @@ from mb_campaigns.api import (
     summary_rows,
     write_analysis_report,
 )
-from mb_campaigns.runner import CampaignError, CampaignFailure, CampaignInterrupted
+from mb_campaigns.runner import CampaignError, CampaignFailure, CampaignInterrupted, WarmGraph
 from mb_rig_common.numbers import json_safe
 
 DEMO_CAMPAIGNS = ('impulse', 'runout', 'speed-sweep', 'friction')
@@ -156,14 +157,16 @@ def execute(names: list[str], args) -> int:
     # more than one campaign: each report is drawn while the next campaign runs
     reports = ReportWriter(say, background=len(names) > 1)
     try:
-        with StopOnSignal() as stop:
+        with StopOnSignal() as stop, contextlib.ExitStack() as stack:
             overrides = campaign_overrides(args)
             say(f'ROS domain {choose_domain(args.domain)} (watch it with ROS_DOMAIN_ID='
                 f'{os.environ["ROS_DOMAIN_ID"]})')
+            # one graph for every campaign: each starts on the processes of the one before
+            graph = stack.enter_context(WarmGraph(args.out, dict(os.environ)))
             for name in names:
                 doc, run_dir = run_campaign(name, args.preset, overrides, args.out, args.quick, say=say,
                                             stop_requested=stop.requested, view_topics=args.view_topics,
-                                            reports=reports)
+                                            reports=reports, graph=graph)
                 docs.append(doc)
                 if not args.json:
                     print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",

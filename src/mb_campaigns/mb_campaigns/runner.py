@@ -12,6 +12,7 @@ fast mode, no sample is dropped (the rotor_sim lock-steps with all of them).
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 import types
@@ -141,7 +142,11 @@ class GraphDriver:
         self.run_dir, self.label = run_dir, label
         self.env = dict(env or os.environ)
         self.processes: list = []
+        self.log_paths: dict[str, Path] = {}  # process label -> its log, where it was launched
         self.paced: list[str] = []
+        # progress reports stamped past this are not of the run now under way (a warm graph's run before) [s]
+        self.horizon = math.inf
+        self.dropped_before: dict[str, int] = {}  # per node: samples it had found missing before this run
         # stop_requested(): None to go on, or why to stop (a signal, a cancelled goal); checked while waiting
         self.stop_requested = lambda: None
 
@@ -181,7 +186,7 @@ class GraphDriver:
 
     def log_tail(self, name: str, chars: int = 2000) -> str:
         """The end of process ``name``'s log ('' before it wrote one)."""
-        log = self.log_path(name)
+        log = self.log_paths.get(name, self.log_path(name))
         return log.read_text(errors='replace')[-chars:] if log.exists() else ''
 
     def start(self, package: str, name: str, *args: str, label: str | None = None, **kwargs):
@@ -190,7 +195,8 @@ class GraphDriver:
         ``label`` (default ``name``) names the process in :attr:`processes` and its log.
         """
         label = label or name
-        proc = launch(package, name, *args, env=self.env, log_path=self.log_path(label), **kwargs)
+        self.log_paths[label] = self.log_path(label)
+        proc = launch(package, name, *args, env=self.env, log_path=self.log_paths[label], **kwargs)
         self.processes.append((label, proc))
         return proc
 
@@ -209,7 +215,9 @@ class GraphDriver:
 
     def __exit__(self, *exc):
         try:
-            if hasattr(self, 'node'):
+            # (a process whose rclpy contexts were shut down by a signal has no node left to call with: SIGINT to
+            # the processes below then makes the recorder close its file)
+            if hasattr(self, 'node') and self.context.ok():
                 self.before_stop()
         finally:
             stop_all([proc for _, proc in self.processes])
@@ -219,11 +227,15 @@ class GraphDriver:
                 self.context.try_shutdown()
 
     def _on_progress(self, msg) -> None:
-        self.progress[msg.node] = (stamp_s(msg.header.stamp), msg.dropped_samples)
+        stamp = stamp_s(msg.header.stamp)
+        if stamp <= self.horizon + 1e-9:
+            self.progress[msg.node] = (stamp, msg.dropped_samples)
 
     @property
     def dropped_samples(self) -> int:
-        return int(sum(dropped for _, dropped in self.progress.values()))
+        """Samples the consumers found missing in this run (their counts go on across a warm graph's runs)."""
+        return int(sum(max(0, dropped - self.dropped_before.get(node, 0))
+                       for node, (_, dropped) in self.progress.items()))
 
     # --- waiting ----------------------------------------------------------------------------------------------
     def spin_until(self, predicate, timeout: float, what: str, may_have_ended=(), required: bool = True) -> bool:
@@ -274,8 +286,15 @@ class RigSession(GraphDriver):
     """One ROS graph of the rig for one run of a campaign: rotor_sim, instruments, analyses and recorder."""
 
     def __init__(self, run_dir: Path, label: str, params: dict, node_params: dict, analysis_params: dict,
-                 config: dict, env: dict | None = None):
+                 config: dict, env: dict | None = None, output_root: Path | None = None):
         super().__init__(run_dir, label, env)
+        self.output_root = output_root  # where a warm graph's later recordings may go (default: run_dir)
+        self.configure(run_dir, label, params, node_params, analysis_params, config)
+
+    def configure(self, run_dir: Path, label: str, params: dict, node_params: dict, analysis_params: dict,
+                  config: dict) -> None:
+        """What the run is: its folder, label, model parameters, rotor_sim's and the analyses' settings, config."""
+        self.run_dir, self.label = run_dir, label
         self.params, self.node_params = params, node_params
         self.analysis_params, self.config = analysis_params, config
         self.t = 0.0
@@ -295,7 +314,7 @@ class RigSession(GraphDriver):
         recorder_file = self.run_dir / f'recorder_{self.label}.yaml'  # a JSON string is not a -p value
         recorder_file.write_text(yaml.safe_dump({'recorder': {'ros__parameters': {
             'use_sim_time': True, 'output': str(self.recording_dir), 'exclude': EXCLUDED_FROM_RECORDING,
-            'config_json': json.dumps(self.config)}}}))
+            'config_json': json.dumps(self.config), 'output_root': str(self.output_root or self.run_dir)}}}))
         self.start('mb_recording', 'recorder', params_file=recorder_file)
 
     def start_rotor_sim(self, consumers, also_paced=()) -> None:
@@ -304,11 +323,16 @@ class RigSession(GraphDriver):
         ``paced``, the nodes :meth:`run` waits for, are the consumers.
         """
         self.paced = [f'/{n}' for n in consumers]
+        self.pace_with = self.paced + list(also_paced)
         params_file = self.run_dir / f'params_{self.label}.yaml'
-        params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': {
-            **{k: float(v) for k, v in self.params.items()}, **self.node_params,
-            'pace_with': self.paced + list(also_paced), 'running': False}}}, sort_keys=False))
+        params_file.write_text(yaml.safe_dump({'rotor_sim': {'ros__parameters': self.rotor_sim_values()}},
+                                              sort_keys=False))
         self.start('mb_sim', 'rotor_sim', params_file=params_file)
+
+    def rotor_sim_values(self) -> dict:
+        """rotor_sim's parameters at the start of the run: the model's, the run's node settings, paused."""
+        return {**{k: float(v) for k, v in self.params.items()}, **self.node_params, 'pace_with': list(self.pace_with),
+                'running': False}
 
     def wait_for_graph(self, consumers, timeout: float = 90.0) -> None:
         """Until rotor_sim and ``consumers`` are on the graph and the recorder, if one runs, hears every topic."""
@@ -386,6 +410,8 @@ class RigSession(GraphDriver):
         """Advance simulated time by ``seconds`` and wait until every consumer has processed it."""
         target = self.t + seconds
         seen = len(self.events)
+        # the run stops on the whole step nearest the target: reports up to a step past it are this run's
+        self.horizon = round(target, 9) + 2.0 * float(self.params.get('dt', 1e-3))
         self.set(run_until_s=round(target, 9), running=True)
         budget = timeout or 60.0 + 20.0 * seconds
         finished = lambda: any(e.type in (self.RigEvent.RUN_FINISHED, self.RigEvent.TOUCHDOWN)  # noqa: E731
@@ -445,14 +471,125 @@ class RigSession(GraphDriver):
         return found()
 
 
+    # --- one run after another on the same processes (a warm graph) -----------------------------------------------
+    def set_atomically(self, node: str, **values) -> None:
+        """Set parameters of a node in one request (all or none); a refusal is a CampaignError with the reason."""
+        from rcl_interfaces.srv import SetParametersAtomically
+        from rclpy.parameter import Parameter
+        client = self.node.create_client(SetParametersAtomically, f'{node}/set_parameters_atomically')
+        request = SetParametersAtomically.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                              for k, v in values.items()])
+        reply = self._call(client, request)
+        self.node.destroy_client(client)
+        if not reply.result.successful:
+            raise CampaignError(f'{node}: {", ".join(values)} refused: {reply.result.reason}')
+
+    def _trigger(self, service: str) -> str:
+        """Call a ``std_srvs/Trigger`` service; its message, or a CampaignFailure when it did not succeed."""
+        from std_srvs.srv import Trigger
+        client = self.node.create_client(Trigger, service)
+        reply = self._call(client, Trigger.Request())
+        self.node.destroy_client(client)
+        if not reply.success:
+            raise CampaignFailure(f'{service}: {reply.message}')
+        return reply.message
+
+    def close_recording(self) -> None:
+        """The run's bag written to its end and closed, the recorder left running (``/recorder/close``)."""
+        self._trigger(topics.RECORDER_CLOSE)
+
+    def next_run(self, number: int) -> None:
+        """Start run ``number`` on the running graph, as :meth:`start_nodes` starts the first (after :meth:`configure`).
+
+        The recorder opens the run's bag; each analysis node forgets what it held and takes the run's settings; the
+        driver forgets the run before's events, progress and results; rotor_sim starts the run (parameter ``run``)
+        paused at time 0, with the run's model and settings.
+        """
+        self.set_atomically(f'/{topics.RECORDER}', output=str(self.recording_dir), config_json=json.dumps(self.config))
+        for name in ANALYSES:
+            self.clear(f'/{name}')
+            if self.analysis_params.get(name):
+                self.set_atomically(f'/{name}', **self.analysis_params[name])
+        self.dropped_before = {node: dropped for node, (_, dropped) in self.progress.items()}
+        self.events.clear()
+        self.progress.clear()
+        for results in self.results.values():
+            results.clear()
+        self.horizon = 0.0
+        self.set_atomically('/rotor_sim', **self.rotor_sim_values(), run_until_s=0.0, run=number)
+
+
+class WarmGraph:
+    """The default graph of the rig (:meth:`RigSession.start_nodes`) kept up across runs and campaigns.
+
+    The first run starts the processes; each later one starts on them (:meth:`RigSession.next_run`), so a run costs
+    its simulated work, not the processes' start and stop. Results and recordings are those of a graph started for
+    the run: every node starts the run from the state it starts a process in. A run that fails stops the graph (its
+    recording closed, as a cold run's); the next run starts a new one. :meth:`close` stops it.
+
+    Parameters
+    ----------
+    output_root : Path
+        The folder every run folder lies in (the recorder refuses a recording outside it).
+    env : dict, optional
+        The environment of the processes (their ROS_DOMAIN_ID).
+    """
+
+    def __init__(self, output_root: Path, env: dict | None = None):
+        self.output_root, self.env = Path(output_root).resolve(), env
+        self.session: RigSession | None = None
+        self.runs = 0  # runs on the graph that is up
+
+    def run(self, run_dir: Path, label: str, params: dict, node_params: dict, analysis_params: dict, config: dict,
+            stop_requested):
+        """A context manager: the graph, ready for the run (started or reused); the run's bag closed on leaving."""
+        import contextlib
+
+        @contextlib.contextmanager
+        def running():
+            session = self.session
+            try:
+                if session is None:
+                    session = RigSession(run_dir, label, params, node_params, analysis_params, config, self.env,
+                                         output_root=self.output_root)
+                    session.stop_requested = stop_requested
+                    session.__enter__()
+                    self.session, self.runs = session, 1
+                else:
+                    session.stop_requested = stop_requested
+                    session.configure(run_dir, label, params, node_params, analysis_params, config)
+                    self.runs += 1
+                    session.next_run(self.runs)
+                yield session
+                session.close_recording()
+            except BaseException as error:
+                self.close(error)
+                raise
+        return running()
+
+    def close(self, error: BaseException | None = None) -> None:
+        """Stop the graph's processes (the recorder closes an open bag first)."""
+        session, self.session = self.session, None
+        if session is not None:
+            session.__exit__(type(error) if error else None, error, None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
 
 class CampaignRunner:
     """Runs a campaign file through the graph and gathers its points (see the module docstring)."""
 
     def __init__(self, campaign: dict, run_dir: Path, preset: str, overrides: dict, quick: bool = False,
                  env: dict | None = None, say=print, block_duration_s: float = BLOCK_DURATION_S,
-                 pace_window_s: float = PACE_WINDOW_S, on_point=None, stop_requested=None):
+                 pace_window_s: float = PACE_WINDOW_S, on_point=None, stop_requested=None,
+                 graph: WarmGraph | None = None):
         self.campaign, self.run_dir, self.preset, self.overrides = campaign, run_dir, preset, overrides
+        # the warm graph the runs go on (None: one of the campaign's own, for its runs)
+        self.graph = graph
         self.quick, self.env, self.say = quick, env, say
         # on_point(index, total, label, sim_time_s): called as each point starts (the action server's feedback)
         self.on_point = on_point
@@ -479,6 +616,24 @@ class CampaignRunner:
         return block
 
     def run(self) -> list[PointResult]:
+        """Every run of the campaign and its points; each run on the warm graph unless its procedure has its own."""
+        if self.graph is None and not hasattr(self.procedure, 'start_nodes'):
+            with WarmGraph(self.run_dir, self.env) as graph:
+                self.graph = graph
+                try:
+                    return self._run_all()
+                finally:
+                    self.graph = None
+        return self._run_all()
+
+    def _graph_for(self, session: RigSession):
+        """The context the run goes on: the warm graph, or the session's own graph (a procedure's own nodes)."""
+        if hasattr(self.procedure, 'start_nodes') or self.graph is None:
+            return session
+        return self.graph.run(session.run_dir, session.label, session.params, session.node_params,
+                              session.analysis_params, session.config, session.stop_requested)
+
+    def _run_all(self) -> list[PointResult]:
         total = sum(len(r['points']) for r in self.campaign['runs'])
         done = 0
         for i, run in enumerate(self.campaign['runs']):
@@ -486,9 +641,10 @@ class CampaignRunner:
             preset, params, label = session.config['preset'], session.params, session.label
             self.say(f'run {i + 1}/{len(self.campaign["runs"])}: {label} on {preset} '
                      f'(start {session.node_params["start"]})')
+            warm = self.graph is not None and self.graph.session is not None
             try:
-                with session:
-                    self.say('  graph up')
+                with self._graph_for(session) as session:
+                    self.say('  graph up' + (' (warm: the processes of the run before)' if warm else ''))
                     for point in run['points']:
                         done += 1
                         self.say(f'  [{done}/{total}] {point.get("label", point["procedure"])}')
@@ -496,7 +652,7 @@ class CampaignRunner:
                             self.on_point(done, total, point.get('label', point['procedure']), session.t)
                         self.points.append(self.run_point(session, point, params, preset, label))
                     session.set(running=False)
-                    self.say('  stopping the graph')
+                    self.say('  closing the recording' if self.graph is not None else '  stopping the graph')
             finally:  # also when the run is cut short: what it recorded is part of the campaign's results
                 self.sessions.append({'label': label, 'preset': preset, 'params': params,
                                       'recordings': session.recordings(), 'dropped_samples': session.dropped_samples})

@@ -27,6 +27,7 @@ REPLAY = 'replay'
 FIRE_HAMMER = '/rotor_sim/fire_hammer'
 RESET = '/rotor_sim/reset'
 RECORDER_STOP = '/recorder/stop'
+RECORDER_CLOSE = '/recorder/close'
 PROCEDURE_ACTION = '/run_procedure'
 
 
