@@ -28,6 +28,7 @@ def send(ros, client, goal, feedback, timeout):
 def server(ros, tmp_path):
     proc = ros.start('mb_campaigns', 'procedures', params={'quick': True, 'out_dir': str(tmp_path / 'runs')})
     client = ActionClient(ros.node, RunProcedure, '/run_procedure')
+    client.process = proc  # for its log
     yield client
     client.destroy()
     assert ros.stop(proc) == 0
@@ -51,6 +52,14 @@ def test_a_goal_runs_the_campaign_with_feedback_and_returns_its_results(ros, ser
     ros.spin_until(lambda: feedback, 10, 'the feedback (a topic: it may come after the result)')
     assert [(f.step_index, f.steps_total) for f in feedback] == [(1, 1)]
     assert feedback[0].step == 'preset speed' and feedback[0].progress == 0.0
+    # the next goal runs on the graph of this one (a warm graph), with the results of a graph of its own
+    goal = RunProcedure.Goal(campaign='runout', preset='wang2005', overrides=['U=1e-6'], out_dir='')
+    second = send(ros, server, goal, [], timeout=300).result
+    assert second.success, second.message
+    doc = json.loads(second.results_json)
+    alone = simulate(doc['params'], duration_s=1.0, start='steady').rro_m * 1e6
+    assert doc['results']['runout']['rro_um'] == pytest.approx(alone, rel=0.01) and doc['dropped_samples'] == 0
+    assert 'graph up (warm' in ros.log_of(server.process)
 
 
 def test_a_goal_with_an_unknown_campaign_or_parameter_is_aborted_with_its_name(ros, server, tmp_path):

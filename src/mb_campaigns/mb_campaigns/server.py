@@ -1,9 +1,11 @@
 """``procedure_server``: the campaigns as a ROS 2 action, ``/run_procedure`` (mb_interfaces/action/RunProcedure).
 
 A goal names a campaign (``./rig campaign`` names), a preset (empty: the campaign's), ``NAME=VALUE`` overrides and
-a folder (empty: the ``out_dir`` parameter). The server runs it as ``./rig campaign`` does: its own graph of
-rotor_sim, instruments, analyses and recorder processes, in a private ROS domain so that it never drives another
-rig on the caller's domain, recorded and reported. Feedback comes as each test point starts; the result carries
+a folder (empty: the ``out_dir`` parameter). The server runs it as ``./rig campaign`` does, on a graph of rotor_sim,
+instruments, analyses and recorder processes in a private ROS domain (so that it never drives another rig on the
+caller's domain), recorded and reported. The graph stays up from one goal to the next (a warm graph,
+:class:`mb_campaigns.runner.WarmGraph`): the next goal starts on its processes, with the results it would have on a
+graph of its own. Feedback comes as each test point starts; the result carries
 results.json as text (the CLI's keys) and the paths of the first recording and of the report.
 
 One goal runs at a time (a second one is rejected while it runs). A goal is untrusted input: it names a campaign
@@ -48,7 +50,7 @@ from mb_rig_common.spin import start_and_spin
 from mb_sim.params import ParameterError, parse_set_args
 
 from .api import available_campaigns, campaign_cost, run_campaign
-from .runner import CampaignError, CampaignFailure, CampaignInterrupted
+from .runner import CampaignError, CampaignFailure, CampaignInterrupted, WarmGraph
 
 ACTION_NAME = "run_procedure"
 
@@ -66,6 +68,7 @@ class ProcedureServer(Node):
             "most simulated seconds one goal may ask for [s]", 1.0, 1e6))
         self.declare_parameter("max_goal_steps", 1e8, descriptor("most RK4 steps one goal may ask for [-]", 1e3, 1e12))
         self._busy = threading.Lock()
+        self._graph: WarmGraph | None = None  # the graph the goals run on, kept up from one goal to the next
         self._server = ActionServer(self, RunProcedure, ACTION_NAME, execute_callback=self._execute,
                                     goal_callback=self._on_goal, cancel_callback=lambda _: CancelResponse.ACCEPT,
                                     callback_group=ReentrantCallbackGroup())
@@ -85,9 +88,8 @@ class ProcedureServer(Node):
                 overrides = parse_set_args(list(goal.overrides))
                 out = self._out_dir(goal.out_dir)
                 self._check_cost(goal, overrides)
-                # the graph of this goal in a domain of its own, not the caller's
-                domain = free_domain(avoid=(int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),))
-                env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+                graph = self._warm_graph()
+                env, domain = graph.env, graph.env["ROS_DOMAIN_ID"]
                 preset = goal.preset or "the campaign's own"
                 self.get_logger().info(f"running {goal.campaign!r} (preset {preset}) in ROS domain {domain}")
 
@@ -102,7 +104,7 @@ class ProcedureServer(Node):
                                             bool(self.get_parameter("quick").value), env=env,
                                             say=lambda text: self.get_logger().info(text), on_point=on_point,
                                             stop_requested=lambda: "cancelled" if goal_handle.is_cancel_requested
-                                            else None)
+                                            else None, graph=graph)
             except CampaignInterrupted as interrupted:
                 kept = getattr(interrupted, "doc", None)
                 result.success = False
@@ -129,6 +131,21 @@ class ProcedureServer(Node):
         goal_handle.succeed()
         return result
 
+
+    def _warm_graph(self) -> WarmGraph:
+        """The graph of the goals, in a ROS domain of its own (not the caller's): the last goal's, if it is up.
+
+        A goal that failed or was cancelled stopped it; the next one then starts a new one, in a new domain.
+        """
+        if self._graph is None or self._graph.session is None:
+            domain = free_domain(avoid=(int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),))
+            self._graph = WarmGraph(self._out_dir(""), dict(os.environ, ROS_DOMAIN_ID=str(domain)))
+        return self._graph
+
+    def destroy_node(self):
+        if self._graph is not None:
+            self._graph.close()
+        return super().destroy_node()
 
     def _out_dir(self, requested: str) -> Path:
         """The goal's folder: the server's ``out_dir``, or a sub-folder of it (CampaignError otherwise)."""
