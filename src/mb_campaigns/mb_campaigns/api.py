@@ -176,46 +176,70 @@ def report_available() -> bool:
     return True
 
 
-def write_report(run_dir: Path, out: Path, say=_stderr) -> None:
-    """``report.html`` of a run folder (when the report package is installed), then ``out/index.html``."""
+def write_report(run_dir: Path, out: Path, say=_stderr, index: bool = True) -> None:
+    """``report.html`` of a run folder (when the report package is installed), then (``index``) ``out/index.html``."""
     if report_available():
         from mb_campaigns.report import build_report
         say('writing the report')
         build_report(run_dir)
-    _rebuild_index(Path(out), say)
+    if index:
+        _rebuild_index(Path(out), say)
 
 
 class ReportWriter:
-    """Writes campaign reports, one at a time; with ``background``, in a child process while the caller goes on.
+    """Writes campaign reports; with ``background``, each in a child process while the caller goes on.
 
     A report is CPU work in matplotlib (2-6 s a campaign) that needs nothing of the graph: ``./rig demo`` draws one
-    campaign's figures while the next campaign's graph starts and runs. The child (:mod:`mb_campaigns.forked`) is
-    forked once the campaign's graph has stopped; it writes what :func:`write_report` writes and exits, and a
-    Ctrl-C leaves it to finish. Without ``background``, or where a fork is not safe (:func:`mb_campaigns.forked.
-    available`), the report is written in this process before :meth:`submit` returns.
+    campaign's figures while the next campaign runs. Each child (:mod:`mb_campaigns.forked`) is forked once its
+    campaign's recording is closed, at a lower priority than the graph (``REPORT_NICE``), so that it takes the time the
+    graph leaves; at most ``MAX_PENDING`` are drawn at once. It writes the report and exits, and a Ctrl-C leaves it to
+    finish; the runs index is rebuilt once every report is written (:meth:`wait`). Without ``background``, or where a
+    fork is not safe (:func:`mb_campaigns.forked.available`), the report is written in this process before
+    :meth:`submit` returns.
     """
+
+    MAX_PENDING = 2
+    REPORT_NICE = 5
 
     def __init__(self, say=_stderr, background: bool = True):
         self.say, self.background = say, background
-        self.pending: tuple[int, Path] | None = None  # (pid, run folder) of the report being written
+        self.pending: list[tuple[int, Path]] = []  # (pid, run folder) of the reports being written
+        self.out: Path | None = None  # the folder whose index is to be rebuilt once they are
 
     def submit(self, run_dir: Path, out: Path) -> None:
-        """Write the report of ``run_dir``, after the one being written (a failure of that one is raised here)."""
-        self.wait()
-        if self.background and forked.available():
-            self.pending = (forked.start(lambda: write_report(run_dir, out, self.say), keep_interrupts=False),
-                            run_dir)
-        else:
+        """Write the report of ``run_dir`` (a failure of one written before is raised here)."""
+        if not (self.background and forked.available()):
+            self.wait()
             write_report(run_dir, out, self.say)
-
-    def wait(self) -> None:
-        """Until the report being written is done; a CampaignFailure naming the run folder if it failed."""
-        if self.pending is None:
             return
-        (pid, run_dir), self.pending = self.pending, None
+        while len(self.pending) >= self.MAX_PENDING:
+            self._wait_one()
+        self.pending.append((forked.start(lambda: write_report(run_dir, out, self.say, index=False),
+                                          keep_interrupts=False, nice=self.REPORT_NICE), run_dir))
+        self.out = Path(out)
+
+    def _wait_one(self) -> None:
+        (pid, run_dir) = self.pending.pop(0)
         code = forked.wait(pid)
         if code != 0:
             raise CampaignFailure(f'the report of {run_dir} was not written (exit {code}); its traceback is above')
+
+    def wait(self) -> None:
+        """Until every report being written is done, then the runs index.
+
+        A CampaignFailure names a run folder whose report failed; the others are still waited for.
+        """
+        failure = None
+        while self.pending:
+            try:
+                self._wait_one()
+            except CampaignFailure as error:
+                failure = failure or error
+        if self.out is not None:
+            out, self.out = self.out, None
+            _rebuild_index(out, self.say)
+        if failure is not None:
+            raise failure
 
 
 def analysis_folder(recording: Path) -> Path:

@@ -19,11 +19,12 @@ def available() -> bool:
     return hasattr(os, 'fork') and threading.active_count() == 1
 
 
-def start(work, keep_interrupts: bool = True) -> int:
+def start(work, keep_interrupts: bool = True, nice: int = 0) -> int:
     """Run ``work()`` in a forked child; its pid (for :func:`wait`).
 
     The child exits 0 when ``work`` returns, 1 when it raises (its traceback on stderr). With ``keep_interrupts``
     False it ignores SIGINT and SIGHUP (a Ctrl-C is the parent's to handle; the child finishes) and ends on SIGTERM.
+    ``nice``: added to the child's niceness (a lower priority than its parent's for work that may wait).
     """
     sys.stdout.flush()
     sys.stderr.flush()
@@ -32,6 +33,8 @@ def start(work, keep_interrupts: bool = True) -> int:
         return pid
     status = 1
     try:
+        if nice:
+            os.nice(nice)
         if not keep_interrupts:
             for signum in (signal.SIGINT, signal.SIGHUP):
                 signal.signal(signum, signal.SIG_IGN)
