@@ -62,3 +62,33 @@ def test_a_sample_is_acknowledged_within_a_tenth_of_a_second(ros, tmp_path, topi
         waits.append(time.monotonic() - start)
     # the first may still race the match; the default heartbeat would make every one of them about 3 s
     assert sorted(waits)[len(waits) // 2] < 0.1, waits
+
+
+def test_every_participant_has_a_shared_memory_segment_for_the_campaigns_pacing_window(tmp_path):
+    """The rig's participants get a 16 MB shared-memory segment, not Fast DDS's default 512 KB: a writer there had room
+    for one 0.1 s truth block (352 KB at 20 kHz), the next one was lost while a reader held the first and sent again
+    only at the next heartbeat, 3 s later (7 stalls of 3.2-3.3 s in 3 quick demos; none with the segment). Checked
+    on the segment Fast DDS makes for a process started with the rig's environment."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from mb_campaigns.runner import PACE_WINDOW_S
+    from mb_sim.node import FAST_BLOCK_S
+    from mb_sim.state import TRUTH_CHANNELS
+    shm = Path('/dev/shm')
+    if not shm.is_dir():
+        pytest.skip('no /dev/shm here')
+    block_bytes = len(TRUTH_CHANNELS) * 8 * round(20_000 * FAST_BLOCK_S)
+    # the probe lists the segments before and after it makes its node: the new one is its own (the one of another
+    # process starting meanwhile would be of the same profile, this one's or not: the largest is taken)
+    code = ('import os, rclpy; seg = lambda: {f: os.path.getsize("/dev/shm/" + f) for f in os.listdir("/dev/shm") '
+            'if f.startswith("fastrtps_") and "port" not in f and not f.endswith("_el")}; before = seg(); '
+            'rclpy.init(); node = rclpy.create_node("segment_probe"); '
+            'print(max((v for k, v in seg().items() if k not in before), default=0))')
+    env = with_dds_profiles(dict(os.environ, ROS_DOMAIN_ID='231'))
+    done = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr[-2000:]
+    size = int(done.stdout.split()[-1])
+    # the campaigns' pacing window of blocks eight times over (a window is 5 blocks of 352 KB), not the default 512 KB
+    assert size >= 8 * block_bytes * PACE_WINDOW_S / FAST_BLOCK_S and size >= 16 * 2**20, size

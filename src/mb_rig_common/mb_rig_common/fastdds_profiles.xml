@@ -3,6 +3,24 @@
      rmw_fastrtps applies a data_writer profile named after a topic to that topic's publishers, with the ROS QoS
      (reliability, durability, history) on top. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <!-- The transports of every participant of the rig: shared memory with a 16 MB segment, and UDPv4 (discovery,
+       other hosts). Fast DDS's default segment is 512 KB per participant, where one 0.1 s truth block at 20 kHz
+       takes 352 KB (22 channels): a writer with one block still held by a slow reader had no room for the next,
+       the sample was lost and sent again only at the writer's next heartbeat (3 s), and a fast-mode run stalled
+       for 3 s; a block over 512 KB (0.2 s) did not go through shared memory at all, but in 64 KB UDP fragments.
+       16 MB is 47 such blocks, the campaigns' pacing window (0.5 s, 5 blocks) nine times over. 7 stalls of
+       3.2-3.3 s in three quick demos before, none after. -->
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>rig_shm</transport_id>
+      <type>SHM</type>
+      <segment_size>16777216</segment_size>
+    </transport_descriptor>
+    <transport_descriptor>
+      <transport_id>rig_udp</transport_id>
+      <type>UDPv4</type>
+    </transport_descriptor>
+  </transport_descriptors>
   <!-- Every participant of the rig: it announces itself every 0.25 s instead of every 3 s. A participant that
        misses another's first announcements (both starting at once, one still importing) otherwise learns of it
        only at its next announcement: the graph's nodes appeared to each other 0 to 3 s after they were made, in
@@ -10,6 +28,11 @@
        loopback. -->
   <participant profile_name="rig_participant" is_default_profile="true">
     <rtps>
+      <userTransports>
+        <transport_id>rig_shm</transport_id>
+        <transport_id>rig_udp</transport_id>
+      </userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
         <discovery_config>
           <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
