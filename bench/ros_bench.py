@@ -171,7 +171,7 @@ def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 
         ros.close()
     wall_start, sim_start = consumer.first_arrival
     rtf = (rotor_s - sim_start) / (wall_end - wall_start)
-    note = (f'{rotor_s:g} rotor s, wang2005 spinning, truth 10 kHz in blocks of {block_s:g} s (pace window '
+    note = (f'{rotor_s:g} rotor s, wang2005 spinning, truth 20 kHz in blocks of {block_s:g} s (pace window '
             f'{window_s:g} s), six instruments at default rates in one process, paced with them and with a '
             f'consumer of every instrument block')
     return [_figure('ros_fast_rtf', rtf, 'rotor-s/wall-s', 'model RotorSimulation.advance, same blocks, no ROS',

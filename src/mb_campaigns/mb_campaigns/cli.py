@@ -172,6 +172,7 @@ def execute(names: list[str], args) -> int:
                     print_table(f"\n{doc['campaign']} on {doc['preset']} ({doc['wall_s']:.0f} s): {run_dir}",
                                 summary_rows(doc))
                     print(f"  report: {doc['report']}")
+            graph.close()  # its processes stop while the last reports are drawn
             reports.wait()
     except (ParameterError, CampaignError, CalibrationError) as error:
         print(f'rig: {error}', file=sys.stderr)
