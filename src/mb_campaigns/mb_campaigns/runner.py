@@ -337,10 +337,13 @@ class RigSession(GraphDriver):
     def wait_for_graph(self, consumers, timeout: float = 90.0) -> None:
         """Until rotor_sim and ``consumers`` are on the graph and the recorder, if one runs, hears every topic."""
         self.wait_for_nodes(tuple(consumers) + ('rotor_sim',), timeout)
-        # every consumer's progress reaches the runner too (one reporter each): the reports are volatile, and a run
-        # of a few blocks can be over before a reader matched late hears any of them
-        self.spin_until(lambda: self.progress_sub.get_publisher_count() >= len(consumers), timeout,
-                        'the progress reports of every consumer')
+        # every consumer's progress reaches the runner too: the reports are volatile, and a run of a few blocks can
+        # be over before a writer that matched this reader late sends it any. The reader seeing the writer is not
+        # the writer seeing the reader (discovery is not symmetric): what proves the path is a report received, the
+        # ready report each consumer repeats until its first block, as rotor_sim waits for it
+        wanted = {f'/{name}' for name in consumers}
+        self.spin_until(lambda: wanted <= set(self.progress), timeout,
+                        'a progress report (its ready report) from every consumer')
         if 'recorder' in consumers:
             # the recorder finds topics as they appear: every one of the run must be in the file from its start
             self.wait_for_subscriptions(topics.RECORDER, [topics.sensor(n) for n in INSTRUMENTS]
