@@ -1,9 +1,10 @@
 """The campaign runner: one test procedure through the ROS graph, recorded, analysed.
 
-A campaign is a data file (``campaigns/<name>.yaml``): the preset, the runs (one ROS graph each: rotor_sim, the
-instruments, the three analysis nodes and the recorder, started through their ``ros2 run`` launchers) and, per
-run, the points. Its procedure (:mod:`mb_campaigns.procedures`) says which point kinds it holds and drives each
-point on the session (:mod:`mb_campaigns.procedures.points`); the runner loops over the runs and their points.
+A campaign is a data file (``campaigns/<name>.yaml``): the preset, the runs (each on a ROS graph of rotor_sim, the
+instruments, the three analysis nodes and the recorder, started through their ``ros2 run`` launchers, and kept up
+for the next run: :class:`WarmGraph`) and, per run, the points. Its procedure (:mod:`mb_campaigns.procedures`) says
+which point kinds it holds and drives each point on the session (:mod:`mb_campaigns.procedures.points`); the runner
+loops over the runs and their points.
 
 Simulated time drives everything: the runner advances the simulation with ``run_until_s`` and waits until every
 consumer reports on ``/rig/progress`` that it has processed up to there, so a result is never read early and, in
