@@ -54,3 +54,24 @@ def test_results_the_point_does_not_accept_are_not_taken(tmp_path):
     s = session(tmp_path, [failed, result_at(2.5)], delay=0)
     found = s.wait_for_results('damping', 1.0, accept=lambda m: m.status == 0, timeout=5.0)
     assert len(found) == 1 and found[0].header.stamp.nanosec == 500_000_000
+
+
+@pytest.mark.parametrize('campaign, stopped_first', [('faults', True), ('runout', False)])
+def test_a_procedure_with_nodes_of_its_own_stops_the_warm_graph_first(tmp_path, campaign, stopped_first):
+    """The faults procedure starts its own graph (instruments on the base, the vibration monitor) in the caller's
+    domain: a warm graph still up there (e.g. the action server's, after a runout goal) is stopped before it starts,
+    so two simulations never share a domain; a campaign of the default graph runs on the warm one."""
+    from mb_campaigns.runner import CampaignRunner, load_campaign
+
+    events = []
+
+    class Graph:
+        session = object()
+
+        def close(self):
+            events.append('closed')
+
+    runner = CampaignRunner(load_campaign(campaign), tmp_path, 'wang2005', {}, quick=True, graph=Graph())
+    runner._run_all = lambda: events.append('runs') or []
+    runner.run()
+    assert events == (['closed', 'runs'] if stopped_first else ['runs'])

@@ -620,7 +620,13 @@ class CampaignRunner:
         return block
 
     def run(self) -> list[PointResult]:
-        """Every run of the campaign and its points; each run on the warm graph unless its procedure has its own."""
+        """Every run of the campaign and its points; each run on the warm graph unless its procedure has its own.
+
+        A procedure with nodes of its own starts its own graph in the same ROS domain: a warm graph still up there
+        (the campaign before's) is stopped first, so that two simulations never share the domain.
+        """
+        if hasattr(self.procedure, 'start_nodes') and self.graph is not None:
+            self.graph.close()
         if self.graph is None and not hasattr(self.procedure, 'start_nodes'):
             with WarmGraph(self.run_dir, self.env) as graph:
                 self.graph = graph
