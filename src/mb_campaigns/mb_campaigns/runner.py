@@ -388,10 +388,7 @@ class RigSession(GraphDriver):
 
     def clear(self, node: str) -> None:
         """Make an analysis node forget what it holds (its ``~/clear`` service)."""
-        from std_srvs.srv import Trigger
-        client = self.node.create_client(Trigger, f'{node}/clear')
-        self._call(client, Trigger.Request())
-        self.node.destroy_client(client)
+        self._trigger(f'{node}/clear')
 
     def reset(self) -> float:
         """Restart the rotor (``~/reset``); the simulated time of the reset, from its RESET event."""
@@ -544,28 +541,29 @@ class WarmGraph:
         self.session: RigSession | None = None
         self.runs = 0  # runs on the graph that is up
 
-    def run(self, run_dir: Path, label: str, params: dict, node_params: dict, analysis_params: dict, config: dict,
-            stop_requested):
-        """A context manager: the graph, ready for the run (started or reused); the run's bag closed on leaving."""
+    def run(self, session: RigSession):
+        """A context manager: the graph, ready for the run ``session`` describes, started with it or reused.
+
+        ``session`` is a :meth:`CampaignRunner.session`, not started; the run's bag is closed on leaving.
+        """
         import contextlib
 
         @contextlib.contextmanager
         def running():
-            session = self.session
+            graph = self.session
             try:
-                if session is None:
-                    session = RigSession(run_dir, label, params, node_params, analysis_params, config, self.env,
-                                         output_root=self.output_root)
-                    session.stop_requested = stop_requested
-                    session.__enter__()
-                    self.session, self.runs = session, 1
+                if graph is None:
+                    graph, session.output_root = session, self.output_root
+                    graph.__enter__()
+                    self.session, self.runs = graph, 1
                 else:
-                    session.stop_requested = stop_requested
-                    session.configure(run_dir, label, params, node_params, analysis_params, config)
+                    graph.stop_requested = session.stop_requested
+                    graph.configure(session.run_dir, session.label, session.params, session.node_params,
+                                    session.analysis_params, session.config)
                     self.runs += 1
-                    session.next_run(self.runs)
-                yield session
-                session.close_recording()
+                    graph.next_run(self.runs)
+                yield graph
+                graph.close_recording()
             except BaseException as error:
                 self.close(error)
                 raise
@@ -625,9 +623,12 @@ class CampaignRunner:
         A procedure with nodes of its own starts its own graph in the same ROS domain: a warm graph still up there
         (the campaign before's) is stopped first, so that two simulations never share the domain.
         """
-        if hasattr(self.procedure, 'start_nodes') and self.graph is not None:
-            self.graph.close()
-        if self.graph is None and not hasattr(self.procedure, 'start_nodes'):
+        if hasattr(self.procedure, 'start_nodes'):
+            if self.graph is not None:
+                self.graph.close()
+                self.graph = None
+            return self._run_all()
+        if self.graph is None:
             with WarmGraph(self.run_dir, self.env) as graph:
                 self.graph = graph
                 try:
@@ -638,10 +639,7 @@ class CampaignRunner:
 
     def _graph_for(self, session: RigSession):
         """The context the run goes on: the warm graph, or the session's own graph (a procedure's own nodes)."""
-        if hasattr(self.procedure, 'start_nodes') or self.graph is None:
-            return session
-        return self.graph.run(session.run_dir, session.label, session.params, session.node_params,
-                              session.analysis_params, session.config, session.stop_requested)
+        return session if self.graph is None else self.graph.run(session)
 
     def _run_all(self) -> list[PointResult]:
         total = sum(len(r['points']) for r in self.campaign['runs'])
