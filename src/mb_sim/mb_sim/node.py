@@ -94,10 +94,9 @@ class RotorSimNode(Node):
     def __init__(self, **kwargs):
         super().__init__('rotor_sim', **kwargs)
         self._declare_parameters()
-        values = {name: self.get_parameter(name).value for name in PARAMS}
         # raises ParameterError (the caller exits with status 2) when a preset or -p value is out of range
-        params = check_params({name: float(v) for name, v in values.items()})
-        self.sim = RotorSimulation(params, start=self._param('start'))
+        self.sim = self._model(self._param)
+        params = self.sim.params
         self.truth_rate_hz = float(self._param('truth_rate_hz'))
         block_s = self._param('block_duration_s')
         if not (isinstance(block_s, (int, float)) and math.isfinite(block_s) and block_s >= 0):
@@ -138,6 +137,14 @@ class RotorSimNode(Node):
             f"{self._param('mode')} mode, truth {self.truth_rate_hz:g} Hz in blocks of {self.block_samples}, "
             f"dt {params['dt']:g} s, speed {params['speed_hz']:g} Hz, start '{self._param('start')}'")
 
+    @staticmethod
+    def _model(value) -> RotorSimulation:
+        """The model of the parameters ``value(name)`` gives, at the start ``value('start')``.
+
+        A ParameterError when a value is refused.
+        """
+        return RotorSimulation(check_params({name: float(value(name)) for name in PARAMS}), start=value('start'))
+
     def _new_run_state(self) -> None:
         """What a run starts from: time, indices and counts at 0, no progress heard, nothing reported yet."""
         self.time_offset_s = 0.0  # simulated time at the last reset: published time = offset + model time
@@ -164,8 +171,8 @@ class RotorSimNode(Node):
         new = {p.name: p.value for p in parameters}
         value = lambda name: new[name] if name in new else self._param(name)  # noqa: E731
         try:
-            params = check_params({name: float(value(name)) for name in PARAMS})
-            sim = RotorSimulation(params, start=value('start'))
+            sim = self._model(value)
+            params = sim.params
             sim.advance(0, float(value('truth_rate_hz')))
         except (ParameterError, TypeError, ValueError) as error:
             return f'run = {new["run"]!r} refused: {error}'
