@@ -7,8 +7,8 @@ from mb_interfaces.msg import SampleBlock
 from numpy.testing import assert_array_equal
 from rclpy.serialization import deserialize_message, serialize_message
 
-from mb_recording.cdr import read_sample_block, read_sample_block_span
-from mb_rig_common.stamps import block_end_ns
+from mb_recording.cdr import SpanReader, read_sample_block, read_sample_block_span
+from mb_rig_common.stamps import block_end_ns, stamp_ns
 
 
 @pytest.mark.parametrize('frame_id,sensor', [('', 'x'), ('stator', 'laser_displacement'), ('abc', '')])
@@ -51,6 +51,39 @@ def test_block_span_reads_what_rclpy_serialises_whatever_the_strings_alignment()
         assert block_end_ns(span) == block_end_ns(msg)
     with pytest.raises(ValueError):
         read_sample_block_span(serialize_message(msg)[:20])
+
+
+def test_span_reader_follows_a_stream_whose_strings_change():
+    """The offsets of the block before are used only while the bytes up to them repeat: checked against rclpy.
+
+    The blocks switch at random between layouts whose strings differ in length (other offsets) or only in their
+    letters (the same offsets, other bytes), and the stamp, rate, index and length change in every block.
+    """
+    rng = np.random.default_rng(11)
+    layouts = [('', 'laser', ['x', 'y'], ['m', 'm']), ('', 'laser', ['x', 'y', 'z'], ['m', 'm', 'm']),
+               ('stator', 'lasex', ['x', 'y'], ['m', 'm']), ('', 'laser', ['p', 'q'], ['V', 'V']),
+               ('', 'laser', ['x', 'yy'], ['m', 'm'])]
+    reader = SpanReader()
+    for k in range(200):
+        frame_id, sensor, channels, units = layouts[int(rng.integers(0, len(layouts)))] if k % 3 else layouts[0]
+        samples = int(rng.integers(0, 40))
+        msg = SampleBlock(sensor=sensor, location='bush', sample_rate_hz=float(rng.uniform(1, 2e4)),
+                          first_index=int(rng.integers(0, 2**62)), channel_names=channels, units=units,
+                          samples_per_channel=samples)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9))
+        msg.header.frame_id = frame_id
+        msg.data = array.array('d', rng.normal(size=len(channels) * samples).tobytes())
+        data = serialize_message(msg)
+        decoded = deserialize_message(data, SampleBlock)
+        assert reader.read(data) == (stamp_ns(decoded.header.stamp), decoded.sample_rate_hz, decoded.first_index,
+                                     decoded.samples_per_channel), k
+    marked = SampleBlock(sensor='laser', channel_names=['x'], units=['m'], samples_per_channel=0x0A0B0C0D)
+    data = serialize_message(marked)
+    assert reader.read(data)[3] == 0x0A0B0C0D
+    with pytest.raises(ValueError):  # the bytes compared match; the length after them is cut in half
+        reader.read(data[:data.index(bytes.fromhex('0d0c0b0a')) + 2])
+    with pytest.raises(ValueError):
+        SpanReader().read(data[:20])
 
 
 def test_truncated_payload_is_refused():

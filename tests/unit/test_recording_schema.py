@@ -137,6 +137,35 @@ def test_writer_splits_by_size_and_all_files_read_back(tmp_path):
     assert sum(f["message_count"] for f in on_disk["files"]) == 3000
 
 
+def test_a_batch_splits_where_single_writes_split(tmp_path):
+    """write_batch checks the split before each message: the files hold what writing one at a time gives them."""
+    data = serialized_strings(3000)
+    sizes = [1, 37, 200, 5, 512] * 30
+    batches, start = [], 0
+    for size in sizes:
+        batches.append((start, data[start:start + size]))
+        start += size
+    options = dict(max_bag_size=16_000, chunk_size=4000)
+    with McapRecordingWriter(tmp_path / "one", **options) as writer:
+        writer.add_topic("/chatter", "std_msgs/msg/String")
+        for first, batch in batches:
+            for k, message in enumerate(batch):
+                writer.write("/chatter", message, first * 1000, first + k)
+    with McapRecordingWriter(tmp_path / "batch", **options) as writer:
+        writer.add_topic("/chatter", "std_msgs/msg/String")
+        for first, batch in batches:
+            writer.write_batch("/chatter", [(m, first + k) for k, m in enumerate(batch)], first * 1000)
+
+    def files(folder):
+        info = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        read = [[(m.data, m.log_time, m.publish_time) for m in read_recording(folder / f["path"])]
+                for f in info["files"]]
+        assert [f["message_count"] for f in info["files"]] == [len(r) for r in read]
+        return read, [(f["starting_time"], f["duration"]) for f in info["files"]]
+    assert len(files(tmp_path / "one")[0]) > 3
+    assert files(tmp_path / "batch") == files(tmp_path / "one")
+
+
 def test_writer_splits_by_duration(tmp_path):
     paths = write_bag(tmp_path / "bag", 1000, max_bag_duration_ns=250_000_000)  # 1 ms apart: 4 files
     assert len(paths) == 4

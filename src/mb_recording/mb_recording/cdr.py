@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mb_rig_common.stamps import NS, stamp_ns
+
 _STAMP = struct.Struct('<iI')
 _UINT32 = struct.Struct('<I')
 _RATE_INDEX = struct.Struct('<dQ')
@@ -123,16 +125,26 @@ def read_sample_block_span(payload: bytes) -> SampleBlockSpan:
     if len(payload) < 4 or payload[1] != 1:  # big-endian, or not CDR: the whole reader says which
         view = read_sample_block(payload)
         return SampleBlockSpan(view.header, view.sample_rate_hz, view.first_index, view.samples_per_channel)
-    # little-endian, as rclpy writes it: the fields up to samples_per_channel on precompiled structs (offsets
-    # count from byte 4, the end of the encapsulation header)
+    rate_pos, samples_pos = _span_offsets(payload)
+    sec, nanosec = _STAMP.unpack_from(payload, 4)
+    rate, first_index = _RATE_INDEX.unpack_from(payload, rate_pos)
+    return SampleBlockSpan(Header(Stamp(sec, nanosec), ''), rate, first_index,
+                           _UINT32.unpack_from(payload, samples_pos)[0])
+
+
+def _span_offsets(payload: bytes) -> tuple[int, int]:
+    """Where a little-endian SampleBlock's ``sample_rate_hz`` (with ``first_index``) and ``samples_per_channel`` lie.
+
+    Offsets count from byte 4, the end of the encapsulation header; ValueError if the payload is too short.
+    """
     try:
-        sec, nanosec = _STAMP.unpack_from(payload, 4)
         pos = 12
         for _ in range(3):  # frame_id, sensor, location: a uint32 length, the bytes
             pos += (-(pos - 4)) % 4
             pos += 4 + _UINT32.unpack_from(payload, pos)[0]
         pos += (-(pos - 4)) % 8
-        rate, first_index = _RATE_INDEX.unpack_from(payload, pos)
+        rate_pos = pos
+        _RATE_INDEX.unpack_from(payload, rate_pos)
         pos += 16
         for _ in range(2):  # channel_names, units: a uint32 count, the strings
             pos += (-(pos - 4)) % 4
@@ -142,10 +154,57 @@ def read_sample_block_span(payload: bytes) -> SampleBlockSpan:
                 pos += (-(pos - 4)) % 4
                 pos += 4 + _UINT32.unpack_from(payload, pos)[0]
         pos += (-(pos - 4)) % 4
-        samples = _UINT32.unpack_from(payload, pos)[0]
+        _UINT32.unpack_from(payload, pos)
     except struct.error as error:
         raise ValueError(f'malformed SampleBlock: {error}') from None
-    return SampleBlockSpan(Header(Stamp(sec, nanosec), ''), rate, first_index, samples)
+    return rate_pos, pos
+
+
+class SpanReader:
+    """:func:`read_sample_block_span` for the blocks of one stream, as a tuple, at a fraction of its cost.
+
+    A stream's blocks repeat their strings (frame, sensor, location, channel names, units), so the rate, first
+    index and length lie where they lay in the block before whenever the bytes up to each are the same as there:
+    two byte comparisons instead of a walk through eight strings. A block whose bytes differ is walked again.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> reader = SpanReader()
+    >>> data = write_sample_block(10**9, '', 'laser', 'bush', 1e4, 500, ['x'], ['m'], np.zeros((1, 100)), [0.0])
+    >>> reader.read(data)
+    (1000000000, 10000.0, 500, 100)
+    """
+
+    __slots__ = ('_head', '_rate_pos', '_middle', '_samples_pos')
+
+    def __init__(self):
+        self._head = None  # bytes 12 to the rate, of the last block walked (None: none yet)
+        self._rate_pos = self._samples_pos = 0
+        self._middle = b''  # the bytes between first_index and samples_per_channel
+
+    def read(self, payload: bytes) -> tuple[int, float, int, int]:
+        """(stamp [ns], ``sample_rate_hz``, ``first_index``, ``samples_per_channel``) of a SampleBlock's CDR bytes.
+
+        ValueError if malformed.
+        """
+        head = self._head  # a match of it means more than 12 bytes, so payload[1] exists
+        if head is None or not payload.startswith(head, 12) or payload[1] != 1 or \
+                not payload.startswith(self._middle, self._rate_pos + 16):
+            if len(payload) < 4 or payload[1] != 1:
+                span = read_sample_block_span(payload)
+                return (stamp_ns(span.header.stamp), span.sample_rate_hz, span.first_index,
+                        span.samples_per_channel)
+            self._rate_pos, self._samples_pos = _span_offsets(payload)
+            self._head = payload[12:self._rate_pos]
+            self._middle = payload[self._rate_pos + 16:self._samples_pos]
+        try:
+            sec, nanosec = _STAMP.unpack_from(payload, 4)
+            rate, first_index = _RATE_INDEX.unpack_from(payload, self._rate_pos)
+            samples = _UINT32.unpack_from(payload, self._samples_pos)[0]
+        except struct.error as error:  # cut short just after the bytes compared
+            raise ValueError(f'malformed SampleBlock: {error}') from None
+        return sec * NS + nanosec, rate, first_index, samples
 
 
 def read_sample_block(payload: bytes) -> SampleBlockView:

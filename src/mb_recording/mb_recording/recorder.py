@@ -16,7 +16,7 @@ import re
 import signal
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import rclpy
@@ -28,18 +28,19 @@ from rclpy.signals import SignalHandlerOptions
 
 from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
-from mb_rig_common.stamps import block_end_ns, stamp_ns
+from mb_rig_common.stamps import span_end_ns
 
-from .cdr import leading_stamp_ns, read_sample_block_span
+from .cdr import SpanReader, leading_stamp_ns
 from .ros_support import SAMPLE_BLOCK_TYPE, matching_qos, message_class, to_bag_qos
 from .schema import InterfaceNotFoundError, message_definition
 from .writer import COMPRESSIONS, McapRecordingWriter
 
 #: History depth of reliable subscriptions: room for bursts between executor turns.
 RELIABLE_DEPTH = 1000
-#: Messages written from one subscription per executor wake-up at most. An executor turn costs several times the
-#: writing of a message, so a burst is taken in one turn; the bound gives the other topics and ~/stop their turn.
-TAKEN_PER_TURN = 64
+#: Messages written from one subscription per executor wake-up at most. An executor turn (the wait set built anew
+#: over every subscription, timer and service of the node) costs as much as writing some ten messages, so a burst
+#: is taken in one turn; the bound (about 6 ms of writing) gives the other topics and ~/stop their turn.
+TAKEN_PER_TURN = 256
 
 
 def default_output(now: datetime.datetime | None = None) -> Path:
@@ -72,6 +73,7 @@ class _BlockTopic:
     end_ns: int = 0
     next_index: int | None = None
     dropped: int = 0
+    spans: SpanReader = field(default_factory=SpanReader)
 
 
 class Recorder(Node):
@@ -140,7 +142,8 @@ class Recorder(Node):
         self.finished = False
         self.stop_requested = False  # by ~/stop: drain, then finish
         self._warned: set[str] = set()
-        self.reporter = ProgressReporter(self)
+        # a source paced on this report stays under the reader depth: report at least every eighth of it
+        self.reporter = ProgressReporter(self, max_held_blocks=RELIABLE_DEPTH // 8)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.discovery_timer = self.create_timer(float(get("discovery_period").value), self.discover, clock=wall)
         self.progress_timer = self.create_timer(0.5, self.publish_progress, clock=wall)
@@ -210,41 +213,44 @@ class Recorder(Node):
             return  # closed (~/close): nothing is recorded until a new output is set
         log_ns = self.get_clock().now().nanoseconds
         subscription = self.subscriptions_by_topic[topic]
-        written = self.on_message(topic, data, log_ns)
+        batch = [data]
         handle, msg_type = subscription.handle, subscription.msg_type
         with handle:  # held as the executor holds it to take a message
-            for _ in range(TAKEN_PER_TURN - 1):
-                if not written:
-                    break
-                taken = handle.take_message(msg_type, True)
-                if taken is None:
-                    break
-                written = self.on_message(topic, taken[0], log_ns)
+            while len(batch) < TAKEN_PER_TURN and (taken := handle.take_message(msg_type, True)) is not None:
+                batch.append(taken[0])
+        self.write_messages(topic, batch, log_ns)
         if topic in self.block_topics:
             self.publish_progress()
 
-    def on_message(self, topic: str, data: bytes, log_ns: int) -> bool:
-        """Write one raw message and account a SampleBlock for the progress report; False when writing failed."""
+    def write_messages(self, topic: str, batch: list[bytes], log_ns: int) -> bool:
+        """Write raw messages of one topic taken at one time, accounting SampleBlocks for the progress report.
+
+        False when writing failed (the bag is closed then).
+        """
         block_topic = self.block_topics.get(topic)
         if block_topic is not None:
-            block = read_sample_block_span(data)
-            publish_ns = stamp_ns(block.header.stamp)
+            spans = [block_topic.spans.read(data) for data in batch]
+            messages = zip(batch, [span[0] for span in spans])
+        elif topic in self.header_topics:
+            messages = [(data, log_ns if (stamp := leading_stamp_ns(data)) is None else stamp) for data in batch]
         else:
-            header_stamp = leading_stamp_ns(data) if topic in self.header_topics else None
-            publish_ns = log_ns if header_stamp is None else header_stamp
+            messages = [(data, log_ns) for data in batch]
         try:
-            self.writer.write(topic, data, log_ns, publish_ns)
+            self.writer.write_batch(topic, messages, log_ns)
         except OSError as error:
             self.failed = error
             self.get_logger().error(str(error))
             self.finish()
             return False
         if block_topic is not None:
-            if block_topic.next_index is not None and block.first_index > block_topic.next_index:
-                block_topic.dropped += block.first_index - block_topic.next_index
-            block_topic.next_index = block.first_index + block.samples_per_channel
-            block_topic.end_ns = max(block_topic.end_ns, block_end_ns(block))
-            self.blocks_processed += 1
+            next_index, end_ns, dropped = block_topic.next_index, block_topic.end_ns, block_topic.dropped
+            for stamp, rate, first_index, samples in spans:
+                if next_index is not None and first_index > next_index:
+                    dropped += first_index - next_index
+                next_index = first_index + samples
+                end_ns = max(end_ns, span_end_ns(stamp, samples, rate))
+            block_topic.next_index, block_topic.end_ns, block_topic.dropped = next_index, end_ns, dropped
+            self.blocks_processed += len(spans)
         return True
 
     def progress_stamp_ns(self) -> int:
@@ -332,10 +338,13 @@ class Recorder(Node):
             taken_any = False
             for topic, subscription in list(self.subscriptions_by_topic.items()):
                 with subscription.handle:
+                    batch = []
                     while (taken := subscription.handle.take_message(subscription.msg_type, True)) is not None:
-                        taken_any = True
-                        if not self.on_message(topic, taken[0], log_ns):
-                            return
+                        batch.append(taken[0])
+                if batch:
+                    taken_any = True
+                    if not self.write_messages(topic, batch, log_ns):
+                        return
             if taken_any:
                 quiet_since = time.monotonic()
             elif time.monotonic() - quiet_since >= quiet_s:

@@ -67,8 +67,9 @@ class _FileStats:
     bytes_written: int = 0
     messages_per_topic: dict[str, int] = field(default_factory=dict)
 
-    def add(self, topic: str, log_time_ns: int, size: int) -> None:
-        self.message_count += 1
+    def add(self, topic: str, log_time_ns: int, count: int, size: int) -> None:
+        """Count ``count`` messages of ``size`` bytes in all, logged at ``log_time_ns``."""
+        self.message_count += count
         if self.start_ns is None:
             self.start_ns = self.end_ns = log_time_ns
         elif log_time_ns < self.start_ns:
@@ -76,7 +77,7 @@ class _FileStats:
         elif log_time_ns > self.end_ns:
             self.end_ns = log_time_ns
         self.bytes_written += size
-        self.messages_per_topic[topic] = self.messages_per_topic.get(topic, 0) + 1
+        self.messages_per_topic[topic] = self.messages_per_topic.get(topic, 0) + count
 
 
 class McapRecordingWriter:
@@ -195,6 +196,20 @@ class McapRecordingWriter:
         publish_time_ns : int
             The source's time stamp (the header stamp where the message has one) [ns].
         """
+        self.write_batch(topic, ((data, publish_time_ns),), log_time_ns)
+
+    def write_batch(self, topic: str, messages, log_time_ns: int) -> None:
+        """Write serialized messages of one topic received at one time, in order: as :meth:`write` each.
+
+        Parameters
+        ----------
+        topic : str
+            A topic added with :meth:`add_topic`.
+        messages : iterable of (bytes, int)
+            Each message's CDR bytes and publish time [ns].
+        log_time_ns : int
+            Their receive time [ns].
+        """
         if self._broken is not None:
             raise self._broken
         if self.closed:
@@ -202,18 +217,35 @@ class McapRecordingWriter:
         entry = self._topics.get(topic)
         if entry is None:
             raise KeyError(f"topic {topic} was not added to recording {self.folder}")
-        current = self.files[-1]
-        if current.message_count and self._split_due(current, log_time_ns):
-            self._guard(self._next_file)
-            current = self.files[-1]
-        channel_id = self._channel_ids[topic]
-        size = len(data) + _MESSAGE_OVERHEAD
-        self._guard(self._writer.add_message, channel_id, int(log_time_ns), data, int(publish_time_ns),
-                    sequence=entry.message_count)  # the arguments passed: no closure per message
-        entry.message_count += 1
-        current.add(topic, int(log_time_ns), size)
-        self._chunk_bytes += size
-        if self._chunk_bytes >= self.chunk_size or time.monotonic() - self._last_flush >= self.flush_interval_s:
+        log_time_ns = int(log_time_ns)
+        splits = bool(self.max_bag_size or self.max_bag_duration_ns)
+        current, written, size = self.files[-1], 0, 0
+        channel_id, add_message = self._channel_ids[topic], self._writer.add_message
+        try:
+            for data, publish_time_ns in messages:
+                if splits and (current.message_count or written) and self._split_due(current, log_time_ns):
+                    current.add(topic, log_time_ns, written, size)
+                    written = size = 0
+                    self._next_file()
+                    current, channel_id, add_message = self.files[-1], self._channel_ids[topic], \
+                        self._writer.add_message
+                add_message(channel_id, log_time_ns, data, int(publish_time_ns), sequence=entry.message_count)
+                entry.message_count += 1
+                written += 1
+                size += len(data) + _MESSAGE_OVERHEAD
+                self._chunk_bytes += len(data) + _MESSAGE_OVERHEAD
+                if self._chunk_bytes >= self.chunk_size:
+                    self._writer.flush()
+                    self._chunk_bytes = 0
+                    self._last_flush = time.monotonic()
+        except OSError as error:
+            if error is not self._broken:  # a new file that could not be opened has said which already
+                self._broken = _write_error(self.path, error)
+            raise self._broken from error
+        finally:
+            if written:
+                current.add(topic, log_time_ns, written, size)
+        if time.monotonic() - self._last_flush >= self.flush_interval_s:
             self.flush()
 
     def flush(self) -> None:

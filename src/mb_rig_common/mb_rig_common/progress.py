@@ -35,14 +35,20 @@ class ProgressReporter:
         The consumer; its fully qualified name is the report's ``node``.
     min_interval_s : float
         Shortest wall time between two reports [s].
+    max_held_blocks : int
+        Report anyway once this many blocks have been processed since the last report (0: never). For a consumer
+        whose source runs ahead by a bounded number of messages (the recorder's reader depth): a report every
+        ``min_interval_s`` would otherwise cap it at that many messages per interval.
     """
 
-    def __init__(self, node, min_interval_s: float = 0.02):
+    def __init__(self, node, min_interval_s: float = 0.02, max_held_blocks: int = 0):
         from mb_interfaces.msg import Progress
         self._msg_type = Progress
         self._node = node
         self._pub = node.create_publisher(Progress, PROGRESS_TOPIC, PROGRESS_QOS, event_callbacks=QUIET_PUBLISHER)
         self._interval = min_interval_s
+        self._max_held = int(max_held_blocks)
+        self._reported_blocks = 0
         self._last_wall = 0.0
         self._state = None  # (stamp_ns, blocks, dropped) not yet published
         self._watched: list = []
@@ -72,7 +78,7 @@ class ProgressReporter:
         self._started = True
         self._state = (int(stamp_ns), int(blocks_processed), int(dropped_samples))
         wait_s = self._interval - (time.monotonic() - self._last_wall)
-        if wait_s <= 0:
+        if wait_s <= 0 or (self._max_held and blocks_processed - self._reported_blocks >= self._max_held):
             self.flush()
         elif not self._armed:  # held back: the timer sends it once the interval is over
             self._timer.timer_period_ns = max(1000, int(wait_s * 1e9))
@@ -97,5 +103,6 @@ class ProgressReporter:
                              dropped_samples=dropped)
         set_stamp_ns(msg.header.stamp, stamp_ns)
         self._pub.publish(msg)
+        self._reported_blocks = blocks
         self._state = None
         self._last_wall = time.monotonic()

@@ -38,7 +38,11 @@ def to_time_msg(seconds: float):
 
 def block_end_ns(block) -> int:
     """Simulated time just past the last sample of a SampleBlock [ns]."""
-    start = stamp_ns(block.header.stamp)
-    if block.sample_rate_hz <= 0:
-        return start
-    return start + int(round(block.samples_per_channel / block.sample_rate_hz * 1e9))
+    return span_end_ns(stamp_ns(block.header.stamp), block.samples_per_channel, block.sample_rate_hz)
+
+
+def span_end_ns(start_ns: int, samples: int, rate_hz: float) -> int:
+    """Simulated time just past ``samples`` samples at ``rate_hz`` from ``start_ns`` [ns] (``start_ns`` at rate 0)."""
+    if rate_hz <= 0:
+        return start_ns
+    return start_ns + int(round(samples / rate_hz * 1e9))
