@@ -10,6 +10,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mb_rig_common.qos import BLOCK_QOS as TRUTH_QOS  # noqa: E402 (the rig's block QoS)
+from mb_rig_common.stamps import stamp_ns, to_time_msg
 from mb_sensors.models import INSTRUMENTS, daq_decimation_taps
 from mb_sim.state import TRUTH_CHANNELS
 
@@ -231,6 +232,19 @@ def test_all_instruments_in_one_process(ros):
                    30, "every instrument's samples and progress")
     assert {name: samples(name) for name in topics} == expected
     assert_allclose(concatenated(received["load_cell"], "axial_force"), 2.58, atol=3e-3)
+
+    # one /clock subscription drives the six nodes' clocks: their /diagnostics come stamped with the sim time sent
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
+    diagnostics = ros.subscribe(DiagnosticArray, "/diagnostics")
+    clock = ros.node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    sim_ns = 123_456_000_000
+
+    def on_sim_time():
+        clock.publish(Clock(clock=to_time_msg(sim_ns * 1e-9)))
+        return {a.status[0].hardware_id for a in diagnostics if stamp_ns(a.header.stamp) == sim_ns} == set(topics)
+    ros.spin_until(on_sim_time, 30, "/diagnostics of every instrument stamped with the sim time sent")
+    assert ros.node.count_subscribers("/clock") == 1
 
 
 def test_a_run_finished_heard_before_the_runs_first_block_drains_that_run(ros):
