@@ -23,10 +23,11 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from mb_analysis.nodes import InputStream, event_detail
+from mb_analysis.nodes import InputStream
 from mb_analysis.vibration_monitor import MonitorSettings, MonitorSettingsError, VibrationMonitor
 from mb_rig_common import topics
 from mb_rig_common.diagnostics import Health, Status
+from mb_rig_common.events import event_detail
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS, QUIET_PUBLISHER, QUIET_SUBSCRIPTION
 from mb_rig_common.ros_params import descriptor
@@ -171,6 +172,7 @@ class VibrationMonitorNode(Node):
         self.events.publish(msg)
 
     def _on_event(self, event: RigEvent) -> None:
+        self.progress.follow(event)
         if event.type == RigEvent.PARAMETER_CHANGED and event_detail(event, "parameter") == "speed_hz":
             self.monitor.relearn()
             self.next_start = max(self.next_start or 0.0, stamp_s(event.header.stamp))

@@ -48,6 +48,7 @@ from mb_analysis.friction import BALL_BEARING_FIG_2_16, FrictionStatus, fit_fric
 from mb_analysis.runout import RunoutStatus, runout_figures
 from mb_rig_common import topics
 from mb_rig_common.diagnostics import OK, WARN, Health, Status
+from mb_rig_common.events import event_detail
 from mb_rig_common.keyphasor import shaft_angle_from_keyphasor
 from mb_rig_common.numbers import finite_or_zero as finite
 from mb_rig_common.progress import ProgressReporter
@@ -64,14 +65,6 @@ TIME_TOLERANCE_S = 1e-9
 
 class AnalysisParameterError(ValueError):
     """A parameter value the node refuses: the message names the parameter, the value and what is allowed."""
-
-
-def event_detail(event: RigEvent, key: str) -> str | None:
-    """Value of one of the event's key/value details, or None."""
-    for k, v in zip(event.keys, event.values):
-        if k == key:
-            return v
-    return None
 
 
 class InputStream:
@@ -309,6 +302,7 @@ class AnalysisNode(Node):
         return None if any(e is None for e in ends) else min(ends)
 
     def _event_callback(self, event: RigEvent) -> None:
+        self.progress.follow(event)
         self._on_event(event, stamp_seconds(event.header.stamp))
 
     # --- services ---------------------------------------------------------------------------------------------

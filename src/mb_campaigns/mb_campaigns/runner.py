@@ -219,7 +219,14 @@ class GraphDriver:
             # (a process whose rclpy contexts were shut down by a signal has no node left to call with: SIGINT to
             # the processes below then makes the recorder close its file)
             if hasattr(self, 'node') and self.context.ok():
-                self.before_stop()
+                try:
+                    self.before_stop()
+                except Exception:
+                    # rclpy shuts the contexts down on SIGINT from a thread of its own: one that went down while
+                    # the recorder was being asked to stop fails the call ("context is invalid"), and the SIGINT
+                    # sent below closes the file instead
+                    if self.context.ok():
+                        raise
         finally:
             stop_all([proc for _, proc in self.processes])
             if hasattr(self, 'executor'):

@@ -2,6 +2,7 @@
 
 topics      every topic and service name of the rig, one definition each
 qos         the QoS profiles, chosen once per kind of stream
+events      ``event_detail``: the key/value details of a ``RigEvent``
 stamps      simulated time in seconds / nanoseconds <-> ``builtin_interfaces/Time``
 progress    ``ProgressReporter``: the ``/rig/progress`` lock-step (ready handshake, throttled reports)
 ros_params  ``ParameterDescriptor`` from a description and a range; declaring a node's parameters
@@ -11,5 +12,5 @@ numbers     ``finite_or_none`` / ``finite_or_zero``: one rule for NaN in JSON an
 quantities  whole revolutions, order fit, synchronous average, RRO and TIR: one definition each (simulator and
             analyses)
 
-``numbers``, ``quantities``, ``stamps`` and ``topics`` import no rclpy; the others do.
+``events``, ``numbers``, ``quantities``, ``stamps`` and ``topics`` import no rclpy; the others do.
 """

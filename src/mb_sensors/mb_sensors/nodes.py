@@ -323,6 +323,7 @@ class InstrumentNode(Node):
 
     def on_event(self, event: RigEvent) -> None:
         """At RUN_FINISHED, give out the samples still in the filter once the run's last truth is measured."""
+        self.progress.follow(event)
         if event.type == RigEvent.RUN_STARTED:
             self._runs_started += 1
             if self._stream_run is not None and not self._stream_attributed:  # the stream began before its event

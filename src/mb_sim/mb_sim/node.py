@@ -499,7 +499,8 @@ class RotorSimNode(Node):
                                                f'{self.progress.get(slowest, 0.0):.3f} s)')
                 return IDLE_PERIOD_S
             if self.blocks_published == 0:
-                self._event(RigEvent.RUN_STARTED, f"run started in {self._param('mode')} mode", 0.0, 's')
+                mode = self._param('mode')
+                self._event(RigEvent.RUN_STARTED, f'run started in {mode} mode', 0.0, 's', mode=mode)
             self._step(n)
             if self.sim.touchdown is not None:
                 return IDLE_PERIOD_S
