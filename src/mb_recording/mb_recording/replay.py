@@ -1,6 +1,7 @@
 """The ``replay`` node: a recording's messages back on their topics, with their types and QoS, and ``/clock``.
 
-The recorded bytes are published untouched (raw), ``/clock`` follows the recorded log times. Three paces:
+The recorded bytes are published untouched (raw; in lock-step, a ``RUN_STARTED`` event says mode ``fast``:
+:func:`lock_step_event`), ``/clock`` follows the recorded log times. Three paces:
 ``rate`` 1 is the recorded rate (wall-paced), another positive ``rate`` scales it, and ``rate`` 0 goes as fast
 as the consumers take it: with ``pace_with`` (node names) it never runs more than ``window`` seconds of
 simulated time ahead of the slowest of them, by their ``/rig/progress``, so nothing is lost, whatever the length
@@ -36,7 +37,7 @@ from .reader import RecordingDamage, RecordingReader, read_recording
 from .ros_support import SAMPLE_BLOCK_TYPE, from_bag_qos, message_class
 from .schema import QosProfile
 
-__all__ = ["Replay", "ReplayResult", "RecordingDamage", "read_recording", "main"]
+__all__ = ["Replay", "ReplayResult", "RecordingDamage", "lock_step_event", "read_recording", "main"]
 
 EVENT_TYPE = "mb_interfaces/msg/RigEvent"
 #: Longest wait for the consumers to acknowledge a replayed event before the replay goes on [s].
@@ -46,6 +47,24 @@ PUBLISH_DEPTH = 1000
 # recorded topics not replayed by default (the past progress of the consumers, graph chatter)
 DEFAULT_EXCLUDE = r"^/(rig/progress|parameter_events|rosout)$"
 
+
+
+def lock_step_event(data: bytes) -> bytes:
+    """A recorded RigEvent's CDR bytes as a lock-step replay publishes them: a ``RUN_STARTED`` says mode ``fast``.
+
+    The consumers report their progress as often as the run's mode needs (``mb_rig_common.progress``): rarely in
+    realtime, where nothing waits on the reports. A lock-step replay waits on them as fast mode does, whatever
+    the mode the run was recorded in. Every other event, and a ``RUN_STARTED`` without a ``mode``, is unchanged.
+    """
+    from rclpy.serialization import deserialize_message, serialize_message
+    event_class = message_class(EVENT_TYPE)
+    event = deserialize_message(data, event_class)
+    if event.type != event_class.RUN_STARTED or "mode" not in event.keys:
+        return data
+    values = list(event.values)
+    values[list(event.keys).index("mode")] = "fast"
+    event.values = values
+    return serialize_message(event)
 
 @dataclass
 class ReplayResult:
@@ -288,7 +307,9 @@ class Replay(Node):
                 clock = self.clock_class()
                 set_stamp_ns(clock.clock, message.log_time)
                 self.clock_publisher.publish(clock)
-            publisher.publish(message.data)
+            lock_step = self.pace_with and self.rate == 0
+            publisher.publish(lock_step_event(message.data) if lock_step and message.schema_name == EVENT_TYPE
+                              else message.data)
             if message.schema_name == EVENT_TYPE:
                 # an event is delivered before anything published after it: the consumers order their data by the
                 # events (a record starts or ends at one), so an event overtaken by later blocks would change results
