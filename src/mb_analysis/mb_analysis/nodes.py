@@ -59,6 +59,9 @@ from mb_rig_common.spin import start_and_spin
 from mb_rig_common.stamps import set_stamp_s as set_stamp
 from mb_rig_common.stamps import stamp_s as stamp_seconds
 
+# Each input is held this long beyond a record (``_keep_s``), for another input that lags it by up to the source's
+# pacing window (the campaigns' 0.5 s) [s].
+HELD_BEYOND_RECORD_S = 1.0
 # Two sample times closer than this are the same instant [s] (stamps are whole nanoseconds).
 TIME_TOLERANCE_S = 1e-9
 
@@ -390,7 +393,7 @@ class DampingEstimator(AnalysisNode):
                                f"{self.value('record_s'):g} s after each impulse")
 
     def _keep_s(self, values: dict) -> float:
-        return values['record_s'] + values['pre_trigger_s'] + 1.0
+        return values['record_s'] + values['pre_trigger_s'] + HELD_BEYOND_RECORD_S
 
     def _validate(self, values: dict) -> None:
         if not values['channel']:
@@ -543,7 +546,7 @@ class RunoutAnalyzer(AnalysisNode):
                                f"{self.value('input_topic')}, orders {list(self.value('orders'))}")
 
     def _keep_s(self, values: dict) -> float:
-        return values['max_record_s'] + values['settle_s'] + 1.0
+        return values['max_record_s'] + values['settle_s'] + HELD_BEYOND_RECORD_S
 
     def _validate(self, values: dict) -> None:
         orders = list(values['orders'])
@@ -696,7 +699,7 @@ class FrictionAnalyzer(AnalysisNode):
                                f"{self.value('settle_s'):g} s after each SPEED_REACHED")
 
     def _keep_s(self, values: dict) -> float:
-        return values['plateau_s'] + values['settle_s'] + 1.0
+        return values['plateau_s'] + values['settle_s'] + HELD_BEYOND_RECORD_S
 
     def _clear(self) -> None:
         self.plateau = None

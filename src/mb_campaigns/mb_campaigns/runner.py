@@ -290,6 +290,20 @@ class GraphDriver:
         self.spin_until(future.done, timeout, f'a reply from {client.srv_name}')
         return future.result()
 
+    def _request(self, srv_type, service: str, request):
+        """One call of ``service`` (type ``srv_type``) on a client made for it; the reply."""
+        client = self.node.create_client(srv_type, service)
+        reply = self._call(client, request)
+        self.node.destroy_client(client)
+        return reply
+
+
+def _parameter_msgs(values: dict) -> list:
+    """``rcl_interfaces/Parameter`` messages of ``name=value`` pairs."""
+    from rclpy.parameter import Parameter
+    return [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+
+
 class RigSession(GraphDriver):
     """One ROS graph of the rig for one run of a campaign: rotor_sim, instruments, analyses and recorder."""
 
@@ -383,12 +397,8 @@ class RigSession(GraphDriver):
     def set(self, node: str = '/rotor_sim', **values) -> None:
         """Set parameters of a node; a refusal is a CampaignError naming the parameter and the reason."""
         from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-        client = self.node.create_client(SetParameters, f'{node}/set_parameters')
-        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
-                                                    for k, v in values.items()])
-        reply = self._call(client, request)
-        self.node.destroy_client(client)
+        reply = self._request(SetParameters, f'{node}/set_parameters',
+                              SetParameters.Request(parameters=_parameter_msgs(values)))
         for (name, value), result in zip(values.items(), reply.results):
             if not result.successful:
                 raise CampaignError(f'{node}: {name} = {value!r} refused: {result.reason}')
@@ -401,9 +411,7 @@ class RigSession(GraphDriver):
         """Restart the rotor (``~/reset``); the simulated time of the reset, from its RESET event."""
         from std_srvs.srv import Trigger
         seen = len(self.events)
-        client = self.node.create_client(Trigger, topics.RESET)
-        reply = self._call(client, Trigger.Request())
-        self.node.destroy_client(client)
+        reply = self._request(Trigger, topics.RESET, Trigger.Request())
         if not reply.success:
             raise CampaignFailure(f'reset refused: {reply.message}')
         resets = lambda: [e for e in self.events[seen:] if e.type == self.RigEvent.RESET]  # noqa: E731
@@ -437,12 +445,10 @@ class RigSession(GraphDriver):
 
     def hammer(self, peak_force_n=0.5, duration_s=1e-3, z_body_m=0.0, direction=(1.0, 0.0)) -> float:
         from mb_interfaces.srv import FireHammer
-        client = self.node.create_client(FireHammer, topics.FIRE_HAMMER)
         request = FireHammer.Request(peak_force_n=float(peak_force_n), duration_s=float(duration_s),
                                      z_body_m=float(z_body_m))
         request.direction.x, request.direction.y = (float(v) for v in direction)
-        reply = self._call(client, request)
-        self.node.destroy_client(client)
+        reply = self._request(FireHammer, topics.FIRE_HAMMER, request)
         if not reply.accepted:
             raise CampaignError(f'hammer refused: {reply.message}')
         return stamp_s(reply.start_time)
@@ -451,13 +457,11 @@ class RigSession(GraphDriver):
                duration_s: float = 0.0, options: dict | None = None) -> str:
         """A fault on ``target`` (``rotor_sim`` or an instrument) through its ``~/inject_fault``; its description."""
         from mb_interfaces.srv import InjectFault
-        client = self.node.create_client(InjectFault, f'/{target}/inject_fault')
         options = {k: str(v) for k, v in (options or {}).items()}
         request = InjectFault.Request(kind=kind, magnitude=float(magnitude), start_s=float(start_s),
                                       ramp_s=float(ramp_s), duration_s=float(duration_s), keys=list(options),
                                       values=list(options.values()))
-        reply = self._call(client, request)
-        self.node.destroy_client(client)
+        reply = self._request(InjectFault, f'/{target}/inject_fault', request)
         if not reply.accepted:
             raise CampaignError(f'fault on {target} refused: {reply.message}')
         return reply.message
@@ -483,21 +487,15 @@ class RigSession(GraphDriver):
     def set_atomically(self, node: str, **values) -> None:
         """Set parameters of a node in one request (all or none); a refusal is a CampaignError with the reason."""
         from rcl_interfaces.srv import SetParametersAtomically
-        from rclpy.parameter import Parameter
-        client = self.node.create_client(SetParametersAtomically, f'{node}/set_parameters_atomically')
-        request = SetParametersAtomically.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
-                                                              for k, v in values.items()])
-        reply = self._call(client, request)
-        self.node.destroy_client(client)
+        reply = self._request(SetParametersAtomically, f'{node}/set_parameters_atomically',
+                              SetParametersAtomically.Request(parameters=_parameter_msgs(values)))
         if not reply.result.successful:
             raise CampaignError(f'{node}: {", ".join(values)} refused: {reply.result.reason}')
 
     def _trigger(self, service: str) -> str:
         """Call a ``std_srvs/Trigger`` service; its message, or a CampaignFailure when it did not succeed."""
         from std_srvs.srv import Trigger
-        client = self.node.create_client(Trigger, service)
-        reply = self._call(client, Trigger.Request())
-        self.node.destroy_client(client)
+        reply = self._request(Trigger, service, Trigger.Request())
         if not reply.success:
             raise CampaignFailure(f'{service}: {reply.message}')
         return reply.message

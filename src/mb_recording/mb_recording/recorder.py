@@ -59,6 +59,15 @@ def parse_config(text: str) -> dict:
     return config
 
 
+def _take_pending(subscription, batch: list[bytes], limit: int | None) -> list[bytes]:
+    """``batch`` with the raw messages waiting on ``subscription`` appended, up to ``limit`` in all (None: all)."""
+    handle, msg_type = subscription.handle, subscription.msg_type
+    with handle:  # held as the executor holds it to take a message
+        while (limit is None or len(batch) < limit) and (taken := handle.take_message(msg_type, True)) is not None:
+            batch.append(taken[0])
+    return batch
+
+
 def header_first(definition: str) -> bool:
     """True when a message's first field is a ``std_msgs/Header``, whose stamp then leads the CDR payload."""
     for line in definition.splitlines():
@@ -213,12 +222,7 @@ class Recorder(Node):
             return  # closed (~/close): nothing is recorded until a new output is set
         log_ns = self.get_clock().now().nanoseconds
         subscription = self.subscriptions_by_topic[topic]
-        batch = [data]
-        handle, msg_type = subscription.handle, subscription.msg_type
-        with handle:  # held as the executor holds it to take a message
-            while len(batch) < TAKEN_PER_TURN and (taken := handle.take_message(msg_type, True)) is not None:
-                batch.append(taken[0])
-        self.write_messages(topic, batch, log_ns)
+        self.write_messages(topic, _take_pending(subscription, [data], TAKEN_PER_TURN), log_ns)
         if topic in self.block_topics:
             self.publish_progress()
 
@@ -337,10 +341,7 @@ class Recorder(Node):
             log_ns = self.get_clock().now().nanoseconds
             taken_any = False
             for topic, subscription in list(self.subscriptions_by_topic.items()):
-                with subscription.handle:
-                    batch = []
-                    while (taken := subscription.handle.take_message(subscription.msg_type, True)) is not None:
-                        batch.append(taken[0])
+                batch = _take_pending(subscription, [], None)
                 if batch:
                     taken_any = True
                     if not self.write_messages(topic, batch, log_ns):

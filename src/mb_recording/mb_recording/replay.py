@@ -48,7 +48,6 @@ PUBLISH_DEPTH = 1000
 DEFAULT_EXCLUDE = r"^/(rig/progress|parameter_events|rosout)$"
 
 
-
 def lock_step_event(data: bytes) -> bytes:
     """A recorded RigEvent's CDR bytes as a lock-step replay publishes them: a ``RUN_STARTED`` says mode ``fast``.
 
@@ -65,6 +64,7 @@ def lock_step_event(data: bytes) -> bytes:
     values[list(event.keys).index("mode")] = "fast"
     event.values = values
     return serialize_message(event)
+
 
 @dataclass
 class ReplayResult:
@@ -264,6 +264,7 @@ class Replay(Node):
         wall_start = time.monotonic()
         first_log = None
         last_block_end: dict[str, int] = {}
+        lock_step = bool(self.pace_with) and self.rate == 0
         for message in self.reader:
             if self.stopping:
                 break
@@ -297,7 +298,7 @@ class Replay(Node):
                 # a topic's first block is never held back (a consumer of that topic alone cannot move without it)
                 self._wait(lambda: frontier_ns <= self._paced_until() + self.window_ns,
                            f"{', '.join(self.pace_with)} to reach {frontier_ns * 1e-9:.6f} s")
-            if self.events_after_blocks and self.pace_with and self.rate == 0 and message.schema_name == EVENT_TYPE:
+            if self.events_after_blocks and lock_step and message.schema_name == EVENT_TYPE:
                 # every block out processed by the nodes that read it before the event: as a live campaign runs,
                 # where the runner waits for every consumer before it resets, hammers or changes the speed
                 owed = self._blocks_owed(result.published)
@@ -307,7 +308,6 @@ class Replay(Node):
                 clock = self.clock_class()
                 set_stamp_ns(clock.clock, message.log_time)
                 self.clock_publisher.publish(clock)
-            lock_step = self.pace_with and self.rate == 0
             publisher.publish(lock_step_event(message.data) if lock_step and message.schema_name == EVENT_TYPE
                               else message.data)
             if message.schema_name == EVENT_TYPE:

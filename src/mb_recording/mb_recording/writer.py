@@ -232,12 +232,11 @@ class McapRecordingWriter:
                 add_message(channel_id, log_time_ns, data, int(publish_time_ns), sequence=entry.message_count)
                 entry.message_count += 1
                 written += 1
-                size += len(data) + _MESSAGE_OVERHEAD
-                self._chunk_bytes += len(data) + _MESSAGE_OVERHEAD
+                record = len(data) + _MESSAGE_OVERHEAD
+                size += record
+                self._chunk_bytes += record
                 if self._chunk_bytes >= self.chunk_size:
-                    self._writer.flush()
-                    self._chunk_bytes = 0
-                    self._last_flush = time.monotonic()
+                    self.flush()
         except OSError as error:
             if error is not self._broken:  # a new file that could not be opened has said which already
                 self._broken = _write_error(self.path, error)

@@ -235,7 +235,7 @@ class RotorSimNode(Node):
                 return f'start = {p.value!r}: one of {STARTS}'
             elif p.name == 'run' and p.type_ != Parameter.Type.INTEGER:
                 return f'run = {p.value!r}: must be an integer'
-            elif p.name in ('truth_rate_hz', 'block_duration_s', 'dt') and begun:
+            elif p.name in ('truth_rate_hz', 'block_duration_s') and begun:  # dt: a model parameter, above
                 return f'{p.name} cannot change once the run has begun (a new value of run starts a new one)'
             elif p.name in ('real_time_factor', 'state_rate_hz', 'pace_window_s', 'max_lag_s') and not (
                     isinstance(p.value, (int, float)) and math.isfinite(p.value) and p.value > 0):
