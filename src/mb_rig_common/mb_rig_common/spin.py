@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -24,12 +25,27 @@ def spin_nodes(nodes, executor=None) -> int:
         pass
     except Exception:
         # SIGINT shuts the context down from the signal handler; a message being taken at that moment fails in
-        # rclpy ("Unable to convert call argument", an invalid handle): that is the shutdown, not an error
-        if rclpy.ok():
+        # rclpy ("Unable to convert call argument", an invalid handle): that is the shutdown, not an error. rclpy
+        # shuts the contexts down from a thread of its own, so the failure can come just before rclpy.ok() says so
+        if not _shut_down_within(SHUTDOWN_WAIT_S):
             raise
     finally:
         shut_down(nodes)
     return 0
+
+
+#: Longest wait, after an error in spinning, for rclpy to say the context is down (a SIGINT under way) [s].
+SHUTDOWN_WAIT_S = 1.0
+
+
+def _shut_down_within(timeout_s: float) -> bool:
+    """Whether rclpy's default context is, or within ``timeout_s`` goes, down."""
+    deadline = time.monotonic() + timeout_s
+    while rclpy.ok():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def share_sim_time(nodes) -> bool:
