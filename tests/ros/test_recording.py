@@ -255,6 +255,59 @@ def test_lock_step_replay_of_blocks_longer_than_the_window(ros, nodes, tmp_path)
     assert recorder.dropped_samples() == 0
 
 
+def test_lock_step_replay_sends_a_consumer_no_more_blocks_than_it_may_hold_unprocessed(ros, nodes, tmp_path):
+    """max_outstanding_blocks, whatever the window: a paced consumer that says it has processed k blocks has been
+    sent at most k + 6 (a consumer further behind than its subscription's history would lose blocks)."""
+    from mb_interfaces.msg import Progress
+    from std_msgs.msg import String
+
+    from mb_rig_common.qos import BLOCK_QOS, PROGRESS_QOS
+    from mb_rig_common.stamps import block_end_ns, set_stamp_ns
+    expected = write_blocks(tmp_path / "source", 40)
+    state = {"received": 0, "reported": 0, "most_ahead": 0, "end": {}}
+
+    def on_block(topic, block):
+        state["received"] += 1
+        state["end"][topic] = block_end_ns(block)
+        sent = sum(n for t, n in replay.result.published.items() if t != "/notes")
+        state["most_ahead"] = max(state["most_ahead"], sent - state["reported"])
+    for topic in ("/sensors/laser", "/sensors/accel"):
+        ros.node.create_subscription(type(sample_block(0)), topic, lambda m, t=topic: on_block(t, m), BLOCK_QOS)
+    ros.subscribe(String, "/notes")
+    progress = ros.node.create_publisher(Progress, "/rig/progress", PROGRESS_QOS)
+
+    def report():  # everything received so far is processed
+        msg = Progress(node=ros.name, blocks_processed=state["received"])
+        set_stamp_ns(msg.header.stamp, min(state["end"].values(), default=0))
+        progress.publish(msg)
+        state["reported"] = state["received"]
+    replay = nodes(Replay, recording=str(tmp_path / "source"), rate=0.0, pace_with=[ros.name], window=1000.0,
+                   max_outstanding_blocks=6, match_timeout=30.0)
+    outcome = {}
+    worker = threading.Thread(target=lambda: outcome.update(result=replay.run()), daemon=True)
+    worker.start()
+
+    def done() -> bool:
+        if state["received"] - state["reported"] >= 6 or (state["received"] == 80 and state["reported"] < 80):
+            report()
+        return not worker.is_alive()
+    report()  # ready
+    ros.spin_until(done, 40, "the replay to finish")
+    assert outcome["result"].published == expected
+    assert state["received"] == 80 and state["most_ahead"] == 6
+
+
+@pytest.mark.parametrize("name, value", [("window", "0.0"), ("max_outstanding_blocks", "0")])
+def test_replay_refuses_a_pace_it_cannot_keep(ros, tmp_path, name, value):
+    write_blocks(tmp_path / "bag", 2)
+    proc = module_process(ros, "mb_recording.replay", {"recording": str(tmp_path / "bag"), "rate": "0.0",
+                                                       "pace_with": f"[{ros.name}]", name: value},
+                          stderr=subprocess.PIPE, text=True)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 2, err
+    assert f"{name}={float(value) if name == 'window' else int(value)} is not allowed" in err
+
+
 def test_recorder_health_counts_messages_and_bytes_and_warns_on_a_gap(ros, nodes, tmp_path):
     """The recorder on /diagnostics: messages and bytes as written (the records of what was published),
     the file, and a WARN naming the samples missing when a block stream has a gap."""

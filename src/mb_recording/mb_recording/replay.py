@@ -4,8 +4,9 @@ The recorded bytes are published untouched (raw; in lock-step, a ``RUN_STARTED``
 :func:`lock_step_event`), ``/clock`` follows the recorded log times. Three paces:
 ``rate`` 1 is the recorded rate (wall-paced), another positive ``rate`` scales it, and ``rate`` 0 goes as fast
 as the consumers take it: with ``pace_with`` (node names) it never runs more than ``window`` seconds of
-simulated time ahead of the slowest of them, by their ``/rig/progress``, so nothing is lost, whatever the length
-of the recorded blocks (see :meth:`Replay.frontier_ns`). A truncated or damaged recording replays what it holds,
+simulated time ahead of the slowest of them, by their ``/rig/progress``, nor more than ``max_outstanding_blocks``
+blocks ahead of what each has processed (within the history of its subscriptions), so nothing is lost, whatever the
+length of the recorded blocks (see :meth:`Replay.frontier_ns`). A truncated or damaged recording replays what it holds,
 and a warning says how much was lost.
 
 Run: ``python -m mb_recording.replay --ros-args -p recording:=BAG -p rate:=0.0 -p pace_with:=[/a]``.
@@ -29,7 +30,7 @@ from rclpy.qos import DurabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from mb_rig_common import topics
-from mb_rig_common.qos import CLOCK_QOS, PROGRESS_QOS
+from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, PROGRESS_QOS
 from mb_rig_common.stamps import block_end_ns, set_stamp_ns, stamp_ns
 
 from .cdr import read_sample_block_span
@@ -44,6 +45,12 @@ EVENT_TYPE = "mb_interfaces/msg/RigEvent"
 EVENT_ACK_TIMEOUT_S = 5.0
 #: Publisher history depth: deep enough that a reliable subscriber keeps up within a pacing window.
 PUBLISH_DEPTH = 1000
+#: Blocks a paced consumer may have unprocessed, by default, over all the block topics it reads: three quarters of the
+#: history each of the rig's block subscriptions keeps (so none of them can overflow, however the blocks are spread
+#: over its topics), a quarter kept free for a consumer that counts its blocks late.
+MAX_OUTSTANDING_BLOCKS = BLOCK_QOS.depth * 3 // 4
+#: How the graph names an endpoint whose node it does not know yet (rmw_dds_common's graph cache).
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 # recorded topics not replayed by default (the past progress of the consumers, graph chatter)
 DEFAULT_EXCLUDE = r"^/(rig/progress|parameter_events|rosout)$"
 
@@ -103,7 +110,11 @@ class Replay(Node):
     pace_with : string[]
         Fully qualified node names whose ``/rig/progress`` paces the replay (lock-step).
     window : double
-        Simulated time the replay may run ahead of the slowest ``pace_with`` consumer [s].
+        Simulated time the replay may run ahead of the slowest ``pace_with`` consumer [s] (default 5, > 0).
+    max_outstanding_blocks : int
+        With ``rate`` 0 and ``pace_with``: blocks each paced node may have been sent and not processed yet, counted
+        over the block topics it subscribes to (default :data:`MAX_OUTSTANDING_BLOCKS`, >= 1). A reliable
+        subscription keeps the last ``depth`` messages: a consumer further behind than that would lose blocks.
     wait_for_matched : int
         Before starting, wait until every topic's publisher has this many matched subscriptions
         (default 1 when ``pace_with`` is set, else 0).
@@ -126,7 +137,8 @@ class Replay(Node):
         self.declare_parameter("recording", "")
         self.declare_parameter("rate", 1.0)
         self.declare_parameter("pace_with", [""])
-        self.declare_parameter("window", 0.5)
+        self.declare_parameter("window", 5.0)
+        self.declare_parameter("max_outstanding_blocks", MAX_OUTSTANDING_BLOCKS)
         self.declare_parameter("wait_for_matched", -1)
         self.declare_parameter("match_timeout", 10.0)
         self.declare_parameter("publish_clock", True)
@@ -147,7 +159,18 @@ class Replay(Node):
             raise ValueError(f"rate={self.rate} is not allowed: use 1 (recorded), >0 (scaled) or 0 (as fast as "
                              "allowed)")
         self.pace_with = [n for n in get("pace_with").value if n]
-        self.window_ns = int(float(get("window").value) * 1e9)
+        window = float(get("window").value)
+        if not window > 0:
+            raise ValueError(f"window={window} is not allowed: the simulated time the replay may run ahead of its "
+                             "slowest paced consumer, > 0 [s]")
+        self.window_ns = int(window * 1e9)
+        self.max_outstanding = int(get("max_outstanding_blocks").value)
+        if self.max_outstanding < 1:
+            raise ValueError(f"max_outstanding_blocks={self.max_outstanding} is not allowed: >= 1 (blocks a paced "
+                             f"consumer may have unprocessed; default {MAX_OUTSTANDING_BLOCKS})")
+        # block topic -> the paced nodes that subscribe to it (learnt once the graph names every subscriber of it)
+        self.readers: dict[str, tuple[str, ...]] = {}
+        self.blocks_sent: dict[str, int] = {}  # paced node -> blocks published on the topics it subscribes to
         matched = int(get("wait_for_matched").value)
         self.wait_for_matched = matched if matched >= 0 else (1 if self.pace_with else 0)
         self.match_timeout = float(get("match_timeout").value)
@@ -171,15 +194,32 @@ class Replay(Node):
             self.progress[message.node] = max(stamp, self.progress.get(message.node, 0))
             self.blocks_done[message.node] = max(int(message.blocks_processed), self.blocks_done.get(message.node, 0))
 
-    def _blocks_owed(self, published: dict[str, int]) -> dict[str, int]:
-        """Blocks each paced node subscribes to that have been published so far (from the graph's endpoints)."""
-        owed = {n: 0 for n in self.pace_with}
-        for topic in self.block_topics or published:
-            for info in self.get_subscriptions_info_by_topic(topic):
-                name = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
-                if name in owed:
-                    owed[name] += published.get(topic, 0)
-        return owed
+    def _named_readers(self, topic: str) -> tuple[str, ...] | None:
+        """The paced nodes among the subscribers of ``topic``; None while the graph has not named every subscriber.
+
+        DDS matches a subscription before the graph learns which node owns it (that comes on another channel), and
+        until then the graph calls its node ``_NODE_NAME_UNKNOWN_``: counted then, a paced node would be owed none of
+        the blocks sent to it, and an event would go out before they are processed (the first RRO of a multi-point
+        recording was lost so).
+        """
+        names = []
+        for info in self.get_subscriptions_info_by_topic(topic):
+            if info.node_name == UNKNOWN_NODE:
+                return None
+            names.append(f"{info.node_namespace.rstrip('/')}/{info.node_name}")
+        return tuple(n for n in self.pace_with if n in names)
+
+    def _learn_readers(self, topic: str) -> None:
+        """Wait until the graph names every subscriber of ``topic``, and keep the paced ones (:attr:`readers`)."""
+        found: list = []
+        self._wait(lambda: found.append(self._named_readers(topic)) or found[-1] is not None,
+                   f"the graph to name the subscribers of {topic}")
+        self.readers[topic] = found[-1]
+
+    def _outstanding_ok(self, topic: str) -> bool:
+        """Whether every paced reader of ``topic`` has fewer than ``max_outstanding_blocks`` blocks unprocessed."""
+        return all(self.blocks_sent.get(n, 0) - self.blocks_done.get(n, 0) < self.max_outstanding
+                   for n in self.readers.get(topic, ()))
 
     def _prepare_publishers(self) -> None:
         """Publishers for every channel the summary names (a damaged file's are made as its channels appear)."""
@@ -258,13 +298,16 @@ class Replay(Node):
 
     def run(self) -> ReplayResult:
         """Publish the whole recording at the chosen pace; returns what was published and the damage."""
-        result = ReplayResult(damage=self.reader.damage)
+        result = self.result = ReplayResult(damage=self.reader.damage)  # (filled in as the replay goes)
         if self.wait_for_matched:
             self._wait(self._matched, f"{self.wait_for_matched} subscription(s) on every replayed topic")
+        lock_step = bool(self.pace_with) and self.rate == 0
+        if lock_step:
+            for topic in sorted(self.block_topics):
+                self._learn_readers(topic)
         wall_start = time.monotonic()
         first_log = None
         last_block_end: dict[str, int] = {}
-        lock_step = bool(self.pace_with) and self.rate == 0
         for message in self.reader:
             if self.stopping:
                 break
@@ -285,23 +328,29 @@ class Replay(Node):
             frontier_ns = self.frontier_ns(last_block_end)
             if message.schema_name == SAMPLE_BLOCK_TYPE:
                 block = read_sample_block_span(message.data)
+                if lock_step and message.topic not in self.readers:  # a topic of a file without a summary
+                    self._learn_readers(message.topic)
             if self.rate > 0:
                 due = wall_start + (message.log_time - first_log) * 1e-9 / self.rate
                 while not self.stopping and time.monotonic() < due:  # short sleeps: SIGINT stops at once
                     time.sleep(min(0.05, max(0.0, due - time.monotonic())))
                 if self.stopping:
                     break
-            elif self.pace_with and message.schema_name == SAMPLE_BLOCK_TYPE and frontier_ns is not None \
-                    and message.topic in last_block_end:
+            elif lock_step and message.schema_name == SAMPLE_BLOCK_TYPE:
                 # only data is paced: an event may be recorded before the last blocks of its time, and holding it
                 # back until the consumers pass its time would wait for blocks that come after it in the file; and
-                # a topic's first block is never held back (a consumer of that topic alone cannot move without it)
-                self._wait(lambda: frontier_ns <= self._paced_until() + self.window_ns,
-                           f"{', '.join(self.pace_with)} to reach {frontier_ns * 1e-9:.6f} s")
+                # a topic's first block is never held back in time (a consumer of that topic alone cannot move
+                # without it), only by the blocks its readers have still to process
+                timed = frontier_ns is not None and message.topic in last_block_end
+                reach = f" to reach {frontier_ns * 1e-9:.6f} s and" if timed else ""
+                self._wait(lambda: (not timed or frontier_ns <= self._paced_until() + self.window_ns)
+                           and self._outstanding_ok(message.topic),
+                           f"{', '.join(self.pace_with)}{reach} to process all but {self.max_outstanding - 1} of the "
+                           f"blocks sent to them")
             if self.events_after_blocks and lock_step and message.schema_name == EVENT_TYPE:
                 # every block out processed by the nodes that read it before the event: as a live campaign runs,
                 # where the runner waits for every consumer before it resets, hammers or changes the speed
-                owed = self._blocks_owed(result.published)
+                owed = dict(self.blocks_sent)
                 self._wait(lambda: all(self.blocks_done.get(n, 0) >= k for n, k in owed.items()),
                            "the consumers to process every block before an event")
             if self.clock_publisher is not None and message.log_time > result.last_log_ns:
@@ -316,6 +365,8 @@ class Replay(Node):
                 publisher.wait_for_all_acked(Duration(seconds=EVENT_ACK_TIMEOUT_S))
             if message.schema_name == SAMPLE_BLOCK_TYPE:
                 last_block_end[message.topic] = block_end_ns(block)
+                for name in self.readers.get(message.topic, ()):
+                    self.blocks_sent[name] = self.blocks_sent.get(name, 0) + 1
             result.published[message.topic] = result.published.get(message.topic, 0) + 1
             result.last_log_ns = max(result.last_log_ns, message.log_time)
         if self.pace_with and last_block_end and not self.stopping:
