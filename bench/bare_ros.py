@@ -13,6 +13,11 @@ until each block is due):
 
 Nothing is computed, checked or logged: the CPU of ``sim`` + ``instruments`` is the per-message cost of the
 rig's message pattern. Run one role: ``python -m bench.bare_ros ROLE BLOCK_S`` (on the caller's ROS domain).
+
+One more role is no part of that pattern: ``analyses``, one process holding three nodes named as the analysis nodes,
+each subscribed to the instrument topics its namesake reads by default (:data:`ANALYSIS_INPUTS`) and reporting on
+``/rig/progress`` as it does (``mb_rig_common.progress``), and doing nothing else: what a lock-step replay into the
+analyses costs with no analysis in it (``replay_rtf``'s ``bare_consumers_rtf``). ``BLOCK_S`` (> 0) is not used there.
 """
 from __future__ import annotations
 
@@ -20,7 +25,11 @@ import array
 import sys
 
 TRUTH_RATE_HZ = 20_000.0  # rotor_sim's default truth_rate_hz
-ROLES = ('sim', 'instruments', 'sink')
+ROLES = ('sim', 'instruments', 'sink', 'analyses')
+#: The instruments each analysis node reads by default (its ``input_topic``, ``force_topic``, ``tachometer_topic``).
+ANALYSIS_INPUTS = {'damping_estimator': ('accelerometer', 'hammer_force'),
+                   'runout_analyzer': ('laser_displacement', 'tachometer'),
+                   'friction_analyzer': ('torque_meter', 'tachometer')}
 
 
 def _topic(name: str) -> str:
@@ -80,6 +89,23 @@ def main(argv: list[str]) -> int:
                 block.publish(SampleBlock(first_index=msg.first_index, samples_per_channel=m, data=zeros))
                 progress.publish(Progress(node=name, header=msg.header))
         nodes[0].create_subscription(SampleBlock, _topic('truth'), on_truth, BLOCK_QOS)
+    elif role == 'analyses':
+        from mb_rig_common.progress import ProgressReporter
+        from mb_rig_common.stamps import block_end_ns
+        nodes = []
+        for name, inputs in ANALYSIS_INPUTS.items():
+            node = rclpy.create_node(name, parameter_overrides=[Parameter('use_sim_time', value=True)])
+            reporter, ends, taken = ProgressReporter(node), {}, [0]
+
+            def on_block(msg, topic, reporter=reporter, ends=ends, taken=taken) -> None:
+                ends[topic] = block_end_ns(msg)
+                taken[0] += 1
+                reporter.update(min(ends.values()), taken[0], 0)
+            for instrument in inputs:
+                topic = topics.sensor(instrument)
+                reporter.watch(node.create_subscription(SampleBlock, topic, lambda m, t=topic, f=on_block: f(m, t),
+                                                        BLOCK_QOS))
+            nodes.append(node)
     else:
         node = rclpy.create_node('bare_sink')
         for name in INSTRUMENTS:

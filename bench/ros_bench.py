@@ -17,7 +17,8 @@ domain, each figure beside a baseline measured in the same run.
   (:mod:`bench.bare_ros`), measured after it: the floor of what ROS itself costs for those messages.
 - ``replay_rtf``: a fast run recorded by the recorder, replayed as ``./rig analyze`` replays (its own process,
   lock-stepped on the analysis nodes and a consumer of every block), nothing lost; baseline the same file read
-  with the rig's MCAP reader alone.
+  with the rig's MCAP reader alone. Beside it ``bare_consumers_rtf``: the same replay into bare nodes of the same
+  names and inputs that do no work (:mod:`bench.bare_ros`), what the replay and ROS alone allow.
 """
 from __future__ import annotations
 
@@ -295,6 +296,52 @@ def _read_alone_rtf(recording: Path, span_s: float, repeats: int = 3) -> float:
     return span_s / best
 
 
+def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: bool, timeout_s: float):
+    """One lock-step replay of ``recording`` as ``./rig analyze`` replays it; (rotor-s per wall-s, consumer, log).
+
+    Into the three analysis nodes (one ``analyses`` process) or, with ``bare``, into the bare consumers of
+    :mod:`bench.bare_ros` (nodes of the same names, inputs and progress reports, that do nothing), and into a
+    consumer here of every instrument block; rotor-s from the first replayed block to the moment every paced node
+    has processed the last, per wall-s.
+    """
+    import yaml
+
+    from mb_campaigns.graph import stop_all
+    from mb_rig_common.qos import with_dds_profiles
+    analyses = [f'/{n}' for n in ANALYSIS_NODES]
+    consumer = SensorConsumer(ros, topics, analyses)
+    bare_process = None
+    if bare:
+        bare_process = subprocess.Popen([sys.executable, '-m', 'bench.bare_ros', 'analyses', '1'], cwd=ROOT,
+                                        env=with_dds_profiles(ros.env), stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.STDOUT)
+    else:
+        ros.start('mb_analysis', 'analyses', params={'use_sim_time': True})
+    try:
+        ros.spin_until(lambda: set(ANALYSIS_NODES) <= set(ros.node.get_node_names()), 60, 'the analysis nodes')
+        params_file = folder / 'replay.yaml'
+        params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
+            'recording': str(recording), 'rate': 0.0, 'pace_with': analyses + [ros.name], 'wait_for_matched': 1,
+            'match_timeout': 60.0}}}))
+        replay = ros.start('mb_recording', 'replay', params_file=params_file)
+        ended = []
+
+        def processed() -> bool:
+            if not ended and consumer.reached(final) and all(
+                    consumer.reported_end_s.get(n, -1.0) >= final - 5e-5 for n in analyses):
+                ended.append(time.monotonic())
+            return bool(ended) and replay.poll() is not None
+        ros.spin_until(processed, timeout_s, f'every paced node to process the replay up to {final:g} s')
+        if replay.returncode != 0:
+            raise RuntimeError(f'the replay exited {replay.returncode}: {ros.log_of(replay)[-1500:]}')
+    finally:
+        if bare_process is not None:
+            stop_all([bare_process])
+    first_wall, first_start = consumer.first_arrival
+    log = next((line.split('] ', 2)[-1] for line in ros.log_of(replay).splitlines() if 'replayed' in line), None)
+    return (final - first_start) / (ended[0] - first_wall), consumer, log
+
+
 def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s: float = 300.0) -> dict:
     """``replay_rtf``: a fast run recorded, then replayed as ``./rig analyze`` replays.
 
@@ -305,9 +352,9 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
     Rotor seconds of the recording per wall second, from the first replayed block to the moment every paced node
     has processed the last; 0 when a sample is lost (gaps seen by the consumer or reported by the analysis nodes,
     or a block not received). Baseline: the same file read with the rig's MCAP reader alone, in the same run.
+    Beside it, ``bare_consumers_rtf``: the same replay into consumers that do nothing (:mod:`bench.bare_ros`
+    ``analyses``), the part of the figure that is the replay and ROS alone.
     """
-    import yaml
-
     from mb_campaigns.runner import BLOCK_DURATION_S, PACE_WINDOW_S
     block_s = BLOCK_DURATION_S if block_s is None else block_s
     folder = Path(tempfile.mkdtemp(prefix='mb_rig_bench_replay_'))
@@ -330,43 +377,26 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
         span_end = max(ends.values())
         final = min(ends.values())  # what the replay waits for every paced node to reach before it ends
         baseline = _read_alone_rtf(recording, span_end - span_start)
-        ros = _harness()
-        try:
-            analyses = [f'/{n}' for n in ANALYSIS_NODES]
-            consumer = SensorConsumer(ros, topics, analyses)
-            ros.start('mb_analysis', 'analyses', params={'use_sim_time': True})
-            ros.spin_until(lambda: set(ANALYSIS_NODES) <= set(ros.node.get_node_names()), 60, 'the analysis nodes')
-            paced = analyses + [ros.name]
-            params_file = folder / 'replay.yaml'
-            params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
-                'recording': str(recording), 'rate': 0.0, 'pace_with': paced, 'wait_for_matched': 1,
-                'match_timeout': 60.0}}}))
-            replay = ros.start('mb_recording', 'replay', params_file=params_file)
-            ended = []
-
-            def processed() -> bool:
-                if not ended and consumer.reached(final) and all(
-                        consumer.reported_end_s.get(n, -1.0) >= final - 5e-5 for n in analyses):
-                    ended.append(time.monotonic())
-                return bool(ended) and replay.poll() is not None
-            ros.spin_until(processed, timeout_s, f'every paced node to process the replay up to {final:g} s')
-            if replay.returncode != 0:
-                raise RuntimeError(f'the replay exited {replay.returncode}: {ros.log_of(replay)[-1500:]}')
-            replay_log = ros.log_of(replay)
-        finally:
-            ros.close()
+        runs = {}
+        for bare in (False, True):
+            ros = _harness()
+            try:
+                runs[bare] = _replay_rtf(ros, recording, folder, topics, final, bare, timeout_s)
+            finally:
+                ros.close()
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    first_wall, first_start = consumer.first_arrival
-    rtf = (final - first_start) / (ended[0] - first_wall)
+    rtf, consumer, replay_log = runs[False]
+    bare_rtf, bare_consumer, _ = runs[True]
     missing_blocks = {t: counts[t] - consumer.blocks[t] for t in topics if consumer.blocks[t] != counts[t]}
     lost = consumer.dropped_samples + sum(abs(v) for v in missing_blocks.values())
-    own = next((line.split('] ', 2)[-1] for line in replay_log.splitlines() if 'replayed' in line), None)
     note = (f'{span_end - span_start:g} rotor s of the six instrument topics in blocks of {block_s:g} s, recorded in '
-            f'fast mode, replayed (own process, rate 0, default window) into damping_estimator, runout_analyzer, '
-            f'friction_analyzer (one process) and a consumer of every instrument block; value 0 if a sample is lost')
+            f'fast mode, replayed (own process, rate 0, default window and block bound) into damping_estimator, '
+            f'runout_analyzer, friction_analyzer (one process) and a consumer of every instrument block; value 0 if '
+            f'a sample is lost; bare_consumers_rtf: the same into nodes of the same names and inputs that do nothing')
     return _figure('replay_rtf', rtf if lost == 0 else 0.0, 'rotor-s/wall-s',
                    'the same file read with the rig\'s MCAP reader alone, no ROS', baseline, note=note,
                    dropped_samples=consumer.dropped_samples, missing_blocks=missing_blocks,
-                   blocks=sum(counts.values()), recorded_rtf=recorded_rtf,
-                   replay_log=own)
+                   blocks=sum(counts.values()), recorded_rtf=recorded_rtf, replay_log=replay_log,
+                   bare_consumers_rtf=bare_rtf if bare_consumer.dropped_samples == 0 else 0.0,
+                   bare_consumers_ratio=(bare_rtf if bare_consumer.dropped_samples == 0 else 0.0) / baseline)
