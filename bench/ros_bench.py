@@ -5,7 +5,8 @@ domain, each figure beside a baseline measured in the same run.
 
 - ``ros_fast_rtf``: rotor seconds per wall second in fast (lock-step) mode, paced with the instruments and with a
   consumer here that takes every instrument block; baseline the pure model (``RotorSimulation.advance`` at the
-  same truth rate and block size, no ROS).
+  same truth rate and block size, no ROS). Beside it ``model_and_instruments_rtf``: the model and the six
+  instrument chains on its blocks in one process, no ROS (the computing alone).
 - ``ros_fast_dropped_samples``: samples missing anywhere in that run (gaps in ``first_index`` on every instrument
   topic, plus the truth gaps the instruments report on ``/rig/progress``).
 - ``ros_realtime_rtf``: rotor seconds (``/clock``) per steady-clock second in realtime mode; baseline the
@@ -61,17 +62,23 @@ class SensorConsumer:
     reports on ``/rig/progress`` (as the harness's name) the time up to which every stream it has heard from has
     arrived, so that a fast-mode run paced with it never outruns it. It also keeps the truth gaps the instruments
     themselves report.
+
+    The blocks are taken raw and only their span is read (``mb_recording.cdr.SpanReader``: stamp, first index,
+    length, rate), not deserialised: the consumer is the bench's meter, and on two cores what it spends the rig
+    has not (deserialising every block cost 0.4 of a core at 30 rotor-s/s in fast mode).
     """
 
     def __init__(self, ros, topics, instrument_nodes=()):
         from harness import RELIABLE_DEEP
         from mb_interfaces.msg import Progress, SampleBlock
 
+        from mb_recording.cdr import SpanReader
         from mb_rig_common.progress import ProgressReporter
         from mb_rig_common.qos import BLOCK_QOS
         from mb_sensors.models import TruthStreamTracker
         self.ros = ros
         self.trackers = {topic: TruthStreamTracker() for topic in topics}
+        self.spans = {topic: SpanReader() for topic in topics}
         self.end_s = {topic: None for topic in topics}
         self.blocks = {topic: 0 for topic in topics}
         self.missing = {topic: 0 for topic in topics}
@@ -80,21 +87,22 @@ class SensorConsumer:
         self.reported_end_s: dict[str, float] = {}
         self.reporter = ProgressReporter(ros.node)
         for topic in topics:
-            self.reporter.watch(ros.node.create_subscription(SampleBlock, topic,
-                                                             lambda m, t=topic: self._on_block(t, m), BLOCK_QOS))
+            self.reporter.watch(ros.node.create_subscription(
+                SampleBlock, topic, lambda m, t=topic: self._on_block(t, m), BLOCK_QOS, raw=True))
         ros.node.create_subscription(Progress, '/rig/progress', self._on_progress, RELIABLE_DEEP)
 
-    def _on_block(self, topic: str, msg) -> None:
-        start_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    def _on_block(self, topic: str, data: bytes) -> None:
+        stamp_ns, rate, first_index, samples = self.spans[topic].read(data)
+        start_s = stamp_ns * 1e-9
         if self.first_arrival is None:
             self.first_arrival = (time.monotonic(), start_s)
-        check = self.trackers[topic].observe(msg.first_index, msg.samples_per_channel)
+        check = self.trackers[topic].observe(first_index, samples)
         if check.kind == 'gap':
             self.missing[topic] += check.missing
         elif check.kind == 'first':
-            self.missing[topic] += msg.first_index  # the samples before the first block never arrived
+            self.missing[topic] += first_index  # the samples before the first block never arrived
         self.blocks[topic] += 1
-        self.end_s[topic] = start_s + msg.samples_per_channel / msg.sample_rate_hz
+        self.end_s[topic] = start_s + samples / rate
         reached_ns = round(min(e for e in self.end_s.values() if e is not None) * 1e9)
         self.reporter.update(reached_ns, sum(self.blocks.values()), sum(self.missing.values()))
 
@@ -146,6 +154,40 @@ def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 2e4, block_s: f
     return blocks * block / truth_rate_hz / (time.perf_counter() - wall)
 
 
+def model_and_instruments_rtf(rotor_s: float, truth_rate_hz: float = 2e4, block_s: float = 0.01) -> float:
+    """Rotor-s per wall-s of the model and the six instrument chains on its blocks, one core, no ROS.
+
+    ``RotorSimulation.advance`` as in :func:`model_rtf_same_blocks`, each truth block measured by every instrument of
+    ``mb_sensors.models.INSTRUMENTS`` at its defaults (``InstrumentChain.process``, what the instruments process
+    does with it): the computing the ROS path carries, without the messages.
+    """
+    from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
+    from mb_sim.params import resolve_params
+    from mb_sim.simulation import RotorSimulation
+    from mb_sim.state import TRUTH_CHANNELS
+    sim = RotorSimulation(resolve_params('wang2005'), start='spinning')
+    block = max(1, round(block_s * truth_rate_hz))
+    names = [name for name, _ in TRUTH_CHANNELS]
+    chains = []
+    for name, spec in INSTRUMENTS.items():
+        chain = InstrumentChain(spec, InstrumentSettings.defaults(name), truth_rate_hz)
+        chains.append((chain, [names.index(source) for source in chain.source_channels]))
+    index = 0
+
+    def step() -> None:
+        nonlocal index
+        truth = sim.advance(block, truth_rate_hz).as_array()
+        for chain, rows in chains:
+            chain.process(truth[rows], index)
+        index += block
+    step()  # compile / warm up
+    blocks = max(1, round(rotor_s * truth_rate_hz / block))
+    wall = time.perf_counter()
+    for _ in range(blocks):
+        step()
+    return blocks * block / truth_rate_hz / (time.perf_counter() - wall)
+
+
 def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 1.0,
                  timeout_s: float | None = None) -> list[dict]:
     """``ros_fast_rtf`` and ``ros_fast_dropped_samples``.
@@ -154,6 +196,7 @@ def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 
     ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer.
     """
     baseline = model_rtf_same_blocks(min(rotor_s, 10.0), block_s=block_s)
+    computing = model_and_instruments_rtf(min(rotor_s, 10.0), block_s=block_s)
     ros = _harness()
     try:
         consumer, _, _ = _start_graph(ros, 'fast', run_until_s=rotor_s, block_duration_s=block_s,
@@ -176,7 +219,8 @@ def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 
             f'{window_s:g} s), six instruments at default rates in one process, paced with them and with a '
             f'consumer of every instrument block')
     return [_figure('ros_fast_rtf', rtf, 'rotor-s/wall-s', 'model RotorSimulation.advance, same blocks, no ROS',
-                    baseline, note=note),
+                    baseline, note=note, model_and_instruments_rtf=computing,
+                    model_and_instruments_ratio=computing / baseline),
             _figure('ros_fast_dropped_samples', consumer.dropped_samples, 'samples', note=note,
                     blocks_received=sum(consumer.blocks.values()), missing_by_topic=consumer.missing)]
 
