@@ -178,9 +178,10 @@ def test_foxglove_check_script_decodes_every_channel(ros, tmp_path):
     ros.spin_until(lambda: blocks, 120, 'the first laser block')
     out = subprocess.run(['node', 'check-ws.mjs', url, '5'], cwd=check, capture_output=True, text=True, timeout=120)
     report = json.loads(out.stdout)
-    assert report['ok'], report
+    # on a failure, what the view did meanwhile too (which topics it served when, what it logged)
+    assert report['ok'], (report, ros.log_of(view)[-3000:])
     for topic in (LASER, '/view/laser_displacement', '/view/rotor', '/rig/state'):
-        assert report['decoded'].get(topic, 0) > 0, (topic, report)
+        assert report['decoded'].get(topic, 0) > 0, (topic, report, ros.log_of(view)[-3000:])
 
 
 def rig_tool(ros, *args, **popen):
