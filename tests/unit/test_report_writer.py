@@ -91,9 +91,16 @@ def test_a_forked_child_ignores_ctrl_c_when_told_and_its_status_says_how_it_ende
     def interrupted():
         os.kill(os.getpid(), signal.SIGINT)  # as a Ctrl-C reaches the whole process group
 
-    assert forked.wait(forked.start(interrupted, keep_interrupts=False)) == 0  # the report goes on
-    assert forked.wait(forked.start(interrupted)) == 1  # KeyboardInterrupt: an error of the work
-    assert forked.wait(forked.start(lambda: os.kill(os.getpid(), signal.SIGTERM), keep_interrupts=False)) == 143
+    # Python's own Ctrl-C handling, whatever this run inherited: a shell's background job starts with SIGINT
+    # ignored, and a child that keeps its parent's interrupts then ignores it too
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        assert forked.wait(forked.start(interrupted, keep_interrupts=False)) == 0  # the report goes on
+        assert forked.wait(forked.start(interrupted)) == 1  # KeyboardInterrupt: an error of the work
+        assert forked.wait(forked.start(lambda: os.kill(os.getpid(), signal.SIGTERM),
+                                        keep_interrupts=False)) == 143
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_beside_another_thread_the_report_is_written_before_submit_returns(tmp_path, monkeypatch):
