@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal
 
 from mb_sensors.keyphasor import keyphasor_pulses
@@ -50,7 +49,6 @@ GRAVITY = 9.8
 DAQ_PASSBAND = 0.45
 DAQ_STOPBAND = 0.55
 DAQ_DESIGN_ATTENUATION_DB = 90.0
-_WINDOW_ELEMENTS = 1 << 20  # filter windows evaluated at once
 
 
 class InstrumentParameterError(ValueError):
@@ -119,7 +117,10 @@ class DecimationFilter:
     """Linear-phase FIR decimator on several channels, with the history carried across blocks.
 
     Output sample ``j`` is ``sum_k h[k] x[j * ratio - delay + k]`` (``h`` symmetric, ``delay = (len(h) - 1) / 2``):
-    the filtered signal at input index ``j * ratio``, known once input ``j * ratio + delay`` has arrived.
+    the filtered signal at input index ``j * ratio``, known once input ``j * ratio + delay`` has arrived. It is
+    computed in polyphase form: with ``k = q * ratio + r``, the sum over ``r`` of the correlation of every
+    ``ratio``-th input from ``r`` on with every ``ratio``-th tap from ``r`` on (``numpy.correlate``), so that only
+    the outputs kept are computed and no window of the input is copied.
 
     Parameters
     ----------
@@ -198,12 +199,12 @@ class DecimationFilter:
         if count <= 0:
             return np.zeros((buffer.shape[0], 0)), first
         position = first * self.ratio - self.delay - self._start
-        windows = sliding_window_view(buffer, self.taps.size, axis=1)
-        y = np.empty((buffer.shape[0], count))
-        chunk = max(1, _WINDOW_ELEMENTS // self.taps.size)  # bounds the copy a strided matmul makes
-        for a in range(0, count, chunk):
-            b = min(count, a + chunk)
-            y[:, a:b] = windows[:, position + a * self.ratio:position + (b - 1) * self.ratio + 1:self.ratio] @ self.taps
+        y = np.zeros((buffer.shape[0], count))
+        for r in range(min(self.ratio, self.taps.size)):
+            h = self.taps[r::self.ratio]  # output a takes buffer[position + r + (a + q) * ratio] * h[q]
+            stop = position + r + (count + h.size - 1) * self.ratio
+            for row, x in zip(y, buffer):
+                row += np.correlate(x[position + r:stop:self.ratio], h, 'valid')
         self._next += count
         return y, first
 
