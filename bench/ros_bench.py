@@ -74,7 +74,7 @@ class SensorConsumer:
 
         from mb_recording.cdr import SpanReader
         from mb_rig_common.progress import ProgressReporter
-        from mb_rig_common.qos import BLOCK_QOS
+        from mb_rig_common.qos import BLOCK_QOS, QUIET_SUBSCRIPTION
         from mb_sensors.models import TruthStreamTracker
         self.ros = ros
         self.trackers = {topic: TruthStreamTracker() for topic in topics}
@@ -88,8 +88,10 @@ class SensorConsumer:
         self.reporter = ProgressReporter(ros.node)
         for topic in topics:
             self.reporter.watch(ros.node.create_subscription(
-                SampleBlock, topic, lambda m, t=topic: self._on_block(t, m), BLOCK_QOS, raw=True))
-        ros.node.create_subscription(Progress, '/rig/progress', self._on_progress, RELIABLE_DEEP)
+                SampleBlock, topic, lambda m, t=topic: self._on_block(t, m), BLOCK_QOS, raw=True,
+                event_callbacks=QUIET_SUBSCRIPTION))
+        ros.node.create_subscription(Progress, '/rig/progress', self._on_progress, RELIABLE_DEEP,
+                                     event_callbacks=QUIET_SUBSCRIPTION)
 
     def _on_block(self, topic: str, data: bytes) -> None:
         stamp_ns, rate, first_index, samples = self.spans[topic].read(data)
@@ -188,19 +190,20 @@ def model_and_instruments_rtf(rotor_s: float, truth_rate_hz: float = 2e4, block_
     return blocks * block / truth_rate_hz / (time.perf_counter() - wall)
 
 
-def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 1.0,
-                 timeout_s: float | None = None) -> list[dict]:
-    """``ros_fast_rtf`` and ``ros_fast_dropped_samples``.
+#: The fast-mode run of ``ros_fast_rtf``: blocks and pacing window for throughput [s]. Every message costs the same
+#: whatever its length and the pipeline (rotor_sim, instruments, consumer) keeps busy only with several blocks in
+#: flight: 1 s blocks four deep (14 MB of truth, within the 16 MB shared-memory segment of mb_rig_common's Fast DDS
+#: profiles). Beside it the same run in the campaigns' blocks and window (mb_campaigns.runner).
+FAST_BLOCK_S = 1.0
+FAST_WINDOW_S = 4.0
 
-    ``ros_fast_rtf`` and ``ros_fast_dropped_samples`` over ``rotor_s`` of rotor time in fast mode, in truth blocks of
-    ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer.
-    """
-    baseline = model_rtf_same_blocks(min(rotor_s, 10.0), block_s=block_s)
-    computing = model_and_instruments_rtf(min(rotor_s, 10.0), block_s=block_s)
+
+def _fast_run(rotor_s: float, block_s: float, window_s: float, timeout_s: float | None) -> tuple[float, SensorConsumer]:
+    """Rotor-s per wall-s of one fast-mode run (from the first instrument block to the last), and its consumer."""
     ros = _harness()
     try:
         consumer, _, _ = _start_graph(ros, 'fast', run_until_s=rotor_s, block_duration_s=block_s,
-                                   pace_window_s=window_s)
+                                      pace_window_s=window_s)
         last_log = [time.monotonic()]
 
         def done():
@@ -214,15 +217,36 @@ def fast_figures(rotor_s: float = 20.0, block_s: float = 0.2, window_s: float = 
     finally:
         ros.close()
     wall_start, sim_start = consumer.first_arrival
-    rtf = (rotor_s - sim_start) / (wall_end - wall_start)
+    return (rotor_s - sim_start) / (wall_end - wall_start), consumer
+
+
+def fast_figures(rotor_s: float = 60.0, block_s: float = FAST_BLOCK_S, window_s: float = FAST_WINDOW_S,
+                 timeout_s: float | None = None) -> list[dict]:
+    """``ros_fast_rtf`` and ``ros_fast_dropped_samples``.
+
+    ``ros_fast_rtf`` and ``ros_fast_dropped_samples`` over ``rotor_s`` of rotor time in fast mode, in truth blocks of
+    ``block_s`` with ``window_s`` of simulated time allowed ahead of the slowest consumer; beside them
+    ``campaign_blocks_rtf``, the same run in the campaigns' blocks and window, with its own baseline. The dropped
+    samples are those of both runs.
+    """
+    from mb_campaigns.runner import BLOCK_DURATION_S, PACE_WINDOW_S
+    baseline = model_rtf_same_blocks(min(rotor_s, 10.0), block_s=block_s)
+    computing = model_and_instruments_rtf(min(rotor_s, 10.0), block_s=block_s)
+    campaign_baseline = model_rtf_same_blocks(min(rotor_s, 10.0), block_s=BLOCK_DURATION_S)
+    rtf, consumer = _fast_run(rotor_s, block_s, window_s, timeout_s)
+    campaign_s = min(rotor_s, 20.0)
+    campaign_rtf, campaign_consumer = _fast_run(campaign_s, BLOCK_DURATION_S, PACE_WINDOW_S, timeout_s)
     note = (f'{rotor_s:g} rotor s, wang2005 spinning, truth 20 kHz in blocks of {block_s:g} s (pace window '
             f'{window_s:g} s), six instruments at default rates in one process, paced with them and with a '
-            f'consumer of every instrument block')
+            f'consumer of every instrument block; campaign_blocks_rtf: {campaign_s:g} rotor s in the campaigns\' '
+            f'{BLOCK_DURATION_S:g} s blocks and {PACE_WINDOW_S:g} s window, beside the model in those blocks')
     return [_figure('ros_fast_rtf', rtf, 'rotor-s/wall-s', 'model RotorSimulation.advance, same blocks, no ROS',
                     baseline, note=note, model_and_instruments_rtf=computing,
-                    model_and_instruments_ratio=computing / baseline),
-            _figure('ros_fast_dropped_samples', consumer.dropped_samples, 'samples', note=note,
-                    blocks_received=sum(consumer.blocks.values()), missing_by_topic=consumer.missing)]
+                    model_and_instruments_ratio=computing / baseline, campaign_blocks_rtf=campaign_rtf,
+                    campaign_blocks_ratio=campaign_rtf / campaign_baseline),
+            _figure('ros_fast_dropped_samples', consumer.dropped_samples + campaign_consumer.dropped_samples,
+                    'samples', note=note, blocks_received=sum(consumer.blocks.values()),
+                    missing_by_topic=consumer.missing, campaign_blocks_missing_by_topic=campaign_consumer.missing)]
 
 
 def _cpu_seconds(pids) -> float:

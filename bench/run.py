@@ -71,12 +71,14 @@ def bench_command(argv: list[str]) -> int:
                         help='leave these figures out (e.g. demo_wall_s: ./rig demo, about two minutes)')
     parser.add_argument('--realtime-s', type=_positive, default=60.0,
                         help='wall time of the realtime run [s] (default 60)')
-    parser.add_argument('--fast-s', type=_positive, default=20.0,
-                        help='rotor time of the fast-mode run [s] (default 20)')
-    parser.add_argument('--fast-block-s', type=_positive, default=0.2,
-                        help='rotor_sim block_duration_s in the fast-mode run [s] (default 0.2)')
-    parser.add_argument('--fast-window-s', type=_positive, default=1.0,
-                        help='rotor_sim pace_window_s in the fast-mode run [s] (default 1.0)')
+    parser.add_argument('--fast-s', type=_positive, default=60.0,
+                        help='rotor time of the fast-mode run [s] (default 60; the run in the campaigns\' blocks '
+                             'beside it: 20 at most)')
+    parser.add_argument('--fast-block-s', type=_positive, default=ros_bench.FAST_BLOCK_S,
+                        help=f'rotor_sim block_duration_s in the fast-mode run [s] '
+                             f'(default {ros_bench.FAST_BLOCK_S:g})')
+    parser.add_argument('--fast-window-s', type=_positive, default=ros_bench.FAST_WINDOW_S,
+                        help=f'rotor_sim pace_window_s in the fast-mode run [s] (default {ros_bench.FAST_WINDOW_S:g})')
     parser.add_argument('--replay-s', type=_positive, default=10.0,
                         help='rotor time recorded and replayed for replay_rtf [s] (default 10)')
     parser.add_argument('--replay-block-s', type=_positive, default=None,
