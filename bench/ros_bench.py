@@ -33,6 +33,11 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+#: The issue's targets: ros_fast_rtf / its baseline, ros_realtime_cpu_percent [% of one core], replay_rtf / its
+#: baseline; no sample dropped in either mode.
+FAST_TARGET = 1.0 / 3.0
+REALTIME_CPU_TARGET = 25.0
+REPLAY_TARGET = 0.25
 PRESET = ROOT / 'src' / 'mb_sim' / 'config' / 'wang2005.yaml'
 ANALYSIS_NODES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
 
@@ -236,6 +241,7 @@ def fast_figures(rotor_s: float = 60.0, block_s: float = FAST_BLOCK_S, window_s:
     rtf, consumer = _fast_run(rotor_s, block_s, window_s, timeout_s)
     campaign_s = min(rotor_s, 20.0)
     campaign_rtf, campaign_consumer = _fast_run(campaign_s, BLOCK_DURATION_S, PACE_WINDOW_S, timeout_s)
+    dropped = consumer.dropped_samples + campaign_consumer.dropped_samples
     note = (f'{rotor_s:g} rotor s, wang2005 spinning, truth 20 kHz in blocks of {block_s:g} s (pace window '
             f'{window_s:g} s), six instruments at default rates in one process, paced with them and with a '
             f'consumer of every instrument block; campaign_blocks_rtf: {campaign_s:g} rotor s in the campaigns\' '
@@ -243,9 +249,10 @@ def fast_figures(rotor_s: float = 60.0, block_s: float = FAST_BLOCK_S, window_s:
     return [_figure('ros_fast_rtf', rtf, 'rotor-s/wall-s', 'model RotorSimulation.advance, same blocks, no ROS',
                     baseline, note=note, model_and_instruments_rtf=computing,
                     model_and_instruments_ratio=computing / baseline, campaign_blocks_rtf=campaign_rtf,
-                    campaign_blocks_ratio=campaign_rtf / campaign_baseline),
-            _figure('ros_fast_dropped_samples', consumer.dropped_samples + campaign_consumer.dropped_samples,
-                    'samples', note=note, blocks_received=sum(consumer.blocks.values()),
+                    campaign_blocks_ratio=campaign_rtf / campaign_baseline, target='ratio >= 1/3',
+                    met=rtf >= FAST_TARGET * baseline),
+            _figure('ros_fast_dropped_samples', dropped, 'samples', note=note, target='0', met=dropped == 0,
+                    blocks_received=sum(consumer.blocks.values()),
                     missing_by_topic=consumer.missing, campaign_blocks_missing_by_topic=campaign_consumer.missing)]
 
 
@@ -322,12 +329,14 @@ def realtime_figures(wall_s: float = 60.0, real_time_factor: float = 1.0, baseli
             f'instruments at default rates in one process and a consumer of every instrument block')
     return [_figure('ros_realtime_rtf', rtf, 'rotor-s/wall-s', 'commanded real_time_factor', real_time_factor,
                     note=note),
-            _figure('ros_realtime_dropped_samples', consumer.dropped_samples, 'samples', note=note,
-                    blocks_received=sum(consumer.blocks.values()), missing_by_topic=consumer.missing),
+            _figure('ros_realtime_dropped_samples', consumer.dropped_samples, 'samples', note=note, target='0',
+                    met=consumer.dropped_samples == 0, blocks_received=sum(consumer.blocks.values()),
+                    missing_by_topic=consumer.missing),
             _figure('ros_realtime_cpu_percent', 100.0 * cpu / cpu_wall, '% of one core',
                     f'the same messages on bare rclpy nodes doing no work ({REALTIME_BLOCK_S:g} s blocks, '
                     f'{baseline_s:g} s)', bare, note=note + '; rotor_sim + instruments processes, utime + stime',
-                    cpu_s=cpu, wall_s=cpu_wall, cores=os.cpu_count(), block_s=REALTIME_BLOCK_S)]
+                    cpu_s=cpu, wall_s=cpu_wall, cores=os.cpu_count(), block_s=REALTIME_BLOCK_S,
+                    target=f'value <= {REALTIME_CPU_TARGET:g}', met=100.0 * cpu / cpu_wall <= REALTIME_CPU_TARGET)]
 
 
 def _recording_span(recording: Path, topics) -> tuple[dict, float, dict]:
@@ -462,8 +471,10 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
             f'fast mode, replayed (own process, rate 0, default window and block bound) into damping_estimator, '
             f'runout_analyzer, friction_analyzer (one process) and a consumer of every instrument block; value 0 if '
             f'a sample is lost; bare_consumers_rtf: the same into nodes of the same names and inputs that do nothing')
-    return _figure('replay_rtf', rtf if lost == 0 else 0.0, 'rotor-s/wall-s',
+    value = rtf if lost == 0 else 0.0
+    return _figure('replay_rtf', value, 'rotor-s/wall-s',
                    'the same file read with the rig\'s MCAP reader alone, no ROS', baseline, note=note,
+                   target=f'ratio >= {REPLAY_TARGET:g}', met=value >= REPLAY_TARGET * baseline,
                    dropped_samples=consumer.dropped_samples, missing_blocks=missing_blocks,
                    blocks=sum(counts.values()), recorded_rtf=recorded_rtf, replay_log=replay_log,
                    bare_consumers_rtf=bare_rtf if bare_consumer.dropped_samples == 0 else 0.0,
