@@ -3,6 +3,7 @@ its results.json; a goal naming an unknown campaign or parameter, a path outside
 file or a cost beyond the server's bounds is aborted with a message naming it; a goal can be cancelled; one goal
 runs at a time."""
 import json
+import time
 from pathlib import Path
 
 import pytest
@@ -24,11 +25,34 @@ def send(ros, client, goal, feedback, timeout):
     return done.result()
 
 
+def wait_until_answered(ros, client, attempt_s: float = 5.0, timeout: float = 120.0) -> None:
+    """Until the server answers this client: a probe goal (no campaign: aborted at once, nothing run), sent again
+    while its answer does not come.
+
+    The client sees the server before the server has seen the client's reply reader; the answer to a goal sent in
+    between is lost ("failed to send response (timeout): client will not receive response" in the server's log)
+    and the goal's future never completes.
+    """
+    ros.spin_until(client.server_is_ready, 60, 'the /run_procedure action server')
+    deadline = time.monotonic() + timeout
+    while True:
+        sent = client.send_goal_async(RunProcedure.Goal(campaign=''))
+        attempt_end = time.monotonic() + attempt_s
+        while not sent.done() and time.monotonic() < attempt_end:
+            ros.executor.spin_once(timeout_sec=0.05)
+        if sent.done():
+            break
+        assert time.monotonic() < deadline, f'the /run_procedure server answered no probe goal in {timeout} s'
+    if sent.result().accepted:  # its end, so that the server is free for the test's goal
+        ros.spin_until(sent.result().get_result_async().done, 60, 'the probe goal to end')
+
+
 @pytest.fixture
 def server(ros, tmp_path):
     proc = ros.start('mb_campaigns', 'procedures', params={'quick': True, 'out_dir': str(tmp_path / 'runs')})
     client = ActionClient(ros.node, RunProcedure, '/run_procedure')
     client.process = proc  # for its log
+    wait_until_answered(ros, client)
     yield client
     client.destroy()
     assert ros.stop(proc) == 0
