@@ -81,6 +81,18 @@ def test_invalid_preset_value_exits_2_naming_it(ros):
     assert '-1' in log
 
 
+def test_fast_mode_with_a_pace_window_shorter_than_half_a_block_goes_on_in_shorter_blocks(ros):
+    """Blocks of 0.4 s, a window of 0.1 s: each block as long as the window allows (at least half of it), every
+    sample there, to the end of the run; it used to wait for ever for room for half a block (0.2 s)."""
+    truth = ros.subscribe_blocks('/rig/truth')
+    start_sim(ros, pace_instruments=False, start='spinning', block_duration_s=0.4, pace_window_s=0.1,
+              run_until_s=1.0)
+    ros.spin_until(lambda: truth and end_time(truth[-1]) >= 1.0 - 1e-9, 120, '1 s of truth')
+    samples(truth, 'laser_x')  # no sample missing
+    lengths = [b.samples_per_channel / b.sample_rate_hz for b in truth]
+    assert max(lengths) <= 0.1 + 1e-9 and min(lengths[:-1]) >= 0.05 - 1e-9, lengths
+
+
 def test_instruments_in_fast_mode(rig):
     """Laser at the spin speed, torque meter mean = the model's friction loss, no gap anywhere, speed change."""
     rig.start(preset='wang2005', start='spinning')  # rotor_sim paced with the instruments and the fixture

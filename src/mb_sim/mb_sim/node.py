@@ -481,12 +481,14 @@ class RotorSimNode(Node):
                 return IDLE_PERIOD_S
             early_s = self.sim_time + n / self.truth_rate_hz - allowed  # simulated time the block is early by
             if early_s > 1e-12 and not realtime:
-                # fast mode: a shorter block up to what the pacing allows, when that is at least half a block; the
-                # slowest node's progress lags the truth by its filter's latency, so a whole block could wait for
-                # ever on a pace window no longer than the block
+                # fast mode: a shorter block up to what the pacing allows, when that is at least half a block (half
+                # the pace window, when that is shorter than a block); the slowest node's progress lags the truth by
+                # its filter's latency, so a whole block could wait for ever on a pace window no longer than the
+                # block, and half a block on one shorter than half a block
                 fits = int(math.floor((allowed - self.sim_time) * self.truth_rate_hz + 1e-9))
                 room = self.sim.whole_step_samples(fits, self.truth_rate_hz) if fits > 0 else 0
-                if room <= fits and 2 * room >= self.block_samples and room < n:
+                least = min(self.block_samples, self._param('pace_window_s') * self.truth_rate_hz)
+                if room <= fits and 2 * room >= least and room < n:
                     n, early_s = room, 0.0
             if early_s > 1e-12:
                 if realtime:
