@@ -118,25 +118,28 @@ def shaft_angle_of(n_samples: int, sample_rate: float, speed_hz=None, shaft_angl
     return 2.0 * math.pi * speed * np.arange(n_samples) / float(sample_rate)
 
 
-def _fit_orders(x: np.ndarray, theta: np.ndarray, orders, sample_rate: float, significance: float,
-                min_amplitude: float) -> OrderSpectrum:
-    fit = order_fit(theta, x, orders)
-    amplitudes, phases, unc, cos_c, sin_c = {}, {}, {}, {}, {}
-    for j, k in enumerate(orders):
-        amplitudes[k] = float(fit.amplitudes[j])
-        phases[k] = float(fit.phases_deg[j])
-        unc[k] = float(fit.amplitude_sigma[j])
-        cos_c[k], sin_c[k] = float(fit.cos[j]), float(fit.sin[j])
-    # An order of pure noise has a Rayleigh amplitude: P(A > s sigma) = exp(-s^2 / 2), 4e-6 for s = 5.
-    floor = max(significance * max(unc.values()), min_amplitude)
-    significant = tuple(k for k in orders if amplitudes[k] > floor)
-    duration = (x.size - 1) / sample_rate  # the angle advances over n - 1 sample intervals
-    return OrderSpectrum(status=RunoutStatus.OK, status_text="ok", orders=tuple(orders), amplitudes=amplitudes,
-                         phases_deg=phases, amplitude_uncertainty=unc, cos_coefficients=cos_c,
-                         sin_coefficients=sin_c, significant=significant, noise_floor=floor, mean=float(fit.mean),
-                         residual_rms=float(fit.residual_rms),
-                         speed_hz=float((theta[-1] - theta[0]) / (2.0 * math.pi * duration)) if duration else 0.0,
-                         samples_used=int(x.size))
+def _fit_orders(signals, theta: np.ndarray, orders, sample_rate: float, significance: float,
+                min_amplitude: float) -> list[OrderSpectrum]:
+    """The order spectrum of each of ``signals`` (equal lengths) against ``theta``, from one fit sharing its basis."""
+    fit = order_fit(theta, np.column_stack(signals), orders)
+    amplitude, phase, sigma = fit.amplitudes, fit.phases_deg, fit.amplitude_sigma
+    duration = (theta.size - 1) / sample_rate  # the angle advances over n - 1 sample intervals
+    speed = float((theta[-1] - theta[0]) / (2.0 * math.pi * duration)) if duration else 0.0
+    spectra = []
+    for c in range(len(signals)):
+        amplitudes = {k: float(amplitude[j, c]) for j, k in enumerate(orders)}
+        unc = {k: float(sigma[j, c]) for j, k in enumerate(orders)}
+        # An order of pure noise has a Rayleigh amplitude: P(A > s sigma) = exp(-s^2 / 2), 4e-6 for s = 5.
+        floor = max(significance * max(unc.values()), min_amplitude)
+        spectra.append(OrderSpectrum(
+            status=RunoutStatus.OK, status_text="ok", orders=tuple(orders), amplitudes=amplitudes,
+            phases_deg={k: float(phase[j, c]) for j, k in enumerate(orders)}, amplitude_uncertainty=unc,
+            cos_coefficients={k: float(fit.cos[j, c]) for j, k in enumerate(orders)},
+            sin_coefficients={k: float(fit.sin[j, c]) for j, k in enumerate(orders)},
+            significant=tuple(k for k in orders if amplitudes[k] > floor), noise_floor=floor,
+            mean=float(fit.mean[c]), residual_rms=float(fit.residual_rms[c]), speed_hz=speed,
+            samples_used=int(theta.size)))
+    return spectra
 
 
 def _check_orders(orders) -> tuple[int, ...]:
@@ -205,7 +208,7 @@ def order_spectrum(signal, sample_rate: float, speed_hz: float | None = None, sh
     status, text, revs, n = _record_status([x], theta, fs, orders, gaps)
     if status != RunoutStatus.OK:
         return OrderSpectrum(status=status, status_text=text, orders=orders, revolutions=revs)
-    result = _fit_orders(x[:n], theta[:n], orders, fs, significance, min_amplitude)
+    result = _fit_orders([x[:n]], theta[:n], orders, fs, significance, min_amplitude)[0]
     result.revolutions = revs
     return result
 
@@ -343,8 +346,7 @@ def runout_figures(x, y, sample_rate: float, speed_hz: float | None = None, shaf
     status, text, revs, n = _record_status([xa, ya], theta, fs, orders, gaps)
     if status != RunoutStatus.OK:
         return RunoutResult(status=status, status_text=text, revolutions=revs, sample_rate_hz=fs)
-    xs = _fit_orders(xa[:n], theta[:n], orders, fs, significance, min_amplitude)
-    ys = _fit_orders(ya[:n], theta[:n], orders, fs, significance, min_amplitude)
+    xs, ys = _fit_orders([xa[:n], ya[:n]], theta[:n], orders, fs, significance, min_amplitude)
     xs.revolutions = ys.revolutions = revs
     radial, forward, backward = {}, {}, {}
     for k in orders:
