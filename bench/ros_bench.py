@@ -147,18 +147,27 @@ def _start_graph(ros, mode: str, extra_paced=(), **sim_params):
     return consumer, sim, instruments
 
 
-def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 2e4, block_s: float = 0.01) -> float:
-    """Rotor-s per wall-s of RotorSimulation.advance alone on wang2005, rotor_sim's blocks and truth rate (no ROS)."""
+def _blocks_rtf(make_step, rotor_s: float, truth_rate_hz: float, block_s: float) -> float:
+    """Rotor-s per wall-s of ``step(block)``, one truth block of ``block`` samples a call, no ROS.
+
+    ``step = make_step(sim)`` on a fresh ``RotorSimulation`` of wang2005 spinning; it is called once to compile /
+    warm up before the timing.
+    """
     from mb_sim.params import resolve_params
     from mb_sim.simulation import RotorSimulation
-    sim = RotorSimulation(resolve_params('wang2005'), start='spinning')
+    run = make_step(RotorSimulation(resolve_params('wang2005'), start='spinning'))
     block = max(1, round(block_s * truth_rate_hz))
-    sim.advance(block, truth_rate_hz)  # compile / warm up
+    run(block)  # compile / warm up
     blocks = max(1, round(rotor_s * truth_rate_hz / block))
     wall = time.perf_counter()
     for _ in range(blocks):
-        sim.advance(block, truth_rate_hz)
+        run(block)
     return blocks * block / truth_rate_hz / (time.perf_counter() - wall)
+
+
+def model_rtf_same_blocks(rotor_s: float, truth_rate_hz: float = 2e4, block_s: float = 0.01) -> float:
+    """Rotor-s per wall-s of RotorSimulation.advance alone on wang2005, rotor_sim's blocks and truth rate (no ROS)."""
+    return _blocks_rtf(lambda sim: lambda block: sim.advance(block, truth_rate_hz), rotor_s, truth_rate_hz, block_s)
 
 
 def model_and_instruments_rtf(rotor_s: float, truth_rate_hz: float = 2e4, block_s: float = 0.01) -> float:
@@ -169,30 +178,24 @@ def model_and_instruments_rtf(rotor_s: float, truth_rate_hz: float = 2e4, block_
     does with it): the computing the ROS path carries, without the messages.
     """
     from mb_sensors.models import INSTRUMENTS, InstrumentChain, InstrumentSettings
-    from mb_sim.params import resolve_params
-    from mb_sim.simulation import RotorSimulation
     from mb_sim.state import TRUTH_CHANNELS
-    sim = RotorSimulation(resolve_params('wang2005'), start='spinning')
-    block = max(1, round(block_s * truth_rate_hz))
     names = [name for name, _ in TRUTH_CHANNELS]
     chains = []
     for name, spec in INSTRUMENTS.items():
         chain = InstrumentChain(spec, InstrumentSettings.defaults(name), truth_rate_hz)
         chains.append((chain, [names.index(source) for source in chain.source_channels]))
-    index = 0
 
-    def step() -> None:
-        nonlocal index
-        truth = sim.advance(block, truth_rate_hz).as_array()
-        for chain, rows in chains:
-            chain.process(truth[rows], index)
-        index += block
-    step()  # compile / warm up
-    blocks = max(1, round(rotor_s * truth_rate_hz / block))
-    wall = time.perf_counter()
-    for _ in range(blocks):
-        step()
-    return blocks * block / truth_rate_hz / (time.perf_counter() - wall)
+    def make_step(sim):
+        index = 0
+
+        def step(block: int) -> None:
+            nonlocal index
+            truth = sim.advance(block, truth_rate_hz).as_array()
+            for chain, rows in chains:
+                chain.process(truth[rows], index)
+            index += block
+        return step
+    return _blocks_rtf(make_step, rotor_s, truth_rate_hz, block_s)
 
 
 #: The fast-mode run of ``ros_fast_rtf``: blocks and pacing window for throughput [s]. Every message costs the same
@@ -265,14 +268,17 @@ def _cpu_seconds(pids) -> float:
     return total / os.sysconf('SC_CLK_TCK')
 
 
+def _start_bare(ros, role: str, block_s: float) -> subprocess.Popen:
+    """One role of :mod:`bench.bare_ros` in a process of its own, on the harness's domain."""
+    from mb_rig_common.qos import with_dds_profiles
+    return subprocess.Popen([sys.executable, '-m', 'bench.bare_ros', role, f'{block_s:g}'], cwd=ROOT,
+                            env=with_dds_profiles(ros.env), stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+
+
 def bare_pattern_cpu_percent(ros, block_s: float, wall_s: float) -> float:
     """CPU [% of one core] of the bare ``sim`` + ``instruments`` processes of :mod:`bench.bare_ros` over ``wall_s``."""
     from mb_campaigns.graph import stop_all
-    from mb_rig_common.qos import with_dds_profiles
-    procs = {role: subprocess.Popen([sys.executable, '-m', 'bench.bare_ros', role, f'{block_s:g}'], cwd=ROOT,
-                                    env=with_dds_profiles(ros.env), stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.STDOUT)
-             for role in ('sink', 'instruments', 'sim')}
+    procs = {role: _start_bare(ros, role, block_s) for role in ('sink', 'instruments', 'sim')}
     try:
         node = ros.node
         ros.spin_until(lambda: node.count_subscribers('/bare/truth') >= 1 and node.count_publishers('/bare/truth') >= 1
@@ -384,14 +390,11 @@ def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: 
     import yaml
 
     from mb_campaigns.graph import stop_all
-    from mb_rig_common.qos import with_dds_profiles
     analyses = [f'/{n}' for n in ANALYSIS_NODES]
     consumer = SensorConsumer(ros, topics, analyses)
     bare_process = None
     if bare:
-        bare_process = subprocess.Popen([sys.executable, '-m', 'bench.bare_ros', 'analyses', '1'], cwd=ROOT,
-                                        env=with_dds_profiles(ros.env), stdout=subprocess.DEVNULL,
-                                        stderr=subprocess.STDOUT)
+        bare_process = _start_bare(ros, 'analyses', 1.0)  # (the role takes no block length)
     else:
         ros.start('mb_analysis', 'analyses', params={'use_sim_time': True})
     try:
