@@ -211,10 +211,12 @@ class Replay(Node):
 
     def _learn_readers(self, topic: str) -> None:
         """Wait until the graph names every subscriber of ``topic``, and keep the paced ones (:attr:`readers`)."""
-        found: list = []
-        self._wait(lambda: found.append(self._named_readers(topic)) or found[-1] is not None,
-                   f"the graph to name the subscribers of {topic}")
-        self.readers[topic] = found[-1]
+        def named() -> bool:
+            readers = self._named_readers(topic)
+            if readers is not None:
+                self.readers[topic] = readers
+            return readers is not None
+        self._wait(named, f"the graph to name the subscribers of {topic}")
 
     def _outstanding_ok(self, topic: str) -> bool:
         """Whether every paced reader of ``topic`` has fewer than ``max_outstanding_blocks`` blocks unprocessed."""
