@@ -15,7 +15,6 @@ from mb_sim.steady import simulate
 
 def send(ros, client, goal, feedback, timeout):
     """Send ``goal``, collect its feedback; the result message once it has ended (fails on timeout)."""
-    ros.spin_until(client.server_is_ready, 60, 'the /run_procedure action server')
     sent = client.send_goal_async(goal, feedback_callback=lambda msg: feedback.append(msg.feedback))
     ros.spin_until(sent.done, 120, 'the goal to be accepted or rejected')
     handle = sent.result()
@@ -113,7 +112,6 @@ def test_a_goal_is_untrusted_paths_files_and_costs_are_refused(ros, server, tmp_
 
 def test_a_running_goal_can_be_cancelled_and_a_second_one_waits_its_turn(ros, server, tmp_path):
     feedback = []
-    ros.spin_until(server.server_is_ready, 60, 'the /run_procedure action server')
     sent = server.send_goal_async(RunProcedure.Goal(campaign='speed-sweep'),
                                   feedback_callback=lambda msg: feedback.append(msg.feedback))
     ros.spin_until(sent.done, 120, 'the goal to be accepted')
