@@ -17,7 +17,6 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-import rclpy
 from mb_interfaces.msg import RigEvent, SampleBlock
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
@@ -31,7 +30,7 @@ from mb_rig_common.events import event_detail
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS, QUIET_PUBLISHER, QUIET_SUBSCRIPTION
 from mb_rig_common.ros_params import descriptor
-from mb_rig_common.spin import start_and_spin
+from mb_rig_common.spin import init, start_and_spin
 from mb_rig_common.stamps import set_stamp_s, stamp_s
 
 _DEFAULTS = MonitorSettings()
@@ -199,7 +198,7 @@ class VibrationMonitorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mb_analysis vibration_monitor [--ros-args ...]``."""
-    rclpy.init(args=sys.argv if args is None else args)
+    init(sys.argv if args is None else args)
     return start_and_spin([VibrationMonitorNode], (MonitorSettingsError, InvalidParameterValueException,
                                                    InvalidParameterTypeException), "vibration_monitor")
 

@@ -33,7 +33,6 @@ import math
 import sys
 
 import numpy as np
-import rclpy
 from mb_interfaces.msg import DampingEstimate, FrictionCurve, RigEvent, RunoutHarmonics, SampleBlock
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -55,7 +54,7 @@ from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS as INPUT_QOS
 from mb_rig_common.qos import EVENT_QOS, QUIET_PUBLISHER, QUIET_SUBSCRIPTION, RESULT_QOS
 from mb_rig_common.ros_params import descriptor
-from mb_rig_common.spin import start_and_spin
+from mb_rig_common.spin import init, start_and_spin
 from mb_rig_common.stamps import set_stamp_s as set_stamp
 from mb_rig_common.stamps import stamp_s as stamp_seconds
 
@@ -824,7 +823,7 @@ def main(args: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     wanted = list(NODES) if names[0] == 'all' else names
-    rclpy.init(args=argv)
+    init(argv)
     return start_and_spin([NODES[name] for name in wanted],
                           (AnalysisParameterError, InvalidParameterValueException, InvalidParameterTypeException),
                           names[0])

@@ -36,7 +36,6 @@ import sys
 import threading
 from pathlib import Path
 
-import rclpy
 from mb_interfaces.action import RunProcedure
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -46,7 +45,7 @@ from rclpy.node import Node
 
 from mb_rig_common.domains import DomainBusy, free_domain
 from mb_rig_common.ros_params import descriptor
-from mb_rig_common.spin import start_and_spin
+from mb_rig_common.spin import init, start_and_spin
 from mb_sim.params import ParameterError, parse_set_args
 
 from .api import available_campaigns, campaign_cost, run_campaign
@@ -177,7 +176,7 @@ class ProcedureServer(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Serve until Ctrl-C; a goal runs in one thread while feedback and new requests are answered in another."""
-    rclpy.init(args=sys.argv if args is None else args)
+    init(sys.argv if args is None else args)
     return start_and_spin([ProcedureServer], executor=MultiThreadedExecutor(num_threads=2))
 
 

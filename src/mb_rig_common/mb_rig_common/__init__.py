@@ -7,7 +7,7 @@ stamps      simulated time in seconds / nanoseconds <-> ``builtin_interfaces/Tim
 progress    ``ProgressReporter``: the ``/rig/progress`` lock-step (ready handshake, throttled reports)
 ros_params  ``ParameterDescriptor`` from a description and a range; declaring a node's parameters
 diagnostics ``Health``: a node's status on ``/diagnostics`` at 1 Hz of wall time
-spin        ``start_and_spin``: start-up, refused parameters (exit 2), Ctrl-C, clean shut-down
+spin        ``init`` and ``start_and_spin``: the stop signals, start-up, refused parameters (exit 2), clean shut-down
 numbers     ``finite_or_none`` / ``finite_or_zero``: one rule for NaN in JSON and in messages
 quantities  whole revolutions, order fit, synchronous average, RRO and TIR: one definition each (simulator and
             analyses)

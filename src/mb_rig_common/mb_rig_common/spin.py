@@ -1,15 +1,75 @@
-"""The end of every node executable of the rig: spin its nodes until Ctrl-C or shutdown, then clean up."""
+"""The start and end of every node executable of the rig, all from the main thread.
+
+rclpy comes up with the rig's own handling of SIGINT and SIGTERM; the nodes spin until one of them comes, then
+are destroyed, and rclpy is shut down.
+
+rclpy's own handlers shut the context down from a thread of their own while the executor may be inside a
+callback, taking or publishing a message: a take then failed with an invalid handle (a node exited 1 on Ctrl-C),
+and a node under traffic once went on running 30 s after its SIGTERM (its parent's death). Here a signal only
+sets a flag that the spin reads between executor turns, so the context goes down only once no callback runs; and
+should the clean-up itself hang, a watchdog ends the process :data:`EXIT_GRACE_S` after the signal, so that
+every way a run ends still stops every process it started.
+"""
 from __future__ import annotations
 
+import os
+import signal
 import sys
+import threading
 import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+#: The signals that stop a node process cleanly.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: Longest wait for the next executor turn, so a stop is seen within this time when no message arrives [s].
+TURN_S = 0.1
+#: Longest a node process may take, from its first stop signal, to end its callback, destroy its nodes and shut
+#: rclpy down; past it, it exits at once with 128 + the signal's number [s]. The runner waits as long before
+#: SIGKILL (``mb_campaigns.graph.stop_all``).
+EXIT_GRACE_S = 10.0
+
+_stop = threading.Event()
+_stop_signal: list[int] = []
+
+
+def init(args: list[str] | None = None, domain: int | None = None) -> None:
+    """``rclpy.init`` (on ``domain``, ``ROS_DOMAIN_ID`` when None) with the rig's stop signals instead of rclpy's.
+
+    From here on SIGINT and SIGTERM ask :func:`spin_nodes` to stop at its next turn (during start-up:
+    :func:`start_and_spin` stops before it spins).
+    """
+    kwargs = {} if domain is None else {'domain_id': domain}
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO, **kwargs)
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, _on_stop_signal)
+
+
+def stop_requested() -> bool:
+    """Whether a stop signal has come."""
+    return _stop.is_set()
+
+
+def _on_stop_signal(signum, frame) -> None:
+    if _stop.is_set():
+        return  # the first one's watchdog is running
+    _stop_signal.append(signum)
+    _stop.set()
+    threading.Thread(target=_exit_if_not_ended, args=(signum, EXIT_GRACE_S), name='exit-watchdog',
+                     daemon=True).start()
+
+
+def _exit_if_not_ended(signum: int, grace_s: float) -> None:
+    time.sleep(grace_s)
+    print(f'{os.path.basename(sys.argv[0])}: not shut down {grace_s:g} s after {signal.Signals(signum).name}; '
+          f'exiting without clean-up', file=sys.stderr, flush=True)
+    os._exit(128 + signum)
 
 
 def spin_nodes(nodes, executor=None) -> int:
-    """Spin ``nodes`` in one executor until SIGINT or shutdown; destroy them and shut rclpy down.
+    """Spin ``nodes`` in one executor until a stop signal or shutdown; destroy them and shut rclpy down.
 
     Returns the exit status, 0. By default a single-threaded executor (the nodes' work is Python under one lock:
     more threads would not help); a node whose callback blocks for long (an action's execute) passes a
@@ -20,32 +80,13 @@ def spin_nodes(nodes, executor=None) -> int:
         executor = executor or SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
-        executor.spin()
+        while not _stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=TURN_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception:
-        # SIGINT shuts the context down from the signal handler; a message being taken at that moment fails in
-        # rclpy ("Unable to convert call argument", an invalid handle): that is the shutdown, not an error. rclpy
-        # shuts the contexts down from a thread of its own, so the failure can come just before rclpy.ok() says so
-        if not _shut_down_within(SHUTDOWN_WAIT_S):
-            raise
     finally:
         shut_down(nodes)
     return 0
-
-
-#: Longest wait, after an error in spinning, for rclpy to say the context is down (a SIGINT under way) [s].
-SHUTDOWN_WAIT_S = 1.0
-
-
-def _shut_down_within(timeout_s: float) -> bool:
-    """Whether rclpy's default context is, or within ``timeout_s`` goes, down."""
-    deadline = time.monotonic() + timeout_s
-    while rclpy.ok():
-        if time.monotonic() >= deadline:
-            return False
-        time.sleep(0.01)
-    return True
 
 
 def share_sim_time(nodes) -> bool:
@@ -78,18 +119,24 @@ def start_and_spin(makers, refused=(), prefix: str = "", executor=None, started=
     """Make the nodes (``makers``: callables, in order), then spin them with :func:`spin_nodes`.
 
     A node that refuses its parameters (an exception of the ``refused`` types) prints ``prefix: error`` on stderr
-    and the process exits 2; Ctrl-C during start-up exits 0; either way the nodes made so far are destroyed.
-    ``started(nodes)`` runs once every node is made (e.g. to share one subscription among them).
+    and the process exits 2; a stop signal during start-up exits 0 once the node being made is done; either way
+    the nodes made so far are destroyed. ``started(nodes)`` runs once every node is made (e.g. to share one
+    subscription among them).
     """
     nodes = []
     try:
         for make in makers:
+            if _stop.is_set():
+                break
             nodes.append(make())
     except refused as error:
         print(f"{prefix}: {error}", file=sys.stderr)
         shut_down(nodes)
         return 2
-    except KeyboardInterrupt:  # Ctrl-C while starting up
+    except KeyboardInterrupt:  # Ctrl-C while starting up, before init() took SIGINT over
+        shut_down(nodes)
+        return 0
+    if _stop.is_set():
         shut_down(nodes)
         return 0
     if started is not None:

@@ -25,7 +25,6 @@ import sys
 from dataclasses import replace
 
 import numpy as np
-import rclpy
 from mb_interfaces.msg import RigEvent, SampleBlock
 from mb_interfaces.srv import InjectFault
 from rcl_interfaces.msg import SetParametersResult
@@ -39,7 +38,7 @@ from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.qos import BLOCK_QOS, EVENT_QOS, QUIET_PUBLISHER, QUIET_SUBSCRIPTION
 from mb_rig_common.ros_params import descriptor
-from mb_rig_common.spin import start_and_spin
+from mb_rig_common.spin import init, start_and_spin
 from mb_rig_common.stamps import set_stamp_ns, set_stamp_s, stamp_ns
 from mb_sensors.faults import (
     INSTRUMENT_FAULTS,
@@ -423,7 +422,7 @@ def run(instruments: list[str], args: list[str] | None = None) -> int:
     the block is received and decoded once; each node keeps its own parameters, publishers and progress.
     A single-threaded executor is used: the work is numpy under the GIL, so more threads would not help.
     """
-    rclpy.init(args=args)
+    init(args)
 
     def share_truth(nodes: list[InstrumentNode]) -> None:
         if len(nodes) > 1:

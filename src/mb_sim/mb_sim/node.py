@@ -62,7 +62,7 @@ from mb_rig_common.qos import (
     STATE_QOS,
 )
 from mb_rig_common.ros_params import declare_plain, declare_table
-from mb_rig_common.spin import start_and_spin
+from mb_rig_common.spin import init, start_and_spin
 from mb_rig_common.stamps import stamp_s, to_time_msg
 from mb_sim.faults import MECHANICAL_FAULTS, FaultSchedule, make_fault
 from mb_sim.params import PARAMS, ParameterError, check_params
@@ -672,7 +672,7 @@ class RotorSimNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run mb_sim rotor_sim [--ros-args ...]``."""
-    rclpy.init(args=sys.argv if args is None else args)
+    init(sys.argv if args is None else args)
     return start_and_spin([RotorSimNode], (ParameterError, InvalidParameterValueException,
                                            InvalidParameterTypeException), 'rotor_sim: refused to start')
 

@@ -31,7 +31,7 @@ from mb_recording.ros_support import SAMPLE_BLOCK_TYPE, matching_qos, message_cl
 from mb_recording.schema import InterfaceNotFoundError, message_definition
 from mb_recording.view_records import view_records, view_schema, view_stride
 from mb_rig_common.ros_params import declare_plain
-from mb_rig_common.spin import start_and_spin
+from mb_rig_common.spin import init, start_and_spin
 from mb_rig_common.topics import CLOCK, SENSOR_PREFIX, STATE, sensor
 
 from . import graph
@@ -171,7 +171,7 @@ class FoxgloveView(Node):
 
 def main(args: list[str] | None = None, domain: int | None = None) -> int:
     """Run the view until Ctrl-C (exit 0); 2 when a parameter is refused or the address cannot be bound."""
-    graph.init(sys.argv if args is None else args, domain)
+    init(sys.argv if args is None else args, domain)
     return start_and_spin([FoxgloveView], refused=(ValueError, OSError), prefix='foxglove_view')
 
 
