@@ -4,10 +4,13 @@ heartbeat. The replay waits for each event's acknowledgement (at 3 s a ten-point
 waiting); a run's last result, lost on the way to the recorder, is sent again only at the writer's next heartbeat,
 which must come while the recorder still drains."""
 import os
+import subprocess
+import sys
 import time
 import xml.etree.ElementTree as ET
 
 import pytest
+from harness import next_domain_id
 from mb_interfaces.msg import RigEvent, RunoutHarmonics
 from rclpy.duration import Duration
 
@@ -34,13 +37,29 @@ def test_the_profiles_file_names_the_events_topic_and_every_process_gets_it():
     assert all(periods[topic] <= DRAIN_QUIET_S / 4 for topic in topics.RESULTS.values()), periods
     # every participant announces itself 4 times a second: nodes starting together see each other within 0.3 s,
     # not at the next of Fast DDS's default 3 s announcements (bench: graph_start_s, timeline seen/ vs own_start/)
-    default = [p for p in ET.parse(DDS_PROFILES_FILE).getroot() if p.tag.endswith('participant')
+    default = [p for p in ET.parse(DDS_PROFILES_FILE).getroot().iter() if p.tag.endswith('participant')
                and p.get('is_default_profile') == 'true']
     period = [e for e in default[0].iter() if e.tag.endswith('leaseAnnouncement')][0]
     assert int(period.find('{*}sec').text) + 1e-9 * int(period.find('{*}nanosec').text) <= 0.5
     assert with_dds_profiles({})[DDS_PROFILES_VARIABLE] == str(DDS_PROFILES_FILE)
     assert with_dds_profiles({DDS_PROFILES_VARIABLE: '/mine.xml'})[DDS_PROFILES_VARIABLE] == '/mine.xml'
     assert os.environ.get(DDS_PROFILES_VARIABLE) == str(DDS_PROFILES_FILE)  # ./rig sets it for this process
+
+
+def test_fast_dds_logs_its_errors_on_stderr_not_on_stdout(tmp_path):
+    """Fast DDS's own log goes to stdout by default, where a command's JSON goes; the profiles send it to stderr.
+    An error provoked in a copy of the rig's file (a profile with an element Fast DDS does not know) shows."""
+    text = DDS_PROFILES_FILE.read_text()
+    assert text.count('</profiles>') == 1
+    mistaken = tmp_path / 'profiles.xml'
+    mistaken.write_text(text.replace('</profiles>', '<data_writer profile_name="/x"><no_such_element/></data_writer>'
+                                                   '</profiles>'))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()), **{DDS_PROFILES_VARIABLE: str(mistaken)})
+    out = subprocess.run([sys.executable, '-c', 'import rclpy; rclpy.init(); rclpy.create_node("x"); print("done")'],
+                         capture_output=True, text=True, env=env, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == 'done\n'
+    assert 'XMLPARSER' in out.stderr and 'no_such_element' in out.stderr
 
 
 @pytest.mark.parametrize('topic', [topics.EVENTS, topics.RUNOUT])
