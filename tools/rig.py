@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -44,6 +45,27 @@ def lint() -> int:
     return subprocess.call([sys.executable, '-m', 'ruff', 'check', '--no-cache', str(ROOT)], cwd=ROOT)
 
 
+def clean_shared_memory() -> int:
+    """Remove the Fast DDS shared-memory segments and ports of processes that died: ``fastdds shm clean``.
+
+    A process killed with SIGKILL leaves its segment in /dev/shm (RAM, up to the 16 MB of the rig's profiles
+    each). The tests kill some on purpose (a runner, a node that does not stop in time): 269 such segments, 2.2 GB,
+    had gathered on one machine, and a participant then failed to open its shared-memory port. Fast DDS's tool
+    removes only the files whose lock no live process holds. Returns how many segments it removed (0 when the
+    tool is missing).
+    """
+    tool = Path(sys.executable).parent / 'fastdds'
+    if not tool.is_file():
+        return 0
+    out = subprocess.run([str(tool), 'shm', 'clean'], capture_output=True, text=True)
+    found = re.search(r'(\d+) zombie segments cleaned', out.stdout)
+    removed = int(found.group(1)) if found else 0
+    if removed:
+        print(f'[rig] removed {removed} Fast DDS shared-memory segments of dead processes (fastdds shm clean)',
+              file=sys.stderr, flush=True)
+    return removed
+
+
 def test_command(argv: list[str]) -> int:
     """Run the whole test suite (what .ci/run calls): the lint, then pytest; extra arguments go to pytest.
 
@@ -53,7 +75,9 @@ def test_command(argv: list[str]) -> int:
     paths = [a for a in argv if not a.startswith('-') and Path(a.split('::')[0]).exists()]
     lint_status = 0 if paths else lint()
     cmd = [sys.executable, '-m', 'pytest', '-q'] + ([] if paths else [str(ROOT / 'tests')]) + argv
+    clean_shared_memory()  # what runs killed before left
     status = subprocess.call(cmd, cwd=ROOT)
+    clean_shared_memory()  # what the tests killed on purpose left
     if status == 0 and lint_status != 0:
         print('[rig] the tests passed but ruff found the problems above', file=sys.stderr)
         return 1
@@ -84,6 +108,20 @@ def run_command(argv: list[str]) -> int:
     os.execv(str(exe), [str(exe)] + args.args)
 
 
+def stdout_for_python_alone() -> None:
+    """Keep this process's stdout for what Python prints on it (with ``--json``: the document alone).
+
+    File descriptor 1 is pointed at stderr, so that what a library writes there natively goes to stderr (Fast DDS
+    logs its errors on stdout unless a profiles file says otherwise: a user's own file need not), and so do the
+    outputs of the processes this one starts; ``sys.stdout`` writes to the original stdout.
+    """
+    sys.stdout.flush()
+    original = os.dup(1)
+    os.dup2(2, 1)
+    sys.stdout = os.fdopen(original, 'w', buffering=1 if sys.stdout.line_buffering else -1,
+                           encoding=sys.stdout.encoding, errors=sys.stdout.errors)
+
+
 def main(argv: list[str]) -> int:
     sys.path.insert(0, str(ROOT))  # for bench/
     parser = argparse.ArgumentParser(
@@ -105,6 +143,8 @@ def main(argv: list[str]) -> int:
     if args.command == 'run':
         return run_command(rest)
     module_name, function, _ = COMMANDS[args.command]
+    if '--json' in rest:
+        stdout_for_python_alone()
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:

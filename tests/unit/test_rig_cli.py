@@ -1,5 +1,6 @@
 """The ./rig entry point: bad calls are refused with exit 2 and a readable message; ros2-run look-ups work."""
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -111,3 +112,36 @@ def test_modal_as_a_command_gives_the_linear_model():
     assert sorted(m['frequency_hz'] for m in doc['modes']) == pytest.approx(expected, rel=1e-9)
     assert {m['whirl'] for m in doc['modes']} <= {'forward', 'backward', 'none'}
     assert doc['critical_speeds_rpm'][0] == pytest.approx(critical_speeds(params)[0] * 60.0, rel=1e-6)
+
+
+def test_with_json_stdout_holds_what_python_prints_alone():
+    """What a library writes on file descriptor 1 natively, and what a child process prints, go to stderr."""
+    script = ('import os, subprocess, sys; sys.path.insert(0, "tools"); import rig; rig.stdout_for_python_alone(); '
+              'os.write(1, b"native line\\n"); subprocess.run(["echo", "child line"]); print(\'{"a": 1}\')')
+    out = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == '{"a": 1}\n'
+    assert out.stderr.splitlines() == ['native line', 'child line']
+
+
+@pytest.mark.skipif(not Path('/dev/shm').is_dir(), reason='Fast DDS keeps its segments in /dev/shm on Linux')
+def test_the_shared_memory_of_dead_processes_is_removed_and_a_live_ones_kept():
+    """A segment is a file and its lock file ``_el``; a live owner holds the lock (Fast DDS's own convention)."""
+    import fcntl
+    import secrets
+    sys.path.insert(0, str(ROOT / 'tools'))
+    import rig
+    shm = Path('/dev/shm')
+    dead, live = (shm / f'fastrtps_{secrets.token_hex(8)}' for _ in range(2))
+    for segment in (dead, live):
+        segment.write_bytes(b'\0' * 4096)
+        Path(f'{segment}_el').touch()
+    try:
+        with open(f'{live}_el') as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as the live owner does
+            assert rig.clean_shared_memory() >= 1
+            assert not dead.exists() and not Path(f'{dead}_el').exists()
+            assert live.exists() and Path(f'{live}_el').exists()
+    finally:
+        for path in (dead, live, Path(f'{dead}_el'), Path(f'{live}_el')):
+            path.unlink(missing_ok=True)
