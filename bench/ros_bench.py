@@ -19,7 +19,9 @@ domain, each figure beside a baseline measured in the same run.
 - ``replay_rtf``: a fast run recorded by the recorder, replayed as ``./rig analyze`` replays (its own process,
   lock-stepped on the analysis nodes and a consumer of every block), nothing lost; baseline the same file read
   with the rig's MCAP reader alone. Beside it ``bare_consumers_rtf``: the same replay into bare nodes of the same
-  names and inputs that do no work (:mod:`bench.bare_ros`), what the replay and ROS alone allow.
+  names and inputs that do no work (:mod:`bench.bare_ros`), what the replay and ROS alone allow; and the CPU of
+  each process per rotor-s, with the limit it sets: the analyses' process alone, its CPU per rotor-s shared
+  perfectly over every core, reaches at most ``analyses_limit_rtf``.
 """
 from __future__ import annotations
 
@@ -392,11 +394,10 @@ def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: 
     from mb_campaigns.graph import stop_all
     analyses = [f'/{n}' for n in ANALYSIS_NODES]
     consumer = SensorConsumer(ros, topics, analyses)
-    bare_process = None
     if bare:
-        bare_process = _start_bare(ros, 'analyses', 1.0)  # (the role takes no block length)
+        consumers = bare_process = _start_bare(ros, 'analyses', 1.0)  # (the role takes no block length)
     else:
-        ros.start('mb_analysis', 'analyses', params={'use_sim_time': True})
+        consumers, bare_process = ros.start('mb_analysis', 'analyses', params={'use_sim_time': True}), None
     try:
         ros.spin_until(lambda: set(ANALYSIS_NODES) <= set(ros.node.get_node_names()), 60, 'the analysis nodes')
         params_file = folder / 'replay.yaml'
@@ -404,12 +405,16 @@ def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: 
             'recording': str(recording), 'rate': 0.0, 'pace_with': analyses + [ros.name], 'wait_for_matched': 1,
             'match_timeout': 60.0}}}))
         replay = ros.start('mb_recording', 'replay', params_file=params_file)
-        ended = []
+        pids = {'replay': replay.pid, 'consumers': consumers.pid, 'meter': os.getpid()}
+        ended, cpu = [], {}
 
         def processed() -> bool:
+            if consumer.first_arrival is not None and 'first' not in cpu:
+                cpu['first'] = {role: _cpu_seconds([pid]) for role, pid in pids.items()}
             if not ended and consumer.reached(final) and all(
                     consumer.reported_end_s.get(n, -1.0) >= final - 5e-5 for n in analyses):
                 ended.append(time.monotonic())
+                cpu['ended'] = {role: _cpu_seconds([pid]) for role, pid in pids.items()}
             return bool(ended) and replay.poll() is not None
         ros.spin_until(processed, timeout_s, f'every paced node to process the replay up to {final:g} s')
         if replay.returncode != 0:
@@ -419,7 +424,8 @@ def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: 
             stop_all([bare_process])
     first_wall, first_start = consumer.first_arrival
     log = next((line.split('] ', 2)[-1] for line in ros.log_of(replay).splitlines() if 'replayed' in line), None)
-    return (final - first_start) / (ended[0] - first_wall), consumer, log
+    cpu_ms = {role: 1e3 * (cpu['ended'][role] - cpu['first'][role]) / (final - first_start) for role in pids}
+    return (final - first_start) / (ended[0] - first_wall), consumer, log, cpu_ms
 
 
 def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s: float = 300.0) -> dict:
@@ -466,8 +472,15 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
                 ros.close()
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    rtf, consumer, replay_log = runs[False]
-    bare_rtf, bare_consumer, _ = runs[True]
+    rtf, consumer, replay_log, cpu_ms = runs[False]
+    bare_rtf, bare_consumer, _, bare_cpu_ms = runs[True]
+    # the most any replay into these analyses reaches here: their process's CPU per rotor-s, were it shared
+    # perfectly over every core with a replay and a meter that cost nothing
+    # and the most the replay's plumbing reaches here: the replay's and the bare consumers' CPU per rotor-s, shared
+    # the same way (no meter, no analysis)
+    cores = os.cpu_count() or 1
+    limit = 1e3 * cores / cpu_ms['consumers']
+    plumbing_limit = 1e3 * cores / (bare_cpu_ms['replay'] + bare_cpu_ms['consumers'])
     missing_blocks = {t: counts[t] - consumer.blocks[t] for t in topics if consumer.blocks[t] != counts[t]}
     lost = consumer.dropped_samples + sum(abs(v) for v in missing_blocks.values())
     note = (f'{span_end - span_start:g} rotor s of the six instrument topics in blocks of {block_s:g} s, recorded in '
@@ -481,4 +494,10 @@ def replay_figure(rotor_s: float = 10.0, block_s: float | None = None, timeout_s
                    dropped_samples=consumer.dropped_samples, missing_blocks=missing_blocks,
                    blocks=sum(counts.values()), recorded_rtf=recorded_rtf, replay_log=replay_log,
                    bare_consumers_rtf=bare_rtf if bare_consumer.dropped_samples == 0 else 0.0,
-                   bare_consumers_ratio=(bare_rtf if bare_consumer.dropped_samples == 0 else 0.0) / baseline)
+                   bare_consumers_ratio=(bare_rtf if bare_consumer.dropped_samples == 0 else 0.0) / baseline,
+                   cpu_ms_per_rotor_s=cpu_ms, bare_consumers_cpu_ms_per_rotor_s=bare_cpu_ms,
+                   analyses_limit_rtf=limit, analyses_limit_ratio=limit / baseline,
+                   plumbing_limit_rtf=plumbing_limit, plumbing_limit_ratio=plumbing_limit / baseline,
+                   limit=(f'the analyses\' process alone takes {cpu_ms["consumers"]:.3g} ms of CPU per rotor-s: on '
+                          f'{cores} cores at most {limit:.3g} rotor-s/s, ratio {limit / baseline:.3g}; the replay and '
+                          f'consumers doing nothing, {plumbing_limit / baseline:.3g}'))

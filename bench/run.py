@@ -48,7 +48,8 @@ def _table(figures: list[dict]) -> str:
     def target(f):
         if not f.get('target'):
             return ''
-        return f"{f['target']}: {'met' if f.get('met') else 'NOT met'}"
+        limit = f" ({f['limit']})" if f.get('limit') else ''
+        return f"{f['target']}: {'met' if f.get('met') else 'NOT met'}{limit}"
     rows = [('figure', 'value', 'unit', 'baseline', 'ratio', 'target' if any(f.get('target') for f in figures) else '')]
     for f in figures:
         baseline = '-' if f['baseline_value'] is None else f"{number(f['baseline_value'])} ({f['baseline_name']})"

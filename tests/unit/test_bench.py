@@ -40,9 +40,9 @@ def test_table_shows_each_target_and_whether_it_is_met():
     figures = [{'name': 'a', 'value': 2.0, 'unit': 's', 'baseline_name': 'b', 'baseline_value': 1.0, 'ratio': 2.0,
                 'target': 'ratio <= 3', 'met': True},
                {'name': 'c', 'value': 4.0, 'unit': 's', 'baseline_name': 'b', 'baseline_value': 1.0, 'ratio': 4.0,
-                'target': 'ratio <= 3', 'met': False},
+                'target': 'ratio <= 3', 'met': False, 'limit': 'at most 2.5 here'},
                {'name': 'd', 'value': 1.0, 'unit': None, 'baseline_name': None, 'baseline_value': None, 'ratio': None}]
     lines = _table(figures).splitlines()
     assert lines[0].split()[-1] == 'target'
-    assert lines[1].endswith('ratio <= 3: met') and lines[2].endswith('ratio <= 3: NOT met')
+    assert lines[1].endswith('ratio <= 3: met') and lines[2].endswith('ratio <= 3: NOT met (at most 2.5 here)')
     assert lines[3].split() == ['d', '1', '-', '-', '-']  # no baseline, no ratio, no target
