@@ -15,9 +15,10 @@ Nothing is computed, checked or logged: the CPU of ``sim`` + ``instruments`` is 
 rig's message pattern. Run one role: ``python -m bench.bare_ros ROLE BLOCK_S`` (on the caller's ROS domain).
 
 One more role is no part of that pattern: ``analyses``, one process holding three nodes named as the analysis nodes,
-each subscribed to the instrument topics its namesake reads by default (:data:`ANALYSIS_INPUTS`) and reporting on
-``/rig/progress`` as it does (``mb_rig_common.progress``), and doing nothing else: what a lock-step replay into the
-analyses costs with no analysis in it (``replay_rtf``'s ``bare_consumers_rtf``). ``BLOCK_S`` (> 0) is not used there.
+each subscribed to the instrument topics its namesake reads by default (``mb_rig_common.topics.ANALYSIS_INPUTS``)
+and reporting on ``/rig/progress`` as it does (``mb_rig_common.progress``), and doing nothing else: what a
+lock-step replay into the analyses costs with no analysis in it (``replay_rtf``'s ``bare_consumers_rtf``).
+``BLOCK_S`` (> 0) is not used there.
 """
 from __future__ import annotations
 
@@ -26,10 +27,6 @@ import sys
 
 TRUTH_RATE_HZ = 20_000.0  # rotor_sim's default truth_rate_hz
 ROLES = ('sim', 'instruments', 'sink', 'analyses')
-#: The instruments each analysis node reads by default (its ``input_topic``, ``force_topic``, ``tachometer_topic``).
-ANALYSIS_INPUTS = {'damping_estimator': ('accelerometer', 'hammer_force'),
-                   'runout_analyzer': ('laser_displacement', 'tachometer'),
-                   'friction_analyzer': ('torque_meter', 'tachometer')}
 
 
 def _topic(name: str) -> str:
@@ -93,7 +90,7 @@ def main(argv: list[str]) -> int:
         from mb_rig_common.progress import ProgressReporter
         from mb_rig_common.stamps import block_end_ns
         nodes = []
-        for name, inputs in ANALYSIS_INPUTS.items():
+        for name, inputs in topics.ANALYSIS_INPUTS.items():
             node = rclpy.create_node(name, parameter_overrides=[Parameter('use_sim_time', value=True)])
             reporter, ends, taken = ProgressReporter(node), {}, [0]
 
@@ -101,7 +98,7 @@ def main(argv: list[str]) -> int:
                 ends[topic] = block_end_ns(msg)
                 taken[0] += 1
                 reporter.update(min(ends.values()), taken[0], 0)
-            for instrument in inputs:
+            for instrument in inputs.values():
                 topic = topics.sensor(instrument)
                 reporter.watch(node.create_subscription(SampleBlock, topic, lambda m, t=topic, f=on_block: f(m, t),
                                                         BLOCK_QOS))

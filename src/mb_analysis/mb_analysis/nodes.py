@@ -184,6 +184,7 @@ class AnalysisNode(Node):
 
     def __init__(self, name: str, **kwargs):
         super().__init__(name, **kwargs)
+        self._inputs = topics.ANALYSIS_INPUTS[name]  # (by the node's own name: a remapped name reads the same)
         self._values: dict = {}
         self._float_ranges: dict[str, tuple[float, float]] = {}
         self.streams: dict[str, InputStream] = {}
@@ -202,6 +203,10 @@ class AnalysisNode(Node):
         self.optional_subscriptions: dict[str, object] = {}
 
     # --- parameters -------------------------------------------------------------------------------------------
+    def _default_input(self, parameter: str) -> str:
+        """The topic this node reads by default through ``parameter`` (``mb_rig_common.topics.ANALYSIS_INPUTS``)."""
+        return topics.sensor(self._inputs[parameter])
+
     def _declare(self, name: str, default, description: str, low=None, high=None, read_only: bool = False):
         if isinstance(default, float):
             # dynamic typing so that -p record_s:=2 (an integer) is taken as 2.0; the range is checked here
@@ -369,11 +374,11 @@ class DampingEstimator(AnalysisNode):
 
     def __init__(self, **kwargs):
         super().__init__('damping_estimator', **kwargs)
-        self._declare('input_topic', topics.sensor('accelerometer'), 'response record (SampleBlock) analysed [-]',
-                      read_only=True)
+        self._declare('input_topic', self._default_input('input_topic'), 'response record (SampleBlock) analysed '
+                      '[-]', read_only=True)
         self._declare('channel', 'x', 'channel of input_topic analysed, e.g. "x" or "y" [-]')
-        self._declare('force_topic', topics.sensor('hammer_force'), 'hammer force (SampleBlock, channel "force") for '
-                      'the H1 half-power cross-check; empty: none [-]', read_only=True)
+        self._declare('force_topic', self._default_input('force_topic'), 'hammer force (SampleBlock, channel '
+                      '"force") for the H1 half-power cross-check; empty: none [-]', read_only=True)
         self._declare('response_kind', 'acceleration', 'what input_topic measures, for the FRF: "acceleration", '
                       '"velocity" or "displacement" [-]')
         self._declare('mass_kg', 0.0, 'modal mass for k = m wn^2 and c = 2 zeta m wn, e.g. the rotor mass m of '
@@ -523,11 +528,11 @@ class RunoutAnalyzer(AnalysisNode):
 
     def __init__(self, **kwargs):
         super().__init__('runout_analyzer', **kwargs)
-        self._declare('input_topic', topics.sensor('laser_displacement'), 'displacement record (SampleBlock, channels '
+        self._declare('input_topic', self._default_input('input_topic'), 'displacement record (SampleBlock, channels '
                       '"x", "y") [-]', read_only=True)
-        self._declare('tachometer_topic', topics.sensor('tachometer'), 'shaft angle (SampleBlock, channel "angle", '
-                      'unwrapped; or, when that is what it has, "keyphasor": a once-per-revolution pulse, the angle '
-                      'interpolated between its rising edges as on a bench) [-]', read_only=True)
+        self._declare('tachometer_topic', self._default_input('tachometer_topic'), 'shaft angle (SampleBlock, '
+                      'channel "angle", unwrapped; or, when that is what it has, "keyphasor": a once-per-revolution '
+                      'pulse, the angle interpolated between its rising edges as on a bench) [-]', read_only=True)
         self._declare('record_revolutions', 20, 'whole revolutions per record [-]', 1, 100000)
         self._declare('settle_s', 0.5, 'data ignored after a speed or parameter change, run start or impulse '
                       '[s]', 0.0, 600.0)
@@ -679,10 +684,10 @@ class FrictionAnalyzer(AnalysisNode):
 
     def __init__(self, **kwargs):
         super().__init__('friction_analyzer', **kwargs)
-        self._declare('input_topic', topics.sensor('torque_meter'), 'drive torque (SampleBlock, channel '
+        self._declare('input_topic', self._default_input('input_topic'), 'drive torque (SampleBlock, channel '
                       '"drive_torque") [-]', read_only=True)
-        self._declare('tachometer_topic', topics.sensor('tachometer'), 'spin speed (SampleBlock, channel "speed" '
-                      '[Hz]); empty: the speed of the SPEED_REACHED event [-]', read_only=True)
+        self._declare('tachometer_topic', self._default_input('tachometer_topic'), 'spin speed (SampleBlock, '
+                      'channel "speed" [Hz]); empty: the speed of the SPEED_REACHED event [-]', read_only=True)
         self._declare('settle_s', 0.5, 'data ignored after SPEED_REACHED [s]', 0.0, 600.0)
         self._declare('plateau_s', 1.0, 'data averaged per speed plateau [s]', 0.001, 600.0)
         self._validate(self._values)

@@ -19,13 +19,13 @@ from mb_campaigns.runner import ANALYSES, CampaignError, CampaignFailure, GraphD
 from mb_rig_common import topics as rig_topics
 from mb_rig_common.stamps import stamp_s
 
-# What the analysis nodes consume; the rest of a recording is not replayed (the replay's own /clock is).
-CONSUMED = tuple(rig_topics.sensor(n) for n in ('accelerometer', 'hammer_force', 'laser_displacement', 'tachometer',
-                                                'torque_meter')) + (rig_topics.EVENTS,)
-# the instrument topics each analysis node needs before it reports progress (a recording without them, an
+# What the analysis nodes consume by default; the rest of a recording is not replayed (the replay's own /clock is).
+CONSUMED = tuple(dict.fromkeys(rig_topics.sensor(i) for inputs in rig_topics.ANALYSIS_INPUTS.values()
+                               for i in inputs.values())) + (rig_topics.EVENTS,)
+# the inputs (topic parameters) each analysis node needs before it reports progress (a recording without them, an
 # import of bench data of some kinds only, does not pace the replay on that node)
-REQUIRED = {'damping_estimator': ('accelerometer',), 'runout_analyzer': ('laser_displacement', 'tachometer'),
-            'friction_analyzer': ('torque_meter',)}
+REQUIRED = {'damping_estimator': ('input_topic',), 'runout_analyzer': ('input_topic', 'tachometer_topic'),
+            'friction_analyzer': ('input_topic',)}
 RESULT_TYPES = {'damping': 'mb_interfaces/msg/DampingEstimate', 'runout': 'mb_interfaces/msg/RunoutHarmonics',
                 'friction': 'mb_interfaces/msg/FrictionCurve'}
 
@@ -67,7 +67,7 @@ class ReplaySession(GraphDriver):
         for name in ANALYSES:  # every input subscribed before a message is replayed
             self.spin_until(lambda n=name: bool(self._subscriptions_of(n)), 60, f'{name} subscriptions')
         self.paced = [f'/{n}' for n in ANALYSES
-                      if all(rig_topics.sensor(i) in self.replayed for i in REQUIRED[n])]
+                      if all(rig_topics.sensor(rig_topics.ANALYSIS_INPUTS[n][p]) in self.replayed for p in REQUIRED[n])]
         params_file = self.run_dir / 'replay.yaml'
         exclude = '^(?!(' + '|'.join(t.replace('/', r'\/') for t in self.replayed) + ')$)'
         params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {

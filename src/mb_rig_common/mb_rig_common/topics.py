@@ -20,6 +20,14 @@ RUNOUT = '/analysis/runout'        # mb_interfaces/RunoutHarmonics
 FRICTION = '/analysis/friction'    # mb_interfaces/FrictionCurve
 RESULTS = {'damping': DAMPING, 'runout': RUNOUT, 'friction': FRICTION}
 
+# the instruments each analysis node reads by default: node -> {topic parameter: instrument}, the first one its
+# record (input_topic), the others what it fits with it
+ANALYSIS_INPUTS = {
+    'damping_estimator': {'input_topic': 'accelerometer', 'force_topic': 'hammer_force'},
+    'runout_analyzer': {'input_topic': 'laser_displacement', 'tachometer_topic': 'tachometer'},
+    'friction_analyzer': {'input_topic': 'torque_meter', 'tachometer_topic': 'tachometer'},
+}
+
 # node names and their services
 ROTOR_SIM = 'rotor_sim'
 RECORDER = 'recorder'
