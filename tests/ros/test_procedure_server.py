@@ -131,3 +131,36 @@ def test_a_running_goal_can_be_cancelled_and_a_second_one_waits_its_turn(ros, se
     doc = json.loads(reply.result.results_json)
     assert doc['complete'] is False and doc['interrupted'] == 'cancelled' and doc['points_done'] < 3
     assert Path(doc['recording']).is_file()
+
+
+def test_a_stop_signal_to_the_server_during_a_goal_stops_its_graph_and_the_server(ros, tmp_path):
+    """SIGTERM (as a launcher sends) while a goal runs: the goal ends aborted with its points so far, its graph's
+    processes end with it, the recording is closed, and the server exits 0 well within its grace."""
+    import signal
+    import subprocess
+
+    from mb_recording.reader import read_recording
+    proc = ros.start('mb_campaigns', 'procedures', params={'quick': True, 'out_dir': str(tmp_path / 'runs')})
+    client = ActionClient(ros.node, RunProcedure, '/run_procedure')
+    wait_until_answered(ros, client)
+    feedback = []
+    sent = client.send_goal_async(RunProcedure.Goal(campaign='speed-sweep'),
+                                  feedback_callback=lambda msg: feedback.append(msg.feedback))
+    ros.spin_until(sent.done, 120, 'the goal to be accepted')
+    assert sent.result().accepted
+    ros.spin_until(lambda: feedback, 120, 'the first point to start')
+    done = sent.result().get_result_async()
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    ros.spin_until(done.done, 60, 'the goal to end')
+    reply = done.result()
+    assert reply.status == 6, reply.result.message  # GoalStatus.STATUS_ABORTED
+    assert 'the server is stopping' in reply.result.message
+    doc = json.loads(reply.result.results_json)
+    assert doc['complete'] is False and doc['interrupted'] == 'the server is stopping'
+    assert read_recording(Path(doc['recording']).parent).damage.intact
+    assert proc.wait(timeout=60) == 0, ros.log_of(proc)[-3000:]
+    assert time.monotonic() - t0 < 10.0  # its own clean-up, not the watchdog's cut
+    left = subprocess.run(['pgrep', '-af', str(tmp_path / 'runs')], capture_output=True, text=True).stdout
+    assert [line for line in left.splitlines() if 'pgrep' not in line] == []
+    client.destroy()

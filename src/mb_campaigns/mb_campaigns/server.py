@@ -31,9 +31,11 @@ max_goal_steps : float
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import threading
+import time
 from pathlib import Path
 
 from mb_interfaces.action import RunProcedure
@@ -45,13 +47,18 @@ from rclpy.node import Node
 
 from mb_rig_common.domains import DomainBusy, free_domain
 from mb_rig_common.ros_params import descriptor
-from mb_rig_common.spin import init, start_and_spin
+from mb_rig_common.spin import init, start_and_spin, stop_requested
 from mb_sim.params import ParameterError, parse_set_args
 
 from .api import available_campaigns, campaign_cost, run_campaign
 from .runner import CampaignError, CampaignFailure, CampaignInterrupted, WarmGraph
 
 ACTION_NAME = "run_procedure"
+#: Why a goal ends when the server gets SIGINT or SIGTERM while it runs: its graph stops cleanly, the points so far
+#: are kept, and the goal is aborted with them.
+STOPPING = "the server is stopping"
+#: How long the server goes on spinning after a goal ended on a stop signal, for its result to be sent [s].
+RESULT_SEND_S = 0.5
 
 
 class ProcedureServer(Node):
@@ -67,6 +74,7 @@ class ProcedureServer(Node):
             "most simulated seconds one goal may ask for [s]", 1.0, 1e6))
         self.declare_parameter("max_goal_steps", 1e8, descriptor("most RK4 steps one goal may ask for [-]", 1e3, 1e12))
         self._busy = threading.Lock()
+        self._goal_ended_at = -math.inf  # [steady s]
         self._graph: WarmGraph | None = None  # the graph the goals run on, kept up from one goal to the next
         self._server = ActionServer(self, RunProcedure, ACTION_NAME, execute_callback=self._execute,
                                     goal_callback=self._on_goal, cancel_callback=lambda _: CancelResponse.ACCEPT,
@@ -74,12 +82,22 @@ class ProcedureServer(Node):
         self.get_logger().info(f"serving /{ACTION_NAME}: campaigns {', '.join(available_campaigns())}")
 
     def _on_goal(self, goal) -> GoalResponse:
+        if stop_requested():
+            self.get_logger().warning(f"goal {goal.campaign!r} rejected: {STOPPING}")
+            return GoalResponse.REJECT
         if self._busy.locked():
             self.get_logger().warning(f"goal {goal.campaign!r} rejected: a campaign is running")
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
     def _execute(self, goal_handle):
+        self._goal_ended_at = math.inf  # running (finishing() holds from here)
+        try:
+            return self._run_goal(goal_handle)
+        finally:
+            self._goal_ended_at = time.monotonic()
+
+    def _run_goal(self, goal_handle):
         goal = goal_handle.request
         result = RunProcedure.Result()
         with self._busy:
@@ -103,16 +121,19 @@ class ProcedureServer(Node):
                                             bool(self.get_parameter("quick").value), env=env,
                                             say=lambda text: self.get_logger().info(text), on_point=on_point,
                                             stop_requested=lambda: "cancelled" if goal_handle.is_cancel_requested
-                                            else None, graph=graph)
+                                            else STOPPING if stop_requested() else None, graph=graph)
             except CampaignInterrupted as interrupted:
                 kept = getattr(interrupted, "doc", None)
                 result.success = False
-                result.message = (f"{goal.campaign}: cancelled; the graph stopped, "
+                result.message = (f"{goal.campaign}: {interrupted.reason}; the graph stopped, "
                                   f"{kept['points_done'] if kept else 0} points kept")
                 result.results_json = json.dumps(kept) if kept else ""
                 result.recording = (kept or {}).get("recording") or ""
                 self.get_logger().info(result.message)
-                goal_handle.canceled()
+                if interrupted.reason == STOPPING:
+                    goal_handle.abort()
+                else:
+                    goal_handle.canceled()
                 return result
             except (ParameterError, CampaignError, CampaignFailure, DomainBusy, OSError) as error:
                 result.success = False
@@ -141,7 +162,17 @@ class ProcedureServer(Node):
             self._graph = WarmGraph(self._out_dir(""), dict(os.environ, ROS_DOMAIN_ID=str(domain)))
         return self._graph
 
+    def finishing(self) -> bool:
+        """Whether a goal runs or ended less than :data:`RESULT_SEND_S` ago (its result still to be sent).
+
+        After a stop signal ``mb_rig_common.spin`` spins on while this holds: the goal sees :data:`STOPPING` and
+        stops its graph, and the executor sends its result.
+        """
+        return time.monotonic() - self._goal_ended_at < RESULT_SEND_S
+
     def destroy_node(self):
+        if self._busy.locked():
+            self.get_logger().warning("a goal still runs: its graph is closed under it")
         if self._graph is not None:
             self._graph.close()
         return super().destroy_node()

@@ -30,6 +30,9 @@ TURN_S = 0.1
 #: rclpy down; past it, it exits at once with 128 + the signal's number [s]. The runner waits as long before
 #: SIGKILL (``mb_campaigns.graph.stop_all``).
 EXIT_GRACE_S = 10.0
+#: Longest the spin goes on after a stop signal for a node that says it is ``finishing()`` work of its own (an
+#: action goal stopping its graph and sending its result) [s], within the grace.
+FINISH_WAIT_S = 0.8 * EXIT_GRACE_S
 
 _stop = threading.Event()
 _stop_signal: list[int] = []
@@ -71,6 +74,9 @@ def _exit_if_not_ended(signum: int, grace_s: float) -> None:
 def spin_nodes(nodes, executor=None) -> int:
     """Spin ``nodes`` in one executor until a stop signal or shutdown; destroy them and shut rclpy down.
 
+    After a stop signal the spin goes on while a node's ``finishing()`` (if it has one) is true, at most
+    :data:`FINISH_WAIT_S`.
+
     Returns the exit status, 0. By default a single-threaded executor (the nodes' work is Python under one lock:
     more threads would not help); a node whose callback blocks for long (an action's execute) passes a
     multi-threaded one.
@@ -82,11 +88,20 @@ def spin_nodes(nodes, executor=None) -> int:
             executor.add_node(node)
         while not _stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=TURN_S)
+        deadline = time.monotonic() + FINISH_WAIT_S
+        while any(_finishing(node) for node in nodes) and time.monotonic() < deadline and rclpy.ok():
+            executor.spin_once(timeout_sec=TURN_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         shut_down(nodes)
     return 0
+
+
+def _finishing(node) -> bool:
+    """Whether ``node`` says, through a ``finishing()`` method of its own, that it still needs the executor."""
+    finishing = getattr(node, 'finishing', None)
+    return bool(finishing and finishing())
 
 
 def share_sim_time(nodes) -> bool:
