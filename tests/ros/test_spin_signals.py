@@ -45,6 +45,21 @@ CHILD = textwrap.dedent('''
         def destroy_node(self):
             time.sleep(600)
 
+    class StuckInC(Node):
+        """A callback stuck in a C call that a signal does not end (a mutex locked twice): the main thread never
+        runs Python again, so only a watchdog that does not need it can end the process."""
+        def __init__(self):
+            super().__init__('stuck')
+            self.timer = self.create_timer(0.01, self.lock_twice)
+
+        def lock_twice(self):
+            import ctypes
+            libc = ctypes.CDLL(None)
+            mutex = ctypes.create_string_buffer(64)  # zeroed: PTHREAD_MUTEX_INITIALIZER on Linux
+            libc.pthread_mutex_lock(mutex)
+            print('stuck', flush=True)
+            libc.pthread_mutex_lock(mutex)  # (ctypes lets the GIL go meanwhile)
+
     def slow_start():
         print('starting', flush=True)
         time.sleep(1.5)
@@ -55,7 +70,7 @@ CHILD = textwrap.dedent('''
         return Node('second')
 
     spin.init(sys.argv)
-    makers = {'busy': [Busy], 'hang': [HangsOnDestroy], 'start': [slow_start, never]}[case]
+    makers = {'busy': [Busy], 'hang': [HangsOnDestroy], 'stuck': [StuckInC], 'start': [slow_start, never]}[case]
     status = spin.start_and_spin(makers)
     print('clean exit', flush=True)
     sys.exit(status)
@@ -66,6 +81,16 @@ def start(case: str, grace_s: float = 10.0) -> subprocess.Popen:
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()), PYTHONUNBUFFERED='1')
     return subprocess.Popen([sys.executable, '-c', CHILD, case, str(grace_s)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+
+
+def ended(proc: subprocess.Popen, timeout: float = 60.0) -> tuple[str, str]:
+    """The child's stdout and stderr once it has ended; killed (and the test failed) if it has not in time."""
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        raise AssertionError(f'the child was still running {timeout} s after the signal: {err[-2000:]}') from None
 
 
 def read_until(proc: subprocess.Popen, line: str) -> None:
@@ -80,28 +105,29 @@ def test_a_signal_during_a_callback_lets_it_finish_then_the_process_exits_0(sign
     proc = start('busy')
     read_until(proc, 'in callback')
     proc.send_signal(signum)
-    out, err = proc.communicate(timeout=60)
+    out, err = ended(proc)
     assert proc.returncode == 0, err[-2000:]
     assert out.splitlines() == ['published after the signal', 'clean exit'], err[-2000:]
 
 
-def test_a_clean_up_that_hangs_is_cut_short_after_the_grace():
-    proc = start('hang', grace_s=1.0)
-    read_until(proc, 'spinning')
+@pytest.mark.parametrize('case, ready', [('hang', 'spinning'), ('stuck', 'stuck')])
+def test_a_clean_up_that_hangs_or_a_callback_stuck_in_c_is_cut_short_after_the_grace(case, ready):
+    proc = start(case, grace_s=1.0)
+    read_until(proc, ready)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=60)
+    out, err = ended(proc)
     took = time.monotonic() - t0
     assert proc.returncode == 128 + signal.SIGTERM, err[-2000:]
     assert 'not shut down 1 s after SIGTERM; exiting without clean-up' in err
     assert 'clean exit' not in out
-    assert 1.0 <= took < 30.0  # the grace, then at once (the hang would last 600 s)
+    assert 1.0 <= took < 30.0  # the grace, then at once (the hang would last 600 s, the lock for ever)
 
 
 def test_a_signal_during_start_up_stops_before_the_next_node_and_exits_0():
     proc = start('start')
     read_until(proc, 'starting')
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    out, err = ended(proc)
     assert proc.returncode == 0, err[-2000:]
     assert out.splitlines() == ['clean exit'], err[-2000:]

@@ -48,6 +48,7 @@ def init(args: list[str] | None = None, domain: int | None = None) -> None:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO, **kwargs)
     for signum in STOP_SIGNALS:
         signal.signal(signum, _on_stop_signal)
+    _start_watchdog()
 
 
 def stop_requested() -> bool:
@@ -56,15 +57,29 @@ def stop_requested() -> bool:
 
 
 def _on_stop_signal(signum, frame) -> None:
-    if _stop.is_set():
-        return  # the first one's watchdog is running
-    _stop_signal.append(signum)
-    _stop.set()
-    threading.Thread(target=_exit_if_not_ended, args=(signum, EXIT_GRACE_S), name='exit-watchdog',
-                     daemon=True).start()
+    if not _stop.is_set():
+        _stop_signal.append(signum)
+        _stop.set()
 
 
-def _exit_if_not_ended(signum: int, grace_s: float) -> None:
+def _start_watchdog() -> None:
+    """A thread that ends the process :data:`EXIT_GRACE_S` after the first stop signal, unless it has ended.
+
+    It learns of the signal from Python's own C-level handler, which writes the signal's number to a pipe
+    (``signal.set_wakeup_fd``) the moment the signal comes: also when the main thread is stuck in a C call that
+    does not return (a deadlock in the middle layer), where the Python-level handler would never run.
+    """
+    read_fd, write_fd = os.pipe()
+    os.set_blocking(write_fd, False)
+    signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False)
+    threading.Thread(target=_exit_if_not_ended, args=(read_fd,), name='exit-watchdog', daemon=True).start()
+
+
+def _exit_if_not_ended(read_fd: int) -> None:
+    signum = 0
+    while signum not in STOP_SIGNALS:  # (the pipe carries every signal Python handles)
+        signum = os.read(read_fd, 1)[0]
+    grace_s = EXIT_GRACE_S
     time.sleep(grace_s)
     print(f'{os.path.basename(sys.argv[0])}: not shut down {grace_s:g} s after {signal.Signals(signum).name}; '
           f'exiting without clean-up', file=sys.stderr, flush=True)
