@@ -13,7 +13,6 @@ from __future__ import annotations
 import datetime
 import json
 import re
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -24,8 +23,8 @@ import rclpy.executors
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
+from mb_rig_common import spin
 from mb_rig_common.diagnostics import Health, Status
 from mb_rig_common.progress import ProgressReporter
 from mb_rig_common.stamps import span_end_ns
@@ -411,11 +410,11 @@ DRAIN_QUIET_S = 0.2  # [s] of wall time with nothing new to write: what was in f
 DRAIN_MAX_S = 2.0  # [s] of wall time at most (a graph that goes on publishing is not waited for)
 
 
-def drain(executor, node: Recorder, stop: list) -> None:
-    """Write the messages still arriving after ``~/stop`` until none has come for DRAIN_QUIET_S."""
+def drain(executor, node: Recorder) -> None:
+    """Write the messages still arriving after ``~/stop`` until none has come for DRAIN_QUIET_S (or a signal)."""
     deadline = time.monotonic() + DRAIN_MAX_S
     quiet_since, count = time.monotonic(), node.messages_written
-    while not stop and not node.finished and time.monotonic() < deadline:
+    while not spin.stop_requested() and not node.finished and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.02)
         if node.messages_written != count:
             quiet_since, count = time.monotonic(), node.messages_written
@@ -425,14 +424,7 @@ def drain(executor, node: Recorder, stop: list) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """Run the recorder until SIGINT, SIGTERM or the ``~/stop`` service; the bag is closed cleanly on each."""
-    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-
-    def on_signal(signum, frame):
-        stop.append(signum)
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    spin.init(sys.argv if args is None else args)  # a signal asks the loop below to stop (and arms the watchdog)
     try:
         node = Recorder()
     except (OSError, ValueError) as error:
@@ -442,10 +434,10 @@ def main(args: list[str] | None = None) -> int:
     executor = rclpy.executors.SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stop and not node.finished and not node.stop_requested:
+        while not spin.stop_requested() and not node.finished and not node.stop_requested:
             executor.spin_once(timeout_sec=0.1)
         if node.stop_requested:
-            drain(executor, node, stop)
+            drain(executor, node)
     finally:
         node.finish()
         failed = node.failed

@@ -15,7 +15,6 @@ Run: ``python -m mb_recording.replay --ros-args -p recording:=BAG -p rate:=0.0 -
 from __future__ import annotations
 
 import re
-import signal
 import sys
 import threading
 import time
@@ -27,9 +26,8 @@ import yaml
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
-from mb_rig_common import topics
+from mb_rig_common import spin, topics
 from mb_rig_common.qos import BLOCK_QOS, CLOCK_QOS, PROGRESS_QOS
 from mb_rig_common.stamps import block_end_ns, set_stamp_ns, stamp_ns
 
@@ -178,7 +176,7 @@ class Replay(Node):
         self.publishers_by_topic: dict[str, object] = {}
         # the SampleBlock topics the recording's summary says hold blocks (empty for a file without a summary)
         self.block_topics: set[str] = set()
-        self.stopping = False
+        self._stop_asked = False
         self.reader: RecordingReader = read_recording(self.recording)
         self.clock_class = message_class("rosgraph_msgs/msg/Clock")
         self.clock_publisher = self.create_publisher(self.clock_class, topics.CLOCK, CLOCK_QOS) \
@@ -298,6 +296,15 @@ class Replay(Node):
             return None
         return min(last_block_end.values())
 
+    @property
+    def stopping(self) -> bool:
+        """Asked to stop: by SIGINT or SIGTERM (``mb_rig_common.spin``), or by setting this true."""
+        return self._stop_asked or spin.stop_requested()
+
+    @stopping.setter
+    def stopping(self, value: bool) -> None:
+        self._stop_asked = bool(value)
+
     def run(self) -> ReplayResult:
         """Publish the whole recording at the chosen pace; returns what was published and the damage."""
         result = self.result = ReplayResult(damage=self.reader.damage)  # (filled in as the replay goes)
@@ -383,35 +390,24 @@ class Replay(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Replay a recording once, then exit (0, or 1 when it could not be replayed)."""
-    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    signalled = []
-
-    def on_signal(signum, frame):
-        signalled.append(signum)
-        if node is not None:
-            node.stopping = True
-
-    # before the node exists: a Ctrl-C while it starts up (it is on the graph before its constructor returns)
-    # ends the replay cleanly instead of interrupting the constructor
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    # a signal, also while the node starts up (it is on the graph before its constructor returns), ends the replay
+    # cleanly: the node's ``stopping`` reads it
+    spin.init(sys.argv if args is None else args)
     try:
         node = Replay()
     except (OSError, ValueError, ImportError) as error:
         print(f"replay: {error}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2 if isinstance(error, ValueError) else 1
-    node.stopping = bool(signalled)
     executor = rclpy.executors.SingleThreadedExecutor()
     executor.add_node(node)
     done = threading.Event()
 
-    def spin() -> None:
+    def spin_executor() -> None:
         while not done.is_set():
             executor.spin_once(timeout_sec=0.05)
 
-    spinner = threading.Thread(target=spin, daemon=True)
+    spinner = threading.Thread(target=spin_executor, daemon=True)
     spinner.start()
     status = 0
     try:
