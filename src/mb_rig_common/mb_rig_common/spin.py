@@ -35,7 +35,6 @@ EXIT_GRACE_S = 10.0
 FINISH_WAIT_S = 0.8 * EXIT_GRACE_S
 
 _stop = threading.Event()
-_stop_signal: list[int] = []
 
 
 def init(args: list[str] | None = None, domain: int | None = None) -> None:
@@ -57,9 +56,7 @@ def stop_requested() -> bool:
 
 
 def _on_stop_signal(signum, frame) -> None:
-    if not _stop.is_set():
-        _stop_signal.append(signum)
-        _stop.set()
+    _stop.set()
 
 
 def _start_watchdog() -> None:
@@ -106,7 +103,7 @@ def spin_nodes(nodes, executor=None) -> int:
         deadline = time.monotonic() + FINISH_WAIT_S
         while any(_finishing(node) for node in nodes) and time.monotonic() < deadline and rclpy.ok():
             executor.spin_once(timeout_sec=TURN_S)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         shut_down(nodes)
@@ -146,7 +143,7 @@ def shut_down(nodes) -> None:
 
 
 def start_and_spin(makers, refused=(), prefix: str = "", executor=None, started=None) -> int:
-    """Make the nodes (``makers``: callables, in order), then spin them with :func:`spin_nodes`.
+    """Make the nodes (``makers``: callables, in order), then spin them with :func:`spin_nodes` (after :func:`init`).
 
     A node that refuses its parameters (an exception of the ``refused`` types) prints ``prefix: error`` on stderr
     and the process exits 2; a stop signal during start-up exits 0 once the node being made is done; either way
@@ -163,9 +160,6 @@ def start_and_spin(makers, refused=(), prefix: str = "", executor=None, started=
         print(f"{prefix}: {error}", file=sys.stderr)
         shut_down(nodes)
         return 2
-    except KeyboardInterrupt:  # Ctrl-C while starting up, before init() took SIGINT over
-        shut_down(nodes)
-        return 0
     if _stop.is_set():
         shut_down(nodes)
         return 0
