@@ -176,7 +176,6 @@ class Replay(Node):
         self.publishers_by_topic: dict[str, object] = {}
         # the SampleBlock topics the recording's summary says hold blocks (empty for a file without a summary)
         self.block_topics: set[str] = set()
-        self._stop_asked = False
         self.reader: RecordingReader = read_recording(self.recording)
         self.clock_class = message_class("rosgraph_msgs/msg/Clock")
         self.clock_publisher = self.create_publisher(self.clock_class, topics.CLOCK, CLOCK_QOS) \
@@ -254,7 +253,8 @@ class Replay(Node):
             self.publishers_by_topic[topic] = self.create_publisher(msg_class, topic, qos)
         return self.publishers_by_topic[topic]
 
-    def _wait(self, predicate, what: str) -> None:
+    def _wait(self, predicate, what) -> None:
+        """Until ``predicate()``; ``what`` (a text, or a callable giving it) names it when the wait times out."""
         deadline = time.monotonic() + self.match_timeout
         while not predicate():
             if self.stopping:
@@ -262,7 +262,8 @@ class Replay(Node):
             if time.monotonic() > deadline:
                 where = ", ".join(f"{n} {self.progress[n] * 1e-9:.6f} s" if n in self.progress else f"{n} none"
                                   for n in self.pace_with)
-                raise TimeoutError(f"replay timed out after {self.match_timeout} s waiting for {what}"
+                raise TimeoutError(f"replay timed out after {self.match_timeout} s waiting for "
+                                   f"{what() if callable(what) else what}"
                                    + (f" (progress: {where})" if self.pace_with else ""))
             time.sleep(0.002)
 
@@ -298,12 +299,8 @@ class Replay(Node):
 
     @property
     def stopping(self) -> bool:
-        """Asked to stop: by SIGINT or SIGTERM (``mb_rig_common.spin``), or by setting this true."""
-        return self._stop_asked or spin.stop_requested()
-
-    @stopping.setter
-    def stopping(self, value: bool) -> None:
-        self._stop_asked = bool(value)
+        """Asked to stop, by SIGINT or SIGTERM (``mb_rig_common.spin``)."""
+        return spin.stop_requested()
 
     def run(self) -> ReplayResult:
         """Publish the whole recording at the chosen pace; returns what was published and the damage."""
@@ -350,12 +347,13 @@ class Replay(Node):
                 # back until the consumers pass its time would wait for blocks that come after it in the file; and
                 # a topic's first block is never held back in time (a consumer of that topic alone cannot move
                 # without it), only by the blocks its readers have still to process
+                # (the text of the wait is made only if it times out: this runs for every block)
                 timed = frontier_ns is not None and message.topic in last_block_end
-                reach = f" to reach {frontier_ns * 1e-9:.6f} s and" if timed else ""
                 self._wait(lambda: (not timed or frontier_ns <= self._paced_until() + self.window_ns)
                            and self._outstanding_ok(message.topic),
-                           f"{', '.join(self.pace_with)}{reach} to process all but {self.max_outstanding - 1} of the "
-                           f"blocks sent to them")
+                           lambda: f"{', '.join(self.pace_with)}"
+                                   f"{f' to reach {frontier_ns * 1e-9:.6f} s and' if timed else ''} to process all "
+                                   f"but {self.max_outstanding - 1} of the blocks sent to them")
             if self.events_after_blocks and lock_step and message.schema_name == EVENT_TYPE:
                 # every block out processed by the nodes that read it before the event: as a live campaign runs,
                 # where the runner waits for every consumer before it resets, hammers or changes the speed
