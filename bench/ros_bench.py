@@ -20,8 +20,9 @@ domain, each figure beside a baseline measured in the same run.
   lock-stepped on the analysis nodes and a consumer of every block), nothing lost; baseline the same file read
   with the rig's MCAP reader alone. Beside it ``bare_consumers_rtf``: the same replay into bare nodes of the same
   names and inputs that do no work (:mod:`bench.bare_ros`), what the replay and ROS alone allow; and the CPU of
-  each process per rotor-s, with the limit it sets: the analyses' process alone, its CPU per rotor-s shared
-  perfectly over every core, reaches at most ``analyses_limit_rtf``.
+  each process per rotor-s, with the limits they set: the analyses' process alone, its CPU per rotor-s shared
+  perfectly over every core, reaches at most ``analyses_limit_rtf``, and the replay into the do-nothing consumers
+  at most ``plumbing_limit_rtf``.
 """
 from __future__ import annotations
 
@@ -34,6 +35,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from mb_rig_common.topics import ANALYSIS_INPUTS
+
 ROOT = Path(__file__).resolve().parent.parent
 #: The issue's targets: ros_fast_rtf / its baseline, ros_realtime_cpu_percent [% of one core], replay_rtf / its
 #: baseline; no sample dropped in either mode.
@@ -41,7 +44,7 @@ FAST_TARGET = 1.0 / 3.0
 REALTIME_CPU_TARGET = 25.0
 REPLAY_TARGET = 0.25
 PRESET = ROOT / 'src' / 'mb_sim' / 'config' / 'wang2005.yaml'
-ANALYSIS_NODES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
+ANALYSES = tuple(ANALYSIS_INPUTS)  # the analysis nodes, by name
 
 
 def _figure(name, value, unit, baseline_name=None, baseline_value=None, **extra) -> dict:
@@ -382,7 +385,9 @@ def _read_alone_rtf(recording: Path, span_s: float, repeats: int = 3) -> float:
 
 
 def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: bool, timeout_s: float):
-    """One lock-step replay of ``recording`` as ``./rig analyze`` replays it; (rotor-s per wall-s, consumer, log).
+    """One lock-step replay of ``recording`` as ``./rig analyze`` replays it.
+
+    Returns (rotor-s per wall-s, the consumer, the replay's log line, the CPU of each process [ms per rotor-s]).
 
     Into the three analysis nodes (one ``analyses`` process) or, with ``bare``, into the bare consumers of
     :mod:`bench.bare_ros` (nodes of the same names, inputs and progress reports, that do nothing), and into a
@@ -392,14 +397,14 @@ def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: 
     import yaml
 
     from mb_campaigns.graph import stop_all
-    analyses = [f'/{n}' for n in ANALYSIS_NODES]
+    analyses = [f'/{n}' for n in ANALYSES]
     consumer = SensorConsumer(ros, topics, analyses)
     if bare:
         consumers = bare_process = _start_bare(ros, 'analyses', 1.0)  # (the role takes no block length)
     else:
         consumers, bare_process = ros.start('mb_analysis', 'analyses', params={'use_sim_time': True}), None
     try:
-        ros.spin_until(lambda: set(ANALYSIS_NODES) <= set(ros.node.get_node_names()), 60, 'the analysis nodes')
+        ros.spin_until(lambda: set(ANALYSES) <= set(ros.node.get_node_names()), 60, 'the analysis nodes')
         params_file = folder / 'replay.yaml'
         params_file.write_text(yaml.safe_dump({'replay': {'ros__parameters': {
             'recording': str(recording), 'rate': 0.0, 'pace_with': analyses + [ros.name], 'wait_for_matched': 1,
@@ -408,13 +413,16 @@ def _replay_rtf(ros, recording: Path, folder: Path, topics, final: float, bare: 
         pids = {'replay': replay.pid, 'consumers': consumers.pid, 'meter': os.getpid()}
         ended, cpu = [], {}
 
+        def cpu_now() -> dict:
+            return {role: _cpu_seconds([pid]) for role, pid in pids.items()}
+
         def processed() -> bool:
             if consumer.first_arrival is not None and 'first' not in cpu:
-                cpu['first'] = {role: _cpu_seconds([pid]) for role, pid in pids.items()}
+                cpu['first'] = cpu_now()
             if not ended and consumer.reached(final) and all(
                     consumer.reported_end_s.get(n, -1.0) >= final - 5e-5 for n in analyses):
                 ended.append(time.monotonic())
-                cpu['ended'] = {role: _cpu_seconds([pid]) for role, pid in pids.items()}
+                cpu['ended'] = cpu_now()
             return bool(ended) and replay.poll() is not None
         ros.spin_until(processed, timeout_s, f'every paced node to process the replay up to {final:g} s')
         if replay.returncode != 0:

@@ -25,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench.ros_bench import ANALYSIS_NODES, _figure, _log
+from bench.ros_bench import ANALYSES, _figure, _log
 
 ROOT = Path(__file__).resolve().parent.parent
 RIG = ROOT / 'rig'
@@ -88,7 +88,7 @@ def graph_timeline(timeout_s: float = 120.0) -> dict:
         def _on_progress(self, msg):
             super()._on_progress(msg)
             name = msg.node.lstrip('/')
-            if name in ANALYSIS_NODES and msg.blocks_processed > 0:
+            if name in ANALYSES and msg.blocks_processed > 0:
                 mark(f'first_block/{name}')
 
         def wait_for_graph(self, consumers, timeout=90.0):

@@ -30,7 +30,7 @@ from mb_rig_common.stamps import stamp_s
 
 CAMPAIGN_DIR = Path(__file__).resolve().parent / 'campaigns'
 INSTRUMENTS = ('accelerometer', 'laser_displacement', 'torque_meter', 'load_cell', 'tachometer', 'hammer_force')
-ANALYSES = ('damping_estimator', 'runout_analyzer', 'friction_analyzer')
+ANALYSES = tuple(topics.ANALYSIS_INPUTS)  # the analysis nodes, by name
 EXCLUDED_FROM_RECORDING = r'^/rig/truth$'  # the exact simulation output: 1.5 MB per simulated second
 # rotor_sim in campaigns: as fast as the slowest consumer takes it (fast mode), in blocks of BLOCK_DURATION_S, at
 # most PACE_WINDOW_S ahead of the slowest consumer; the cost of a run is per message, so larger blocks run faster
