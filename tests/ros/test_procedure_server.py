@@ -133,18 +133,16 @@ def test_a_running_goal_can_be_cancelled_and_a_second_one_waits_its_turn(ros, se
     assert Path(doc['recording']).is_file()
 
 
-def test_a_stop_signal_to_the_server_during_a_goal_stops_its_graph_and_the_server(ros, tmp_path):
+def test_a_stop_signal_to_the_server_during_a_goal_stops_its_graph_and_the_server(ros, server, tmp_path):
     """SIGTERM (as a launcher sends) while a goal runs: the goal ends aborted with its points so far, its graph's
     processes end with it, the recording is closed, and the server exits 0 well within its grace."""
     import signal
     import subprocess
 
     from mb_recording.reader import read_recording
-    proc = ros.start('mb_campaigns', 'procedures', params={'quick': True, 'out_dir': str(tmp_path / 'runs')})
-    client = ActionClient(ros.node, RunProcedure, '/run_procedure')
-    wait_until_answered(ros, client)
+    proc = server.process
     feedback = []
-    sent = client.send_goal_async(RunProcedure.Goal(campaign='speed-sweep'),
+    sent = server.send_goal_async(RunProcedure.Goal(campaign='speed-sweep'),
                                   feedback_callback=lambda msg: feedback.append(msg.feedback))
     ros.spin_until(sent.done, 120, 'the goal to be accepted')
     assert sent.result().accepted
@@ -163,4 +161,3 @@ def test_a_stop_signal_to_the_server_during_a_goal_stops_its_graph_and_the_serve
     assert time.monotonic() - t0 < 10.0  # its own clean-up, not the watchdog's cut
     left = subprocess.run(['pgrep', '-af', str(tmp_path / 'runs')], capture_output=True, text=True).stdout
     assert [line for line in left.splitlines() if 'pgrep' not in line] == []
-    client.destroy()
